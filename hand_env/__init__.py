@@ -1,0 +1,31 @@
+"""ToolGrasp: a MuJoCo dexterous hand grasping and operating procedural tools."""
+
+from __future__ import annotations
+
+from hand_env.tools import (
+    Box,
+    Clamp,
+    Cylinder,
+    Gun,
+    Plate,
+    Stick,
+    ToolFeatures,
+    ToolSpec,
+    ToolSpecError,
+    ToolType,
+    tool_split,
+)
+
+__all__ = [
+    "Box",
+    "Clamp",
+    "Cylinder",
+    "Gun",
+    "Plate",
+    "Stick",
+    "ToolFeatures",
+    "ToolSpec",
+    "ToolSpecError",
+    "ToolType",
+    "tool_split",
+]

@@ -1,0 +1,113 @@
+"""Gun-style tools: a pistol grip with a barrel and a spring-loaded trigger."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import mujoco
+
+from hand_env.tools.base import METAL_RGBA, ToolSpec, ToolType
+
+__all__ = ["Gun"]
+
+_BOX = mujoco.mjtGeom.mjGEOM_BOX
+_CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
+
+
+@dataclass(frozen=True)
+class Gun(ToolSpec):
+    """A pistol grip (drill, glue gun) held with the index finger on the trigger.
+
+    Layout (tool frame): the grip runs along x (bottom at -x, top at +x, the top on the
+    radial side of the hand, above the index finger); its cross-section is ``grip_depth``
+    front to back (along y, the front facing distally) by ``grip_width`` (along z). The barrel
+    leaves the top of the grip toward +y, at ``barrel_angle`` from the grip. The trigger sits
+    in front of the grip, 25 mm below its top, on a slide joint along -y: 0 released .. 1
+    pulled through ``trigger_travel``, pushed back by a spring that needs ``trigger_force``
+    to hold it fully pulled.
+
+    Attributes:
+        grip_depth: front-to-back size of the grip (m).
+        grip_width: side-to-side size of the grip (m).
+        grip_length: length of the grip (m).
+        barrel_length: length of the barrel (m).
+        barrel_angle: angle between grip and barrel (rad), 100-110 deg in real tools.
+        trigger: initial trigger state, 0 released .. 1 pulled.
+        trigger_travel: trigger stroke (m).
+        trigger_force: spring force at full travel (N).
+    """
+
+    grip_depth: float = 0.045  # (m)
+    grip_width: float = 0.030  # (m)
+    grip_length: float = 0.10  # (m)
+    barrel_length: float = 0.15  # (m)
+    barrel_angle: float = math.radians(105.0)  # (rad)
+    trigger: float = 0.0
+    trigger_travel: float = 0.012  # (m)
+    trigger_force: float = 4.0  # (N)
+    density: float = 600.0  # (kg/m^3) a hollow plastic housing
+
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "grip_depth": (0.02, 0.09),
+        "grip_width": (0.015, 0.06),
+        "grip_length": (0.06, 0.16),
+        "barrel_length": (0.05, 0.30),
+        "barrel_angle": (math.radians(90.0), math.radians(125.0)),
+        "trigger": (0.0, 1.0),
+        "trigger_travel": (0.003, 0.03),
+        "trigger_force": (0.5, 20.0),
+    }
+    tool_type: ClassVar[ToolType] = ToolType.GUN
+    kind: ClassVar[str] = "gun"
+
+    def open_state(self) -> float:
+        return self.trigger
+
+    def state_qpos(self) -> float:
+        return self.trigger * self.trigger_travel
+
+    def build(self, body: Any) -> None:
+        half_len, hd, hw = self.grip_length / 2, self.grip_depth / 2, self.grip_width / 2
+        self._geom(body, "tool/grip", _BOX, (half_len, hd, hw))
+        # barrel: from the top of the grip, tilted by (barrel_angle - 90 deg) toward +x
+        tilt = self.barrel_angle - math.pi / 2
+        radius = 0.6 * hw
+        top = half_len - radius
+        end = (
+            top + self.barrel_length * math.sin(tilt),
+            -hd / 2 + self.barrel_length * math.cos(tilt),
+            0.0,
+        )
+        self._geom(
+            body,
+            "tool/barrel",
+            _CYL,
+            (radius, self.barrel_length / 2),
+            fromto=(top, -hd / 2, 0.0, *end),
+        )
+        self._geom(
+            body,
+            "tool/nozzle",
+            _CYL,
+            (0.4 * radius, 0.01),
+            fromto=(*end, end[0] + 0.02 * math.sin(tilt), end[1] + 0.02 * math.cos(tilt), 0.0),
+            rgba=METAL_RGBA,
+        )
+        # the trigger, on a spring-loaded slide in front of the grip
+        trigger_x = half_len - 0.025
+        body.add_site(name="tool/trigger_rest", pos=[trigger_x, hd + 0.004, 0.0])
+        trigger = body.add_body(name="tool/trigger", pos=[trigger_x, hd + 0.004, 0.0])
+        stiffness = self.trigger_force / self.trigger_travel  # (N/m)
+        trigger.add_joint(
+            name="tool/trigger_slide",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[0.0, -1.0, 0.0],
+            range=[0.0, self.trigger_travel],
+            stiffness=stiffness,
+            springref=0.0,
+            damping=0.5,
+            armature=0.01,
+        )
+        self._geom(trigger, "tool/trigger_blade", _BOX, (0.008, 0.004, 0.6 * hw), rgba=METAL_RGBA)
