@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from hand_env.env import ToolGraspEnv
+from hand_env.registration import register_envs
 from hand_env.tools import (
     Box,
     Clamp,
@@ -26,6 +28,9 @@ __all__ = [
     "ToolFeatures",
     "ToolSpec",
     "ToolSpecError",
+    "ToolGraspEnv",
     "ToolType",
     "tool_split",
 ]
+
+register_envs()

@@ -24,6 +24,7 @@ __all__ = [
     "FINGERS",
     "HAND_XML",
     "SCENE_XML",
+    "OPEN_POSTURE_DEG",
     "HandError",
     "HandIndex",
     "assets_dir",
@@ -46,6 +47,21 @@ FINGER_JOINTS: dict[str, tuple[str, ...]] = {
     "little": ("abd", "mcp", "pip", "dip"),
 }
 """Joint suffixes per finger, proximal to distal (full name: ``rh_<finger>_<suffix>``)."""
+
+
+OPEN_POSTURE_DEG: dict[str, float] = {
+    "thumb_cmc_abd": 65.0,
+    "thumb_cmc_flex": -20.0,
+    "thumb_mcp": -10.0,
+    "thumb_ip": -15.0,
+    "index_mcp": -10.0,
+    "middle_mcp": -10.0,
+    "ring_mcp": -10.0,
+    "little_mcp": -10.0,
+}
+"""The open hand every episode starts from (deg; joints not named are at 0): the thumb turned
+out of the palm, pointing palmar, the fingers straight and slightly extended, so that a tool
+can be presented at the grasp site without touching the hand."""
 
 
 class HandError(ValueError):
@@ -152,6 +168,11 @@ class HandIndex:
     def ctrl_range(self) -> np.ndarray:
         """(21, 2) actuator control ranges (rad: position targets)."""
         return np.array(self.model.actuator_ctrlrange[self.actuator_ids])
+
+    @cached_property
+    def open_posture(self) -> np.ndarray:
+        """(21,) joint angles (rad) of :data:`OPEN_POSTURE_DEG`, in joint order."""
+        return np.radians([OPEN_POSTURE_DEG.get(n[len(PREFIX) :], 0.0) for n in self.joint_names])
 
     @cached_property
     def fingertip_site_ids(self) -> np.ndarray:

@@ -78,26 +78,26 @@
     <body name="rh_wrist" mocap="true" childclass="rh_hand" pos="0 0 0.3" xyaxes="0 1 0 1 0 0">
       <!-- palm: metacarpal block, thenar and hypothenar pads; grasp centre on the palmar face -->
       <geom name="rh_palm_visual" class="rh_visual" type="box" size="0.036 0.040 0.011" pos="-0.004 0.045 0"/>
-      <geom name="rh_thenar_visual" class="rh_visual" type="capsule" size="0.012"
-            fromto="0.006 0.014 0.004 0.020 0.032 0.012"/>
+      <geom name="rh_thenar_visual" class="rh_visual" type="capsule" size="0.011"
+            fromto="0.010 0.010 0.002 0.022 0.030 0.006"/>
       <geom name="rh_hypothenar_visual" class="rh_visual" type="capsule" size="0.010"
             fromto="-0.030 0.016 0.004 -0.030 0.060 0.005"/>
       <geom name="rh_palm_collision" class="rh_collision" type="box" size="0.036 0.040 0.011"
             pos="-0.004 0.045 0"/>
-      <geom name="rh_thenar_collision" class="rh_collision" type="capsule" size="0.012"
-            fromto="0.006 0.014 0.004 0.020 0.032 0.012"/>
+      <geom name="rh_thenar_collision" class="rh_collision" type="capsule" size="0.011"
+            fromto="0.010 0.010 0.002 0.022 0.030 0.006"/>
       <geom name="rh_hypothenar_collision" class="rh_collision" type="capsule" size="0.010"
             fromto="-0.030 0.016 0.004 -0.030 0.060 0.005"/>
-      <site name="rh_grasp_site" pos="-0.004 0.052 0.011" size="0.004"/>
-      <site name="rh_palm_touch" type="box" size="0.037 0.041 0.003" pos="-0.004 0.045 0.010"
+      <site name="rh_grasp_site" pos="-0.004 0.060 0.016" size="0.004"/>
+      <site name="rh_palm_touch" type="box" size="0.037 0.041 0.006" pos="-0.004 0.045 0.012"
             rgba="0.9 0.2 0.2 0.2"/>
 
       <!-- thumb: CMC 2 DoF, MCP 2 DoF, IP; frame y along the metacarpal, z toward the pad -->
-      <body name="rh_thumb_metacarpal" pos="0.020 0.025 0.021" xyaxes="-0.5233 -0.3148 0.7919 0.5571 0.5769 0.5974" gravcomp="1">
+      <body name="rh_thumb_metacarpal" pos="0.020 0.022 0.010" xyaxes="-0.5233 -0.3148 0.7919 0.5571 0.5769 0.5974" gravcomp="1">
         <joint name="rh_thumb_cmc_abd" class="rh_thumb_cmc_abd"/>
         <joint name="rh_thumb_cmc_flex" class="rh_thumb_cmc_flex"/>
-        <geom name="rh_thumb_metacarpal_visual" class="rh_visual" type="capsule" size="0.0105" fromto="0 0 0 0 0.048 0"/>
-        <geom name="rh_thumb_metacarpal_collision" class="rh_collision" type="capsule" size="0.0105" fromto="0 0 0 0 0.048 0"/>
+        <geom name="rh_thumb_metacarpal_visual" class="rh_visual" type="capsule" size="0.0105" fromto="0 0.012 0 0 0.048 0"/>
+        <geom name="rh_thumb_metacarpal_collision" class="rh_collision" type="capsule" size="0.0105" fromto="0 0.012 0 0 0.048 0"/>
         <body name="rh_thumb_proximal" pos="0 0.048 0">
           <joint name="rh_thumb_mcp_abd" class="rh_thumb_mcp_abd"/>
           <joint name="rh_thumb_mcp" class="rh_thumb_mcp"/>

@@ -1,7 +1,8 @@
 """Seeded, named tool sets: ``train``, ``test``, ``ood`` and ``paper``.
 
-Every kind has a sampling range per size parameter taken from real tools (DOMAIN.md section 4,
-and what a 190 mm hand can hold). The *primary* size of each kind (the one that sets the
+Every kind has a sampling range per size parameter taken from real tools (DOMAIN.md section 4),
+narrowed to what a 190 mm hand can hold across its palm: pistol grips 35-55 mm deep (real: 40-70
+mm grip span), plates 25-50 mm wide. The *primary* size of each kind (the one that sets the
 envelope radius) is split into ten equal bands: ``train`` draws from bands 0, 1, 3, 4, 5, 7, 8,
 9 and ``test`` from the middle 60 % of the held-out bands 2 and 6, so every test tool has a
 primary size at least 2 % of the range away from any train tool's, inside the train range.
@@ -131,10 +132,10 @@ _FAMILIES: tuple[_Family, ...] = (
         _Family(f"stick/{v}", (0.010, 0.022), ((0.005, 0.009), (0.023, 0.028)), _stick(v))
         for v in STICK_VARIANTS
     ),
-    _Family("gun", (0.035, 0.060), ((0.025, 0.033), (0.062, 0.075)), _gun),
+    _Family("gun", (0.035, 0.055), ((0.028, 0.033), (0.057, 0.062)), _gun),
     _Family("cylinder", (0.010, 0.022), ((0.005, 0.009), (0.023, 0.028)), _cylinder),
     _Family("box", (0.018, 0.034), ((0.010, 0.016), (0.036, 0.044)), _box),
-    _Family("plate", (0.030, 0.060), ((0.015, 0.027), (0.063, 0.080)), _plate),
+    _Family("plate", (0.025, 0.050), ((0.015, 0.022), (0.052, 0.060)), _plate),
 )
 
 

@@ -1,0 +1,614 @@
+"""ToolGraspEnv: the Gymnasium environment (glue between the world, the readouts and the task)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from hand_env.hand import FINGERS
+from hand_env.readouts import Readouts, rotation_angle
+from hand_env.scene import CAMERA, ToolWorld, WorldCache
+from hand_env.task import (
+    PERTURB_DIRECTIONS,
+    Phase,
+    RewardTerms,
+    Schedule,
+    TaskConfig,
+    TaskConfigError,
+    default_target_state,
+    is_operable,
+)
+from hand_env.tools.base import ToolSpec, ToolType
+from hand_env.tools.clamp import CLAMP_MAX_OPEN
+from hand_env.tools.splits import SPLITS, tool_split
+
+__all__ = ["ToolGraspEnv"]
+
+_RESET_OPTIONS = ("tool", "target_state")
+_N_JOINTS = 21
+_QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
+_FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the wrist
+_TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
+_ENVELOPE_BOUND = 0.1  # (m)
+
+
+def _observation_layout() -> dict[str, int]:
+    return {
+        "qpos": _N_JOINTS,
+        "qvel": _N_JOINTS,
+        "fingertips": 3 * len(FINGERS),
+        "tool_pos": 3,
+        "tool_quat": 4,
+        "tool_type": 3,
+        "open_state": 1,
+        "envelope_radius": 1,
+        "tool_state": 1,
+        "target_state": 1,
+        "touch": len(FINGERS) + 1,
+        "phase": len(Phase),
+        "phase_progress": 1,
+    }
+
+
+class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
+    """A human-sized five-finger hand grasps a tool, holds it through release and
+    perturbation, and operates it (clamps, guns).
+
+    ## Description
+    A right hand on a fixed wrist mount, palm facing down, is presented a tool at the palm's
+    grasp site (with small seeded random offsets: ``position_noise`` per axis,
+    ``rotation_noise`` in angle). The tool hangs on a support while the policy closes the
+    fingers; then the support lets go, six force pulses push the tool, and clamps must be
+    squeezed / triggers pulled. Tools are procedural (:mod:`hand_env.tools`): clamps, sticks
+    (handle, flashlight, screwdriver, hammer), guns, cylinders, square boxes and plates.
+
+    ## Episode phases (control steps at ``1 / dt`` Hz; ``dt = frame_skip * 0.002`` s)
+    | phase | default length | what happens |
+    |---|---|---|
+    | ``close`` | 1.0 s (25 steps) | the tool hangs on the support; the fingers close |
+    | ``release`` | 0.4 s (10 steps) | the support lets go; gravity acts |
+    | ``perturb`` | 6 x 0.2 s (30 steps) | pulses of the tool's weight, palm +x -x +y -y +z -z |
+    | ``operate`` | 1.0 s (25 steps) | squeeze the clamp / pull the trigger; others: hold |
+
+    ## Action space (``action_mode="joint"``)
+    ``Box(-1, 1, (21,), float32)``: absolute position targets of the 21 finger actuators,
+    normalized to their control ranges (= joint ranges): -1 the lower limit, +1 the upper.
+    The order is ``env.unwrapped.joint_names`` (thumb CMC abduction, CMC flexion, MCP
+    abduction, MCP, IP; then index, middle, ring, little: abduction, MCP, PIP, DIP). The
+    wrist mount is not actuated by the policy. Values outside [-1, 1] are clipped; NaN, inf or
+    a wrong shape raise ``ValueError``.
+
+    ## Observation space
+    A flat ``Box(float32)`` of 82 values; ``env.unwrapped.observation_structure`` maps each
+    name to its slice:
+
+    | slice | size | meaning (units) | bounds |
+    |---|---|---|---|
+    | ``qpos`` | 21 | finger joint angles (rad) | joint range +- 0.1 (clipped) |
+    | ``qvel`` | 21 | finger joint velocities (rad/s) | unbounded |
+    | ``fingertips`` | 15 | fingertips, wrist frame (m), thumb first, xyz | +- 0.25 (clipped) |
+    | ``tool_pos`` | 3 | tool frame origin in the palm frame (m) | +- 0.5 (clipped) |
+    | ``tool_quat`` | 4 | tool orientation in the palm frame (w, x, y, z) | +- 1 |
+    | ``tool_type`` | 3 | one-hot clamp, stick, gun | 0 .. 1 |
+    | ``open_state`` | 1 | the tool's initial open state (BPNN input) | 0 .. 1 |
+    | ``envelope_radius`` | 1 | minimum envelope radius (m) | 0 .. 0.1 |
+    | ``tool_state`` | 1 | clamp opening / 30 deg, or trigger travel fraction | 0 .. 1 (clipped) |
+    | ``target_state`` | 1 | the operation's target state | 0 .. 1 |
+    | ``touch`` | 6 | normal force on the distal phalanges and the palm (N) | 0 .. inf |
+    | ``phase`` | 4 | one-hot close, release, perturb, operate | 0 .. 1 |
+    | ``phase_progress`` | 1 | fraction of the current phase elapsed | 0 .. 1 |
+
+    Wrist frame: x radial, y distal, z palmar; the palm frame has the same axes, its origin at
+    the palm's grasp site.
+
+    ## Rewards (``reward_type="dense"``; every weight is a keyword)
+    ``reward = reward_contact + reward_stability + reward_operation + reward_success +
+    reward_drop``, each term also in ``info``:
+
+    - ``reward_contact``: ``contact_reward_weight`` x fraction of the five fingers touching
+      the tool, every step;
+    - ``reward_stability``: after release, ``stability_reward_weight`` x
+      ``(1 - d / position_tolerance)+ * (1 - a / rotation_tolerance)+`` for displacement ``d``
+      and rotation ``a`` relative to the pose at release;
+    - ``reward_operation``: in the operate phase of clamps and guns,
+      ``operation_reward_weight`` x ``(1 - |tool_state - target_state|)``;
+    - ``reward_success``: ``success_reward_weight`` on every step that counts as a success;
+    - ``reward_drop``: ``-drop_penalty_weight`` on the step the tool drops.
+
+    ``reward_type="sparse"`` gives ``reward_success`` alone (the other terms are reported 0).
+
+    ## Success (``info["is_success"]``, every step)
+    True once the perturb phase is over, when through release and perturb the tool stayed
+    within ``position_tolerance`` (2 cm) and ``rotation_tolerance`` (15 deg) of its pose
+    relative to the palm at the moment of release, it has not dropped, and, for clamps and
+    guns, the operation is at its target now (clamp opening within ``clamp_tolerance`` of
+    the target, trigger state within ``trigger_tolerance``).
+
+    ## Starting state
+    The hand in its open posture (:data:`hand_env.hand.OPEN_POSTURE_DEG`) at rest, the
+    actuators holding it; the tool at the grasp site with its seeded random offset, its
+    internal joint at the tool's state, welded to the support.
+
+    ## Episode end
+    - ``terminated``: the tool dropped (farther than ``drop_distance``, 6 cm, from the grasp
+      site).
+    - ``truncated``: the phase schedule ended (90 steps by default; registration also sets
+      ``max_episode_steps`` to it), or a MuJoCo warning or a non-finite state occurred
+      (``info["physics_warning"]`` then names it; the next ``reset`` starts cleanly).
+
+    ## Info
+    ``phase`` (str), ``is_success`` (bool), ``tool_features`` (float32 [type, open state,
+    envelope radius]), ``tool_kind``, ``displacement`` (m) and ``rotation`` (rad) relative
+    to the pose at release (0 before release), ``contacts`` (int (6,): contacts with the
+    thumb, index, middle, ring, little, palm), ``tool_state``, ``target_state``,
+    ``held`` (bool: within tolerance so far), ``operated`` (bool), the ``reward_*`` terms,
+    and ``physics_warning`` (str, empty when none).
+
+    ## Reset options
+    ``options={"tool": ToolSpec or split name, "target_state": float in [0, 1]}``; the target
+    defaults to 0 for clamps (squeezed shut) and 1 for guns (fully pulled).
+
+    ## Arguments
+    ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
+    :class:`hand_env.task.TaskConfig` as a keyword: ``tools`` (split name or list of
+    ToolSpec, default ``"train"``), ``action_mode`` (``"joint"``), ``frame_skip`` (20),
+    ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
+    ``operate_time`` (1.0 s), ``reward_type`` (``"dense"``), ``contact_reward_weight``
+    (0.2), ``stability_reward_weight`` (0.5), ``operation_reward_weight`` (0.5),
+    ``success_reward_weight`` (1.0), ``drop_penalty_weight`` (10.0), ``position_tolerance``
+    (0.02 m), ``rotation_tolerance`` (15 deg), ``drop_distance`` (0.06 m),
+    ``clamp_tolerance`` (3 deg), ``trigger_tolerance`` (0.2), ``perturb_scale`` (1.0),
+    ``position_noise`` (0.003 m), ``rotation_noise`` (5 deg), ``clearance`` (0.002 m),
+    ``width`` / ``height`` (480 x 360 px).
+
+    ``env.unwrapped.model`` / ``data`` are the ``MjModel`` / ``MjData`` being stepped. One
+    world is compiled per tool topology (kind and variant) and reused, so these objects change
+    when a reset brings a tool of another topology.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        unknown = sorted(set(kwargs) - set(TaskConfig.field_names()))
+        if unknown:
+            raise TypeError(
+                f"ToolGraspEnv got unknown keyword(s) {unknown}; expected render_mode or one "
+                f"of {sorted(TaskConfig.field_names())}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise TaskConfigError(
+                f"render_mode = {render_mode!r}: expected None or one of "
+                f"{self.metadata['render_modes']}"
+            )
+        self.config = TaskConfig(**kwargs)
+        self.render_mode = render_mode
+        self._tools = self._resolve_tools(self.config.tools, "tools")
+        self._split_cache: dict[str, list[ToolSpec]] = {}
+        self._worlds = WorldCache()
+        self._readouts: dict[str, Readouts] = {}
+        self._renderers: dict[str, mujoco.Renderer] = {}
+        self._viewer: Any = None
+        self._viewer_model: mujoco.MjModel | None = None
+        self._world = self._worlds.get(self._tools[0])
+        self._read = self._readouts_for(self._world)
+
+        timestep = float(self._world.model.opt.timestep)
+        self.frame_skip = self.config.frame_skip
+        self.dt = self.frame_skip * timestep  # (s) control period
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        self.schedule = Schedule.from_config(self.config, self.dt)
+
+        hand = self._world.hand
+        self.joint_names: tuple[str, ...] = hand.joint_names
+        self._ctrl_lo, self._ctrl_hi = hand.ctrl_range.T.copy()
+        self._ctrl_mid = (self._ctrl_lo + self._ctrl_hi) / 2
+        self._ctrl_half = (self._ctrl_hi - self._ctrl_lo) / 2
+        self._actuators = hand.actuator_ids
+        self._open_posture = hand.open_posture
+
+        layout = _observation_layout()
+        self.observation_structure: dict[str, slice] = {}
+        start = 0
+        for name, size in layout.items():
+            self.observation_structure[name] = slice(start, start + size)
+            start += size
+        self._obs = np.zeros(start)
+        lo, hi = self._observation_bounds(hand.joint_range)
+        self.observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32))
+        self._obs_lo, self._obs_hi = lo, hi
+        self.action_space = spaces.Box(-1.0, 1.0, (_N_JOINTS,), dtype=np.float32)
+
+        self._step = 0
+        self._needs_reset = True
+        self._target_state = 0.0
+        self._ref_pos = np.zeros(3)
+        self._ref_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._held = True
+        self._dropped = False
+        self._warnings = 0
+
+    # -- construction helpers ---------------------------------------------------------------
+
+    def _resolve_tools(self, tools: object, what: str) -> list[ToolSpec]:
+        if isinstance(tools, str):
+            if tools not in SPLITS:
+                raise TaskConfigError(f"{what} = {tools!r}: expected a split name {SPLITS}")
+            return tool_split(tools)
+        if isinstance(tools, ToolSpec):
+            return [tools]
+        if isinstance(tools, Sequence) and tools and all(isinstance(t, ToolSpec) for t in tools):
+            return list(tools)
+        raise TaskConfigError(
+            f"{what} = {tools!r}: expected a split name {SPLITS}, a ToolSpec or a non-empty "
+            "list of ToolSpec"
+        )
+
+    def _observation_bounds(self, joint_range: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = self.observation_structure
+        lo = np.full(self._obs.shape, -np.inf)
+        hi = np.full(self._obs.shape, np.inf)
+        lo[s["qpos"]], hi[s["qpos"]] = (
+            joint_range[:, 0] - _QPOS_MARGIN,
+            joint_range[:, 1] + _QPOS_MARGIN,
+        )
+        lo[s["fingertips"]], hi[s["fingertips"]] = -_FINGERTIP_BOUND, _FINGERTIP_BOUND
+        lo[s["tool_pos"]], hi[s["tool_pos"]] = -_TOOL_POS_BOUND, _TOOL_POS_BOUND
+        lo[s["tool_quat"]], hi[s["tool_quat"]] = -1.0, 1.0
+        for name in (
+            "tool_type",
+            "open_state",
+            "tool_state",
+            "target_state",
+            "phase",
+            "phase_progress",
+        ):
+            lo[s[name]], hi[s[name]] = 0.0, 1.0
+        lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, _ENVELOPE_BOUND
+        lo[s["touch"]] = 0.0
+        return lo, hi
+
+    def _readouts_for(self, world: ToolWorld) -> Readouts:
+        read = self._readouts.get(world.topology)
+        if read is None or read.world is not world:
+            read = Readouts(world)
+            self._readouts[world.topology] = read
+        return read
+
+    # -- the MuJoCo objects -----------------------------------------------------------------
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self._world.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self._world.data
+
+    @property
+    def tool(self) -> ToolSpec:
+        """The tool of the current episode."""
+        return self._world.tool
+
+    def fingertip_positions(self) -> np.ndarray:
+        """(5, 3) fingertip positions (m) in the wrist frame, thumb first."""
+        return self._read.fingertip_positions().copy()
+
+    # -- reset ------------------------------------------------------------------------------
+
+    def _pick_tool(self, options: dict[str, Any]) -> ToolSpec:
+        choice = options.get("tool")
+        if choice is None:
+            pool = self._tools
+        elif isinstance(choice, ToolSpec):
+            return choice
+        elif isinstance(choice, str) and choice in SPLITS:
+            if choice not in self._split_cache:
+                self._split_cache[choice] = tool_split(choice)
+            pool = self._split_cache[choice]
+        else:
+            raise ValueError(
+                f"options['tool'] = {choice!r}: expected a ToolSpec or a split name {SPLITS}"
+            )
+        return pool[int(self.np_random.integers(len(pool)))]
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = {} if options is None else options
+        if not isinstance(options, dict):
+            raise ValueError(f"options = {options!r}: expected a dict or None")
+        unknown = sorted(set(options) - set(_RESET_OPTIONS))
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {unknown}: expected any of {list(_RESET_OPTIONS)}"
+            )
+        tool = self._pick_tool(options)
+        target = options.get("target_state", default_target_state(tool))
+        if (
+            isinstance(target, bool)
+            or not isinstance(target, (int, float, np.floating))
+            or not 0.0 <= float(target) <= 1.0
+        ):
+            raise ValueError(f"options['target_state'] = {target!r}: expected a number in [0, 1]")
+        self._target_state = float(target)
+
+        self._world = self._worlds.get(tool)
+        self._read = self._readouts_for(self._world)
+        m, d = self._world.model, self._world.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._world.hand.qpos_adr] = self._open_posture
+        d.ctrl[self._actuators] = self._open_posture
+        c = self.config
+        offset = self.np_random.uniform(-c.position_noise, c.position_noise, 3)
+        axis = self.np_random.normal(size=3)
+        norm = float(np.linalg.norm(axis))
+        axis *= self.np_random.uniform(0.0, c.rotation_noise) / max(norm, 1e-12)
+        self._world.present_tool(c.clearance, offset, axis)
+        mujoco.mj_forward(m, d)
+
+        self._step = 0
+        self._needs_reset = False
+        self._held = True
+        self._dropped = False
+        self._ref_pos[:] = 0.0
+        self._ref_quat[:] = (1.0, 0.0, 0.0, 0.0)
+        self._warnings = sum(w.number for w in d.warning)
+        self._features = tool.features()
+        self._features_array = self._features.as_array()
+        self._tool_weight = self._world.tool_mass * float(np.linalg.norm(m.opt.gravity))
+        self._operable = is_operable(tool)
+        obs, pos, quat = self._observation(Phase.CLOSE, 0.0)
+        info = self._info(
+            Phase.CLOSE, 0.0, 0.0, self._read.contacts_per_finger(), RewardTerms(), False, ""
+        )
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    # -- step -------------------------------------------------------------------------------
+
+    def _check_action(self, action: np.ndarray) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (_N_JOINTS,):
+            raise ValueError(
+                f"action has shape {a.shape}: expected ({_N_JOINTS},) normalized joint targets "
+                "in [-1, 1]"
+            )
+        if not np.all(np.isfinite(a)):
+            bad = np.flatnonzero(~np.isfinite(a)).tolist()
+            raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
+        return np.clip(a, -1.0, 1.0)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step() (the episode has ended or not begun)")
+        a = self._check_action(action)
+        world, d, sched = self._world, self._world.data, self.schedule
+        t = self._step
+        phase = sched.phase(t)
+        d.ctrl[self._actuators] = self._ctrl_mid + a * self._ctrl_half
+        if t == sched.release_start:
+            # the moment of release: the reference pose, then the support lets go
+            pos, quat = self._read.tool_pose_in_palm()
+            self._ref_pos[:] = pos
+            self._ref_quat[:] = quat
+            d.eq_active[world.support_eq] = 0
+        pulse = sched.pulse_index(t)
+        xfrc = d.xfrc_applied[world.tool_body]
+        if pulse >= 0:
+            rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)
+            force = rot @ PERTURB_DIRECTIONS[pulse]
+            xfrc[:3] = force * (self._tool_weight * self.config.perturb_scale)
+        elif t == sched.operate_start:
+            xfrc[:] = 0.0
+
+        mujoco.mj_step(world.model, d, nstep=self.frame_skip)
+        self._step = t + 1
+
+        warning = self._physics_warning()
+        contacts = self._read.contacts_per_finger()
+        progress = (t + 1 - self._phase_start(phase)) / self._phase_length(phase)
+        obs, pos, quat = self._observation(phase, progress)
+        displacement = rotation = 0.0
+        if phase != Phase.CLOSE:
+            displacement = float(np.linalg.norm(pos - self._ref_pos))
+            rel = np.empty(4)
+            neg = np.empty(4)
+            mujoco.mju_negQuat(neg, self._ref_quat)
+            mujoco.mju_mulQuat(rel, neg, quat)
+            rotation = rotation_angle(rel)
+            if phase in (Phase.RELEASE, Phase.PERTURB) and (
+                displacement > self.config.position_tolerance
+                or rotation > self.config.rotation_tolerance
+            ):
+                self._held = False
+        distance = float(np.linalg.norm(pos))
+        dropped = phase != Phase.CLOSE and distance > self.config.drop_distance
+        self._dropped = self._dropped or dropped
+
+        operated = self._operation_done(phase)
+        success = (
+            self._step >= sched.operate_start and self._held and not self._dropped and operated
+        )
+        terms = self._reward_terms(phase, contacts, displacement, rotation, success, dropped)
+        terminated = dropped
+        truncated = bool(warning) or self._step >= sched.length
+        if terminated or truncated:
+            self._needs_reset = True
+        info = self._info(phase, displacement, rotation, contacts, terms, success, warning)
+        if self.render_mode == "human":
+            self.render()
+        return obs, terms.total, terminated, truncated, info
+
+    def _phase_start(self, phase: Phase) -> int:
+        s = self.schedule
+        return (0, s.release_start, s.perturb_start, s.operate_start)[phase]
+
+    def _phase_length(self, phase: Phase) -> int:
+        s = self.schedule
+        return (s.close, s.release, 6 * s.pulse, s.operate)[phase]
+
+    def _physics_warning(self) -> str:
+        d = self._world.data
+        count = sum(w.number for w in d.warning)
+        if count != self._warnings:
+            self._warnings = count
+            names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number > 0]
+            return "MuJoCo warning: " + ", ".join(names)
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return "non-finite state (qpos or qvel)"
+        return ""
+
+    def _operation_done(self, phase: Phase) -> bool:
+        if not self._operable:
+            return True
+        if phase != Phase.OPERATE:
+            return False
+        error = abs(self._read.tool_state() - self._target_state)
+        if self.tool.tool_type == ToolType.CLAMP:
+            return error * CLAMP_MAX_OPEN <= self.config.clamp_tolerance
+        return error <= self.config.trigger_tolerance
+
+    def _reward_terms(
+        self,
+        phase: Phase,
+        contacts: np.ndarray,
+        displacement: float,
+        rotation: float,
+        success: bool,
+        dropped: bool,
+    ) -> RewardTerms:
+        c = self.config
+        terms = RewardTerms()
+        terms.success = c.success_reward_weight if success else 0.0
+        if c.reward_type == "sparse":
+            return terms
+        terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
+        if phase != Phase.CLOSE:
+            keep = max(0.0, 1.0 - displacement / c.position_tolerance) * max(
+                0.0, 1.0 - rotation / c.rotation_tolerance
+            )
+            terms.stability = c.stability_reward_weight * keep
+        if phase == Phase.OPERATE and self._operable:
+            error = abs(self._read.tool_state() - self._target_state)
+            terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
+        if dropped:
+            terms.drop = -c.drop_penalty_weight
+        return terms
+
+    def _observation(
+        self, phase: Phase, progress: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s, o, read = self.observation_structure, self._obs, self._read
+        o[s["qpos"]] = read.joint_positions()
+        o[s["qvel"]] = read.joint_velocities()
+        o[s["fingertips"]] = read.fingertip_positions().reshape(-1)
+        pos, quat = read.tool_pose_in_palm()
+        o[s["tool_pos"]] = pos
+        o[s["tool_quat"]] = quat
+        one_hot = np.zeros(3)
+        one_hot[int(self._features.tool_type) - 1] = 1.0
+        o[s["tool_type"]] = one_hot
+        o[s["open_state"]] = self._features.open_state
+        o[s["envelope_radius"]] = self._features.envelope_radius
+        o[s["tool_state"]] = read.tool_state()
+        o[s["target_state"]] = self._target_state
+        o[s["touch"]] = read.touch()
+        phase_hot = np.zeros(len(Phase))
+        phase_hot[phase] = 1.0
+        o[s["phase"]] = phase_hot
+        o[s["phase_progress"]] = min(1.0, progress)
+        obs = np.clip(o, self._obs_lo, self._obs_hi).astype(np.float32)
+        return obs, pos, quat
+
+    def _info(
+        self,
+        phase: Phase,
+        displacement: float,
+        rotation: float,
+        contacts: np.ndarray,
+        terms: RewardTerms,
+        success: bool,
+        warning: str,
+    ) -> dict[str, Any]:
+        info: dict[str, Any] = {
+            "phase": phase.label,
+            "is_success": bool(success),
+            "tool_features": self._features_array.copy(),
+            "tool_kind": self.tool.topology,
+            "displacement": displacement,
+            "rotation": rotation,
+            "contacts": contacts,
+            "tool_state": self._read.tool_state(),
+            "target_state": self._target_state,
+            "held": self._held,
+            "operated": self._operation_done(phase),
+            "physics_warning": warning,
+        }
+        info.update(terms.as_info())
+        return info
+
+    # -- rendering --------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode= to make()")
+            return None
+        if self.render_mode == "human":
+            self._render_human()
+            return None
+        world = self._world
+        renderer = self._renderers.get(world.topology)
+        if renderer is None or renderer.model is not world.model:
+            try:
+                renderer = mujoco.Renderer(world.model, self.config.height, self.config.width)
+            except Exception as err:  # mujoco.FatalError and GL errors
+                raise RuntimeError(
+                    f"could not create an OpenGL context for rendering ({err}); on a machine "
+                    "without a display set MUJOCO_GL=egl (or osmesa) before importing mujoco"
+                ) from err
+            self._renderers[world.topology] = renderer
+        renderer.update_scene(world.data, camera=CAMERA)
+        return renderer.render()
+
+    def _render_human(self) -> None:
+        import mujoco.viewer
+
+        world = self._world
+        if self._viewer is not None and self._viewer_model is not world.model:
+            self._viewer.close()
+            self._viewer = None
+        if self._viewer is None:
+            self._viewer = mujoco.viewer.launch_passive(world.model, world.data)
+            self._viewer_model = world.model
+        self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    # -- pickling: the configuration and the random state; the worlds are rebuilt ----------
+
+    def __getstate__(self) -> dict[str, Any]:
+        kwargs = {f: getattr(self.config, f) for f in TaskConfig.field_names()}
+        return {
+            "render_mode": self.render_mode,
+            "kwargs": kwargs,
+            "rng_state": self.np_random.bit_generator.state if self._np_random else None,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(render_mode=state["render_mode"], **state["kwargs"])  # type: ignore[misc]
+        if state["rng_state"] is not None:
+            self.np_random.bit_generator.state = state["rng_state"]
