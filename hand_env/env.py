@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -11,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hand_env.hand import FINGERS
-from hand_env.readouts import Readouts, rotation_angle
+from hand_env.readouts import Readouts, quat_angle_between
 from hand_env.scene import CAMERA, ToolWorld, WorldCache
 from hand_env.task import (
     PERTURB_DIRECTIONS,
@@ -38,21 +39,25 @@ _ENVELOPE_BOUND = 0.1  # (m)
 
 
 def _observation_layout() -> dict[str, int]:
+    """Observation slices in order; the first six come straight from MuJoCo sensors."""
     return {
         "qpos": _N_JOINTS,
         "qvel": _N_JOINTS,
         "fingertips": 3 * len(FINGERS),
         "tool_pos": 3,
         "tool_quat": 4,
+        "touch": len(FINGERS) + 1,
+        "tool_state": 1,
+        "target_state": 1,
         "tool_type": 3,
         "open_state": 1,
         "envelope_radius": 1,
-        "tool_state": 1,
-        "target_state": 1,
-        "touch": len(FINGERS) + 1,
         "phase": len(Phase),
         "phase_progress": 1,
     }
+
+
+_SENSED = ("qpos", "qvel", "fingertips", "tool_pos", "tool_quat", "touch")
 
 
 class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -94,17 +99,18 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``fingertips`` | 15 | fingertips, wrist frame (m), thumb first, xyz | +- 0.25 (clipped) |
     | ``tool_pos`` | 3 | tool frame origin in the palm frame (m) | +- 0.5 (clipped) |
     | ``tool_quat`` | 4 | tool orientation in the palm frame (w, x, y, z) | +- 1 |
+    | ``touch`` | 6 | normal force on the distal phalanges and the palm (N) | 0 .. inf |
+    | ``tool_state`` | 1 | clamp opening / 30 deg, or trigger travel fraction | 0 .. 1 (clipped) |
+    | ``target_state`` | 1 | the operation's target state | 0 .. 1 |
     | ``tool_type`` | 3 | one-hot clamp, stick, gun | 0 .. 1 |
     | ``open_state`` | 1 | the tool's initial open state (BPNN input) | 0 .. 1 |
     | ``envelope_radius`` | 1 | minimum envelope radius (m) | 0 .. 0.1 |
-    | ``tool_state`` | 1 | clamp opening / 30 deg, or trigger travel fraction | 0 .. 1 (clipped) |
-    | ``target_state`` | 1 | the operation's target state | 0 .. 1 |
-    | ``touch`` | 6 | normal force on the distal phalanges and the palm (N) | 0 .. inf |
     | ``phase`` | 4 | one-hot close, release, perturb, operate | 0 .. 1 |
     | ``phase_progress`` | 1 | fraction of the current phase elapsed | 0 .. 1 |
 
     Wrist frame: x radial, y distal, z palmar; the palm frame has the same axes, its origin at
-    the palm's grasp site.
+    the palm's grasp site. The first six slices are MuJoCo sensors of the world
+    (``toolgrasp/*``), evaluated for the state reached at the end of the control step.
 
     ## Rewards (``reward_type="dense"``; every weight is a keyword)
     ``reward = reward_contact + reward_stability + reward_operation + reward_success +
@@ -202,6 +208,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.dt = self.frame_skip * timestep  # (s) control period
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         self.schedule = Schedule.from_config(self.config, self.dt)
+        # per control step: its phase, its pulse (-1 none), the phase fraction done after it
+        steps = range(self.schedule.length)
+        self._phases = [self.schedule.phase(t) for t in steps]
+        self._pulses = [self.schedule.pulse_index(t) for t in steps]
+        self._progress = [self.schedule.progress(t) for t in steps]
 
         hand = self._world.hand
         self.joint_names: tuple[str, ...] = hand.joint_names
@@ -218,6 +229,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             self.observation_structure[name] = slice(start, start + size)
             start += size
         self._obs = np.zeros(start)
+        self._obs_clipped = np.zeros(start)
+        self._n_sensed = sum(layout[name] for name in _SENSED)
+        self._i_tool_state = self.observation_structure["tool_state"].start
+        self._i_progress = self.observation_structure["phase_progress"].start
+        self._phase_slice = self.observation_structure["phase"]
+        self._sensor_index = self._read.observation_index
         lo, hi = self._observation_bounds(hand.joint_range)
         self.observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32))
         self._obs_lo, self._obs_hi = lo, hi
@@ -226,8 +243,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._step = 0
         self._needs_reset = True
         self._target_state = 0.0
-        self._ref_pos = np.zeros(3)
-        self._ref_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._ref_pose: list[float] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # at release
+        self._action_buffer = np.zeros(_N_JOINTS)
         self._held = True
         self._dropped = False
         self._warnings = 0
@@ -340,6 +357,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
         self._world = self._worlds.get(tool)
         self._read = self._readouts_for(self._world)
+        self._read.refresh()
+        self._sensor_index = self._read.observation_index
         m, d = self._world.model, self._world.data
         mujoco.mj_resetData(m, d)
         d.qpos[self._world.hand.qpos_adr] = self._open_posture
@@ -356,16 +375,24 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._needs_reset = False
         self._held = True
         self._dropped = False
-        self._ref_pos[:] = 0.0
-        self._ref_quat[:] = (1.0, 0.0, 0.0, 0.0)
-        self._warnings = sum(w.number for w in d.warning)
+        self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        self._warning_counts = d.warning.number  # a live view of mjData.warning[].number
+        self._warnings = int(self._warning_counts.sum())
         self._features = tool.features()
         self._features_array = self._features.as_array()
         self._tool_weight = self._world.tool_mass * float(np.linalg.norm(m.opt.gravity))
         self._operable = is_operable(tool)
-        obs, pos, quat = self._observation(Phase.CLOSE, 0.0)
+        self._set_episode_constants()
+        obs = self._observation(Phase.CLOSE, 0.0)
         info = self._info(
-            Phase.CLOSE, 0.0, 0.0, self._read.contacts_per_finger(), RewardTerms(), False, ""
+            Phase.CLOSE,
+            0.0,
+            0.0,
+            self._read.contacts_per_finger(),
+            RewardTerms(),
+            False,
+            self._operation_done(Phase.CLOSE),
+            "",
         )
         if self.render_mode == "human":
             self.render()
@@ -380,10 +407,16 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"action has shape {a.shape}: expected ({_N_JOINTS},) normalized joint targets "
                 "in [-1, 1]"
             )
-        if not np.all(np.isfinite(a)):
+        # a finite sum rules out NaN and inf cheaply; only then look element by element
+        if not math.isfinite(float(a.sum())) and not bool(np.all(np.isfinite(a))):
             bad = np.flatnonzero(~np.isfinite(a)).tolist()
             raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
-        return np.clip(a, -1.0, 1.0)
+        return np.clip(a, -1.0, 1.0, out=self._action_buffer)
+
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        """The actuator targets (rad, in ``joint_names`` order) that ``action`` commands."""
+        a = self._check_action(action)
+        return self._ctrl_mid + a * self._ctrl_half
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
@@ -391,15 +424,14 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         a = self._check_action(action)
         world, d, sched = self._world, self._world.data, self.schedule
         t = self._step
-        phase = sched.phase(t)
-        d.ctrl[self._actuators] = self._ctrl_mid + a * self._ctrl_half
+        phase = self._phases[t]
+        np.multiply(a, self._ctrl_half, out=a)
+        d.ctrl[self._actuators] = a + self._ctrl_mid  # as action_to_ctrl, without copies
         if t == sched.release_start:
             # the moment of release: the reference pose, then the support lets go
-            pos, quat = self._read.tool_pose_in_palm()
-            self._ref_pos[:] = pos
-            self._ref_quat[:] = quat
+            self._ref_pose = self._read.tool_pose_list()
             d.eq_active[world.support_eq] = 0
-        pulse = sched.pulse_index(t)
+        pulse = self._pulses[t]
         xfrc = d.xfrc_applied[world.tool_body]
         if pulse >= 0:
             rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)
@@ -408,29 +440,32 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         elif t == sched.operate_start:
             xfrc[:] = 0.0
 
-        mujoco.mj_step(world.model, d, nstep=self.frame_skip)
+        # mj_step2 + (frame_skip - 1) x mj_step + mj_step1 does exactly the work of frame_skip
+        # mj_steps (bit-identical states), and leaves the position/velocity stage, sensors
+        # included, computed for the state the step ends in.
+        mujoco.mj_step2(world.model, d)
+        if self.frame_skip > 1:
+            mujoco.mj_step(world.model, d, nstep=self.frame_skip - 1)
+        mujoco.mj_step1(world.model, d)
         self._step = t + 1
 
         warning = self._physics_warning()
         contacts = self._read.contacts_per_finger()
-        progress = (t + 1 - self._phase_start(phase)) / self._phase_length(phase)
-        obs, pos, quat = self._observation(phase, progress)
+        obs = self._observation(phase, self._progress[t])
+        pose = self._read.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
         displacement = rotation = 0.0
+        dropped = False
         if phase != Phase.CLOSE:
-            displacement = float(np.linalg.norm(pos - self._ref_pos))
-            rel = np.empty(4)
-            neg = np.empty(4)
-            mujoco.mju_negQuat(neg, self._ref_quat)
-            mujoco.mju_mulQuat(rel, neg, quat)
-            rotation = rotation_angle(rel)
+            ref = self._ref_pose
+            displacement = math.dist(pose[:3], ref[:3])
+            rotation = quat_angle_between(pose[3:], ref[3:])
             if phase in (Phase.RELEASE, Phase.PERTURB) and (
                 displacement > self.config.position_tolerance
                 or rotation > self.config.rotation_tolerance
             ):
                 self._held = False
-        distance = float(np.linalg.norm(pos))
-        dropped = phase != Phase.CLOSE and distance > self.config.drop_distance
-        self._dropped = self._dropped or dropped
+            dropped = math.hypot(*pose[:3]) > self.config.drop_distance
+            self._dropped = self._dropped or dropped
 
         operated = self._operation_done(phase)
         success = (
@@ -441,27 +476,21 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         truncated = bool(warning) or self._step >= sched.length
         if terminated or truncated:
             self._needs_reset = True
-        info = self._info(phase, displacement, rotation, contacts, terms, success, warning)
+        info = self._info(
+            phase, displacement, rotation, contacts, terms, success, operated, warning
+        )
         if self.render_mode == "human":
             self.render()
         return obs, terms.total, terminated, truncated, info
 
-    def _phase_start(self, phase: Phase) -> int:
-        s = self.schedule
-        return (0, s.release_start, s.perturb_start, s.operate_start)[phase]
-
-    def _phase_length(self, phase: Phase) -> int:
-        s = self.schedule
-        return (s.close, s.release, 6 * s.pulse, s.operate)[phase]
-
     def _physics_warning(self) -> str:
         d = self._world.data
-        count = sum(w.number for w in d.warning)
+        count = int(self._warning_counts.sum())
         if count != self._warnings:
             self._warnings = count
-            names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number > 0]
+            names = [mujoco.mjtWarning(i).name for i, n in enumerate(self._warning_counts) if n > 0]
             return "MuJoCo warning: " + ", ".join(names)
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
             return "non-finite state (qpos or qvel)"
         return ""
 
@@ -502,30 +531,25 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             terms.drop = -c.drop_penalty_weight
         return terms
 
-    def _observation(
-        self, phase: Phase, progress: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        s, o, read = self.observation_structure, self._obs, self._read
-        o[s["qpos"]] = read.joint_positions()
-        o[s["qvel"]] = read.joint_velocities()
-        o[s["fingertips"]] = read.fingertip_positions().reshape(-1)
-        pos, quat = read.tool_pose_in_palm()
-        o[s["tool_pos"]] = pos
-        o[s["tool_quat"]] = quat
-        one_hot = np.zeros(3)
-        one_hot[int(self._features.tool_type) - 1] = 1.0
-        o[s["tool_type"]] = one_hot
+    def _observation(self, phase: Phase, progress: float) -> np.ndarray:
+        """A fresh float32 observation (never a view of an internal buffer)."""
+        o = self._obs
+        np.take(self._world.data.sensordata, self._sensor_index, out=o[: self._n_sensed])
+        o[self._i_tool_state] = self._read.tool_state()
+        o[self._phase_slice] = 0.0
+        o[self._phase_slice.start + int(phase)] = 1.0
+        o[self._i_progress] = min(1.0, progress)
+        np.clip(o, self._obs_lo, self._obs_hi, out=self._obs_clipped)
+        return self._obs_clipped.astype(np.float32)
+
+    def _set_episode_constants(self) -> None:
+        """Observation entries that stay fixed through an episode."""
+        s, o = self.observation_structure, self._obs
+        o[s["tool_type"]] = 0.0
+        o[s["tool_type"].start + int(self._features.tool_type) - 1] = 1.0
         o[s["open_state"]] = self._features.open_state
         o[s["envelope_radius"]] = self._features.envelope_radius
-        o[s["tool_state"]] = read.tool_state()
         o[s["target_state"]] = self._target_state
-        o[s["touch"]] = read.touch()
-        phase_hot = np.zeros(len(Phase))
-        phase_hot[phase] = 1.0
-        o[s["phase"]] = phase_hot
-        o[s["phase_progress"]] = min(1.0, progress)
-        obs = np.clip(o, self._obs_lo, self._obs_hi).astype(np.float32)
-        return obs, pos, quat
 
     def _info(
         self,
@@ -535,6 +559,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         contacts: np.ndarray,
         terms: RewardTerms,
         success: bool,
+        operated: bool,
         warning: str,
     ) -> dict[str, Any]:
         info: dict[str, Any] = {
@@ -548,7 +573,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             "tool_state": self._read.tool_state(),
             "target_state": self._target_state,
             "held": self._held,
-            "operated": self._operation_done(phase),
+            "operated": operated,
             "physics_warning": warning,
         }
         info.update(terms.as_info())

@@ -21,7 +21,10 @@ import mujoco
 import numpy as np
 
 __all__ = [
+    "FINGER_JOINTS",
     "FINGERS",
+    "GRASP_SITE",
+    "WRIST_BODY",
     "HAND_XML",
     "SCENE_XML",
     "OPEN_POSTURE_DEG",

@@ -1,11 +1,16 @@
 """Named physics readouts of a ToolGrasp world (the dm_control ``Physics`` role).
 
-All positions are in metres. "Wrist frame": the frame of the hand's mocap body ``rh_wrist``
-(x radial, y distal, z palmar). "Palm frame": the frame of the palm's grasp site
-``rh_grasp_site`` (same axes, origin on the palm's palmar face).
+Every readout is a MuJoCo sensor of the world (see :func:`hand_env.scene._add_sensors`),
+computed by the simulator itself in its position and velocity stages; the env keeps them
+current after each control step. All positions are in metres. "Wrist frame": the frame of the
+hand's mocap body ``rh_wrist`` (x radial, y distal, z palmar). "Palm frame": the frame of the
+palm's grasp site ``rh_grasp_site`` (same axes, origin on the palm's palmar face).
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -16,7 +21,7 @@ from hand_env.tools.base import ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.gun import Gun
 
-__all__ = ["Readouts", "rotation_angle"]
+__all__ = ["N_CONTACT_GROUPS", "Readouts", "quat_angle_between", "rotation_angle"]
 
 N_CONTACT_GROUPS = len(FINGERS) + 1  # five fingers, then the palm
 
@@ -26,88 +31,86 @@ def rotation_angle(quat: np.ndarray) -> float:
     return float(2.0 * np.arctan2(np.linalg.norm(quat[1:]), abs(quat[0])))
 
 
+def quat_angle_between(q1: Sequence[float], q2: Sequence[float]) -> float:
+    """Angle (rad) of the rotation taking unit quaternion ``q1`` to ``q2`` (w, x, y, z):
+    ``2 acos |q1 . q2|``, in plain floats (this runs every control step)."""
+    dot = abs(q1[0] * q2[0] + q1[1] * q2[1] + q1[2] * q2[2] + q1[3] * q2[3])
+    return 2.0 * math.acos(min(1.0, dot))
+
+
 class Readouts:
-    """Readouts of one world; ids are looked up once."""
+    """Readouts of one world; sensor addresses are looked up once."""
 
     def __init__(self, world: ToolWorld) -> None:
         self.world = world
-        hand = world.hand
-        self._tips = hand.fingertip_site_ids
-        self._site = hand.grasp_site_id
-        self._wrist = hand.wrist_body_id
-        self._touch = hand.touch_sensor_adr
-        self._qpos = hand.qpos_adr
-        self._qvel = hand.dof_adr
-        # (ngeom,) contact group of each geom: 0-4 fingers, 5 palm, -1 not the hand
-        owner = hand.body_finger
-        self._geom_group = owner[world.model.geom_bodyid]
-        is_tool = np.zeros(world.model.ngeom, dtype=bool)
-        is_tool[world.tool_geoms] = True
-        self._geom_is_tool = is_tool
-        self._quat = np.zeros(4)
+        adr = world.sensor_adr
+        self.qpos = adr["qpos"]
+        self.qvel = adr["qvel"]
+        self.tips = adr["tip"]
+        self.tool_pos = adr["tool_pos"]
+        self.tool_quat = adr["tool_quat"]
+        self.contact = adr["contact"]
+        touch = world.hand.touch_sensor_adr
+        self.touch_slice = slice(int(touch[0]), int(touch[-1]) + 1)
+        self.state_adr = adr["tool_state"].start if "tool_state" in adr else -1
+        self.observation_index = np.concatenate(
+            [
+                np.arange(adr[g].start, adr[g].stop)
+                for g in ("qpos", "qvel", "tip", "tool_pos", "tool_quat")
+            ]
+            + [np.arange(self.touch_slice.start, self.touch_slice.stop)]
+        )
+        """sensordata indices of the env observation's sensed slices, in order."""
+        self.state_scale = 0.0
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Update what depends on the loaded tool (call after ``world.load_tool``)."""
+        tool = self.world.tool
+        if tool.tool_type == ToolType.CLAMP:
+            self.state_scale = 1.0 / CLAMP_MAX_OPEN
+        elif isinstance(tool, Gun):
+            self.state_scale = 1.0 / tool.trigger_travel
+        else:
+            self.state_scale = 0.0
 
     @property
     def data(self) -> mujoco.MjData:
         return self.world.data
 
     def joint_positions(self) -> np.ndarray:
-        """(21,) finger joint angles (rad)."""
-        return self.data.qpos[self._qpos]
+        """(21,) finger joint angles (rad), in ``HandIndex.joint_names`` order."""
+        return self.data.sensordata[self.qpos]
 
     def joint_velocities(self) -> np.ndarray:
         """(21,) finger joint velocities (rad/s)."""
-        return self.data.qvel[self._qvel]
+        return self.data.sensordata[self.qvel]
 
     def fingertip_positions(self) -> np.ndarray:
         """(5, 3) fingertip site positions (m, wrist frame), thumb first."""
-        d = self.data
-        rot = d.xmat[self._wrist].reshape(3, 3)
-        return (d.site_xpos[self._tips] - d.xpos[self._wrist]) @ rot
+        return self.data.sensordata[self.tips].reshape(len(FINGERS), 3)
 
     def tool_pose_in_palm(self) -> tuple[np.ndarray, np.ndarray]:
         """Tool frame origin (m) and orientation (unit quaternion w, x, y, z) in the palm
         frame."""
-        d = self.data
-        rot = d.site_xmat[self._site].reshape(3, 3)
-        body = self.world.tool_body
-        pos = rot.T @ (d.xpos[body] - d.site_xpos[self._site])
-        rel = rot.T @ d.xmat[body].reshape(3, 3)
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, rel.reshape(-1))
-        return pos, quat
+        s = self.data.sensordata
+        return s[self.tool_pos], s[self.tool_quat]
+
+    def tool_pose_list(self) -> list[float]:
+        """``[x, y, z, qw, qx, qy, qz]`` of :meth:`tool_pose_in_palm` as Python floats."""
+        return self.data.sensordata[self.tool_pos.start : self.tool_quat.stop].tolist()
 
     def touch(self) -> np.ndarray:
         """(6,) normal force (N) on the distal phalanges (thumb first) and on the palm."""
-        return self.data.sensordata[self._touch]
+        return self.data.sensordata[self.touch_slice]
 
     def contacts_per_finger(self) -> np.ndarray:
         """(6,) number of contacts between the tool and each finger (thumb first), then the
         palm."""
-        d = self.data
-        counts = np.zeros(N_CONTACT_GROUPS, dtype=np.int64)
-        if d.ncon == 0:
-            return counts
-        geoms = d.contact.geom  # (ncon, 2)
-        tool = self._geom_is_tool[geoms]
-        group = self._geom_group[geoms]
-        mask0 = tool[:, 1] & (group[:, 0] >= 0)
-        mask1 = tool[:, 0] & (group[:, 1] >= 0)
-        groups = np.concatenate([group[mask0, 0], group[mask1, 1]])
-        counts += np.bincount(groups, minlength=N_CONTACT_GROUPS)
-        return counts
+        return self.data.sensordata[self.contact].astype(np.int64)
 
     def tool_state(self) -> float:
         """The tool's state now: 0 closed/released .. 1 open/pulled (0 without a joint)."""
-        world = self.world
-        if world.state_qpos < 0:
+        if self.state_adr < 0:
             return 0.0
-        q = float(self.data.qpos[world.state_qpos])
-        tool = world.tool
-        if tool.tool_type == ToolType.CLAMP:
-            return q / CLAMP_MAX_OPEN
-        assert isinstance(tool, Gun)
-        return q / tool.trigger_travel
-
-    def tool_height(self) -> float:
-        """World z of the tool frame origin (m)."""
-        return float(self.data.xpos[self.world.tool_body, 2])
+        return float(self.data.sensordata[self.state_adr]) * self.state_scale

@@ -19,7 +19,15 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from hand_env.hand import HAND_XML, HandIndex, assets_dir
+from hand_env.hand import (
+    FINGER_JOINTS,
+    FINGERS,
+    GRASP_SITE,
+    HAND_XML,
+    WRIST_BODY,
+    HandIndex,
+    assets_dir,
+)
 from hand_env.tools.base import (
     TOOL_BODY,
     ToolSpec,
@@ -112,7 +120,87 @@ def _world_spec(tool: ToolSpec) -> mujoco.MjSpec:
     data[10] = 1.0  # torquescale
     weld.data = data
     weld.solref = [0.01, 1.0]
+    _add_sensors(spec)
     return spec
+
+
+FINGER_BASE_BODY = {f: f"rh_{f}_proximal" for f in FINGERS} | {"thumb": "rh_thumb_metacarpal"}
+SENSOR_PREFIX = "toolgrasp/"
+
+
+def _add_sensors(spec: mujoco.MjSpec) -> None:
+    """The readouts the env observes, computed by MuJoCo in the position and velocity stages.
+
+    Sensor order (names ``toolgrasp/...``): joint angles (21), joint velocities (21),
+    fingertip positions in the wrist frame (5 x 3), tool position (3) and orientation (4) in
+    the palm frame, contacts between the tool and each finger's subtree and the palm (6),
+    and, when the tool has one, the position of its internal joint.
+    """
+    joints = [f"rh_{f}_{j}" for f in FINGERS for j in FINGER_JOINTS[f]]
+    add = spec.add_sensor
+    for joint in joints:
+        add(
+            name=f"{SENSOR_PREFIX}qpos/{joint}",
+            type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=joint,
+        )
+    for joint in joints:
+        add(
+            name=f"{SENSOR_PREFIX}qvel/{joint}",
+            type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=joint,
+        )
+    for finger in FINGERS:
+        add(
+            name=f"{SENSOR_PREFIX}tip/{finger}",
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"rh_{finger}_tip",
+            reftype=mujoco.mjtObj.mjOBJ_BODY,
+            refname=WRIST_BODY,
+        )
+    for name, kind in (
+        ("tool_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+        ("tool_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+    ):
+        add(  # XBODY: the body frame (BODY would be its inertial frame)
+            name=f"{SENSOR_PREFIX}{name}",
+            type=kind,
+            objtype=mujoco.mjtObj.mjOBJ_XBODY,
+            objname=TOOL_BODY,
+            reftype=mujoco.mjtObj.mjOBJ_SITE,
+            refname=GRASP_SITE,
+        )
+    found = [1, 0, 1]  # intprm of a contact sensor: data="found", num=0 (all), reduce
+    for finger in FINGERS:
+        add(
+            name=f"{SENSOR_PREFIX}contact/{finger}",
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_XBODY,
+            objname=FINGER_BASE_BODY[finger],
+            reftype=mujoco.mjtObj.mjOBJ_XBODY,
+            refname=TOOL_BODY,
+            intprm=found,
+        )
+    add(
+        name=f"{SENSOR_PREFIX}contact/palm",
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_BODY,
+        objname=WRIST_BODY,
+        reftype=mujoco.mjtObj.mjOBJ_XBODY,
+        refname=TOOL_BODY,
+        intprm=found,
+    )
+    state_joints = [j for j in ("tool/hinge", "tool/trigger_slide") if spec.joint(j) is not None]
+    for joint in state_joints:
+        add(
+            name=f"{SENSOR_PREFIX}tool_state",
+            type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=joint,
+        )
 
 
 def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names: list[str]) -> np.ndarray:
@@ -139,6 +227,7 @@ class ToolWorld:
     support_mocap: int = field(init=False)
     support_eq: int = field(init=False)
     tool_geoms: np.ndarray = field(init=False)  # world ids of the tool's geoms
+    sensor_adr: dict[str, slice] = field(init=False)  # sensordata slices of the readouts
     _maps: dict[str, tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -158,8 +247,29 @@ class ToolWorld:
         for j in range(m.njnt):
             if j != free and self._is_tool_body()[m.jnt_bodyid[j]]:
                 self.state_qpos = int(m.jnt_qposadr[j])
+        self.sensor_adr = self._sensor_slices()
         self._maps = self._index_maps(compiled_tool(self.tool))
         self.load_tool(self.tool)
+
+    def _sensor_slices(self) -> dict[str, slice]:
+        """sensordata slices of the ``toolgrasp/`` sensors, grouped by the name's first part
+        (``qpos``, ``qvel``, ``tip``, ``tool_pos``, ``tool_quat``, ``contact``,
+        ``tool_state``); each group is contiguous."""
+        m = self.model
+        groups: dict[str, list[int]] = {}
+        for i in range(m.nsensor):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, i) or ""
+            if not name.startswith(SENSOR_PREFIX):
+                continue
+            group = name[len(SENSOR_PREFIX) :].split("/")[0]
+            adr, dim = int(m.sensor_adr[i]), int(m.sensor_dim[i])
+            groups.setdefault(group, []).extend(range(adr, adr + dim))
+        slices = {}
+        for group, idx in groups.items():
+            if idx != list(range(idx[0], idx[-1] + 1)):
+                raise RuntimeError(f"sensors of group {group!r} are not contiguous")
+            slices[group] = slice(idx[0], idx[-1] + 1)
+        return slices
 
     def _is_tool_body(self) -> np.ndarray:
         """(nbody,) True for the tool's root body and its descendants."""

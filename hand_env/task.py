@@ -211,6 +211,13 @@ class Schedule:
             return Phase.PERTURB
         return Phase.OPERATE
 
+    def progress(self, step: int) -> float:
+        """Fraction of its phase done once control step ``step`` has run."""
+        phase = self.phase(step)
+        starts = (0, self.release_start, self.perturb_start, self.operate_start)
+        lengths = (self.close, self.release, 6 * self.pulse, self.operate)
+        return (step + 1 - starts[phase]) / lengths[phase]
+
     def pulse_index(self, step: int) -> int:
         """Which of the six pulses acts during ``step`` (-1 outside the perturb phase)."""
         if not self.perturb_start <= step < self.operate_start:

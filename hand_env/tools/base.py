@@ -222,6 +222,19 @@ def compiled_tool(spec: ToolSpec) -> mujoco.MjModel:
     return tool_only_spec(spec).compile()
 
 
+_SCRATCH: dict[str, mujoco.MjData] = {}
+
+
+def _scratch_data(topology: str, model: mujoco.MjModel) -> mujoco.MjData:
+    """A reusable MjData for tool-only models of one topology (they share every size, so
+    one MjData serves them all; creating one costs more than the kinematics it serves)."""
+    data = _SCRATCH.get(topology)
+    if data is None or data.qpos.shape[0] != model.nq or data.xpos.shape[0] != model.nbody:
+        data = _SCRATCH[topology] = mujoco.MjData(model)
+    mujoco.mj_resetData(model, data)
+    return data
+
+
 @lru_cache(maxsize=4096)
 def grip_section(spec: ToolSpec) -> np.ndarray:
     """(k, 2) boundary points (y, z) of the grasped part's cross-section in the grasp plane,
@@ -229,7 +242,7 @@ def grip_section(spec: ToolSpec) -> np.ndarray:
     from hand_env.tools.geometry import cross_section_points
 
     model = compiled_tool(spec)
-    data = mujoco.MjData(model)
+    data = _scratch_data(spec.topology, model)
     state = spec.state_qpos()
     if model.njnt > 1 and state is not None:
         data.qpos[model.jnt_qposadr[1]] = state

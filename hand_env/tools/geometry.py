@@ -19,11 +19,18 @@ from hand_env.tools.base import GRIP_PREFIX
 __all__ = ["cross_section_points", "envelope_radius", "smallest_enclosing_circle"]
 
 _SIDE_LINES = 64
-_BOX_EDGES = [
+_EDGES = [
     (a, b)
-    for a, b in itertools.combinations(itertools.product((-1, 1), repeat=3), 2)
+    for a, b in itertools.combinations(itertools.product((-1.0, 1.0), repeat=3), 2)
     if sum(x != y for x, y in zip(a, b, strict=True)) == 1
 ]
+_BOX_EDGE_START = np.array([a for a, _ in _EDGES])  # (12, 3) unit-box edge endpoints
+_BOX_EDGE_END = np.array([b for _, b in _EDGES])
+_PHI = np.linspace(0.0, 2.0 * np.pi, _SIDE_LINES, endpoint=False)
+_RING = np.stack([np.cos(_PHI), np.sin(_PHI), np.zeros_like(_PHI)], axis=1)  # (64, 3)
+_BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
+_ROUND = (int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE))
+_GRIP = GRIP_PREFIX.encode()
 
 
 def _plane_hits(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
@@ -35,31 +42,34 @@ def _plane_hits(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
     return pts[:, 1:]
 
 
+def _is_grip(model: mujoco.MjModel, geom: int) -> bool:
+    start = int(model.name_geomadr[geom])
+    return bytes(model.names[start : start + len(_GRIP)]) == _GRIP
+
+
 def cross_section_points(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """(k, 2) boundary points (y, z) of the grip geoms' section by the plane x = 0 (world
     frame of a tool-only model, which is the tool frame)."""
     chunks = []
     for g in range(model.ngeom):
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
-        if not name.startswith(GRIP_PREFIX):
+        if not _is_grip(model, g):
             continue
         centre = data.geom_xpos[g]
         rot = data.geom_xmat[g].reshape(3, 3)
         size = model.geom_size[g]
         gtype = int(model.geom_type[g])
-        if gtype == int(mujoco.mjtGeom.mjGEOM_BOX):
-            a = np.array([e[0] for e in _BOX_EDGES], dtype=float) * size
-            b = np.array([e[1] for e in _BOX_EDGES], dtype=float) * size
-            chunks.append(_plane_hits(centre + a @ rot.T, centre + b @ rot.T))
-        elif gtype in (int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE)):
-            radius, half = size[0], size[1]
-            phi = np.linspace(0.0, 2.0 * np.pi, _SIDE_LINES, endpoint=False)
-            ring = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros_like(phi)], 1)
-            lo = ring + [0.0, 0.0, -half]
-            hi = ring + [0.0, 0.0, half]
-            chunks.append(_plane_hits(centre + lo @ rot.T, centre + hi @ rot.T))
+        if gtype == _BOX:
+            start = centre + (_BOX_EDGE_START * size) @ rot.T
+            end = centre + (_BOX_EDGE_END * size) @ rot.T
+        elif gtype in _ROUND:
+            ring = _RING * size[0]
+            axis = rot[:, 2] * size[1]
+            ring = centre + ring @ rot.T
+            start, end = ring - axis, ring + axis
         else:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
             raise ValueError(f"grip geom {name!r} has unsupported type {gtype}")
+        chunks.append(_plane_hits(start, end))
     if not chunks or sum(len(c) for c in chunks) == 0:
         raise ValueError("the tool's grip geoms do not cross its grasp plane (x = 0)")
     return np.concatenate(chunks)
