@@ -36,6 +36,8 @@ _QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
 _FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the wrist
 _TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
 _ENVELOPE_BOUND = 0.1  # (m)
+_QVEL_BOUND = 100.0  # (rad/s) far above what the damped finger servos reach; clipped
+_TOUCH_BOUND = 200.0  # (N) ten times a fingertip's force; clipped
 
 
 def _observation_layout() -> dict[str, int]:
@@ -95,11 +97,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     | slice | size | meaning (units) | bounds |
     |---|---|---|---|
     | ``qpos`` | 21 | finger joint angles (rad) | joint range +- 0.1 (clipped) |
-    | ``qvel`` | 21 | finger joint velocities (rad/s) | unbounded |
+    | ``qvel`` | 21 | finger joint velocities (rad/s) | +- 100 (clipped) |
     | ``fingertips`` | 15 | fingertips, wrist frame (m), thumb first, xyz | +- 0.25 (clipped) |
     | ``tool_pos`` | 3 | tool frame origin in the palm frame (m) | +- 0.5 (clipped) |
     | ``tool_quat`` | 4 | tool orientation in the palm frame (w, x, y, z) | +- 1 |
-    | ``touch`` | 6 | normal force on the distal phalanges and the palm (N) | 0 .. inf |
+    | ``touch`` | 6 | normal force on the distal phalanges and the palm (N) | 0 .. 200 (clipped) |
     | ``tool_state`` | 1 | clamp opening / 30 deg, or trigger travel fraction | 0 .. 1 (clipped) |
     | ``target_state`` | 1 | the operation's target state | 0 .. 1 |
     | ``tool_type`` | 3 | one-hot clamp, stick, gun | 0 .. 1 |
@@ -267,8 +269,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _observation_bounds(self, joint_range: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s = self.observation_structure
-        lo = np.full(self._obs.shape, -np.inf)
-        hi = np.full(self._obs.shape, np.inf)
+        lo = np.zeros(self._obs.shape)
+        hi = np.zeros(self._obs.shape)
         lo[s["qpos"]], hi[s["qpos"]] = (
             joint_range[:, 0] - _QPOS_MARGIN,
             joint_range[:, 1] + _QPOS_MARGIN,
@@ -286,7 +288,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         ):
             lo[s[name]], hi[s[name]] = 0.0, 1.0
         lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, _ENVELOPE_BOUND
-        lo[s["touch"]] = 0.0
+        lo[s["qvel"]], hi[s["qvel"]] = -_QVEL_BOUND, _QVEL_BOUND
+        lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
         return lo, hi
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:

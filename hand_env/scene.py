@@ -158,7 +158,7 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
             type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
             objtype=mujoco.mjtObj.mjOBJ_SITE,
             objname=f"rh_{finger}_tip",
-            reftype=mujoco.mjtObj.mjOBJ_BODY,
+            reftype=mujoco.mjtObj.mjOBJ_XBODY,  # body frame, not inertial
             refname=WRIST_BODY,
         )
     for name, kind in (
