@@ -1,0 +1,131 @@
+"""Run a policy on ToolGrasp episodes and summarise success per tool kind.
+
+A policy is anything with an SB3-style ``predict(observation, deterministic=True) ->
+(action, state)``. Success is the env's ``info["is_success"]`` at the episode's last step.
+Confidence intervals are Wilson score intervals (95 %), which stay inside [0, 1] and behave
+at 0 % and 100 %.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from hand_env.env import ToolGraspEnv
+from hand_env.tools.base import ToolSpec
+
+__all__ = ["EpisodeResult", "KindSummary", "Policy", "evaluate", "summarise", "wilson_interval"]
+
+
+class Policy(Protocol):
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    tool_kind: str
+    success: bool
+    episode_return: float
+    steps: int
+    dropped: bool
+    seconds_per_plan: float  # mean wall time of one predict() call (s)
+
+
+@dataclass(frozen=True)
+class KindSummary:
+    episodes: int
+    successes: int
+    success_rate: float
+    ci95: tuple[float, float]
+    mean_return: float
+    seconds_per_plan: float
+    extra: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "episodes": self.episodes,
+            "successes": self.successes,
+            "success_rate": self.success_rate,
+            "ci95": list(self.ci95),
+            "mean_return": self.mean_return,
+            "seconds_per_plan": self.seconds_per_plan,
+        }
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate (0, 0 for n = 0)."""
+    if n == 0:
+        return (0.0, 0.0)
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def evaluate(
+    policy: Policy,
+    env: ToolGraspEnv,
+    tools: Sequence[ToolSpec],
+    seed: int = 0,
+    episodes_per_tool: int = 1,
+) -> list[EpisodeResult]:
+    """One (or more) seeded episode per tool; episode k of tool i uses seed
+    ``seed + i * episodes_per_tool + k``."""
+    results = []
+    for i, tool in enumerate(tools):
+        for k in range(episodes_per_tool):
+            obs, _ = env.reset(seed=seed + i * episodes_per_tool + k, options={"tool": tool})
+            total, steps, plan_time = 0.0, 0, 0.0
+            while True:
+                t0 = time.perf_counter()
+                action, _ = policy.predict(obs, deterministic=True)
+                plan_time += time.perf_counter() - t0
+                obs, reward, terminated, truncated, info = env.step(action)
+                total += float(reward)
+                steps += 1
+                if terminated or truncated:
+                    break
+            results.append(
+                EpisodeResult(
+                    tool_kind=tool.topology,
+                    success=bool(info["is_success"]),
+                    episode_return=total,
+                    steps=steps,
+                    dropped=bool(terminated),
+                    seconds_per_plan=plan_time / steps,
+                )
+            )
+    return results
+
+
+def summarise(results: Sequence[EpisodeResult]) -> dict[str, KindSummary]:
+    """Per tool kind, and ``all``."""
+    groups: dict[str, list[EpisodeResult]] = {}
+    for r in results:
+        groups.setdefault(r.tool_kind, []).append(r)
+    groups = dict(sorted(groups.items()))
+    groups["all"] = list(results)
+    out = {}
+    for kind, rs in groups.items():
+        wins = sum(r.success for r in rs)
+        out[kind] = KindSummary(
+            episodes=len(rs),
+            successes=wins,
+            success_rate=wins / max(1, len(rs)),
+            ci95=wilson_interval(wins, len(rs)),
+            mean_return=float(np.mean([r.episode_return for r in rs])) if rs else 0.0,
+            seconds_per_plan=float(np.mean([r.seconds_per_plan for r in rs])) if rs else 0.0,
+        )
+    return out
