@@ -11,7 +11,8 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from hand_env.hand import FINGERS
+from hand_env.hand import FINGERS, load_hand_model
+from hand_env.ik import FingertipIK
 from hand_env.readouts import Readouts, quat_angle_between
 from hand_env.scene import CAMERA, ToolWorld, WorldCache
 from hand_env.task import (
@@ -82,13 +83,27 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``perturb`` | 6 x 0.2 s (30 steps) | pulses of the tool's weight, palm +x -x +y -y +z -z |
     | ``operate`` | 1.0 s (25 steps) | squeeze the clamp / pull the trigger; others: hold |
 
-    ## Action space (``action_mode="joint"``)
-    ``Box(-1, 1, (21,), float32)``: absolute position targets of the 21 finger actuators,
-    normalized to their control ranges (= joint ranges): -1 the lower limit, +1 the upper.
-    The order is ``env.unwrapped.joint_names`` (thumb CMC abduction, CMC flexion, MCP
-    abduction, MCP, IP; then index, middle, ring, little: abduction, MCP, PIP, DIP). The
-    wrist mount is not actuated by the policy. Values outside [-1, 1] are clipped; NaN, inf or
-    a wrong shape raise ``ValueError``.
+    ## Action space
+    ``action_mode="joint"``: ``Box(-1, 1, (21,), float32)``, absolute position targets of the
+    21 finger actuators normalized to their control ranges (= joint ranges): -1 the lower
+    limit, +1 the upper. The order is ``env.unwrapped.joint_names`` (thumb CMC abduction, CMC
+    flexion, MCP abduction, MCP, IP; then index, middle, ring, little: abduction, MCP, PIP,
+    DIP).
+
+    ``action_mode="fingertip"``: ``Box(-1, 1, (15,), float32)``, the five fingertip targets
+    (thumb first, x y z, wrist frame), each normalized to its finger's workspace box
+    ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the
+    fingertip over 4096 random in-limit joint configurations, widened by 5 mm). Every control
+    step the differential-IK controller (:meth:`hand_env.ik.FingertipIK.control`) takes one
+    damped least-squares step from the measured joint angles toward the targets, and
+    ``q + dq`` becomes the actuator targets. There is no separate grip
+    channel: a target placed a few millimetres inside a tool's surface makes the position
+    servos squeeze (up to their force limits), which is how clamps are squeezed and triggers
+    pulled. ``targets_to_action`` / ``action_to_targets`` convert between metres and actions
+    (in joint mode they go through the IK and the forward kinematics).
+
+    In both modes the wrist mount is not actuated by the policy. Values outside [-1, 1] are
+    clipped; NaN, inf or a wrong shape raise ``ValueError``.
 
     ## Observation space
     A flat ``Box(float32)`` of 82 values; ``env.unwrapped.observation_structure`` maps each
@@ -164,7 +179,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Arguments
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
     :class:`hand_env.task.TaskConfig` as a keyword: ``tools`` (split name or list of
-    ToolSpec, default ``"train"``), ``action_mode`` (``"joint"``), ``frame_skip`` (20),
+    ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or ``"fingertip"``),
+    ``frame_skip`` (20),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
     ``operate_time`` (1.0 s), ``reward_type`` (``"dense"``), ``contact_reward_weight``
     (0.2), ``stability_reward_weight`` (0.5), ``operation_reward_weight`` (0.5),
@@ -240,13 +256,24 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         lo, hi = self._observation_bounds(hand.joint_range)
         self.observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32))
         self._obs_lo, self._obs_hi = lo, hi
-        self.action_space = spaces.Box(-1.0, 1.0, (_N_JOINTS,), dtype=np.float32)
+        # planning helpers on the hand alone (its kinematics are the same in every world);
+        # the controller of each world runs on that world's own model and data
+        self._ik = FingertipIK(load_hand_model())
+        self._controllers: dict[str, FingertipIK] = {}
+        self.fingertip_workspace = self._ik.workspace()  # (5, 2, 3) (m, wrist frame)
+        self._box_lo = self.fingertip_workspace[:, 0].reshape(-1)
+        self._box_half = (self.fingertip_workspace[:, 1] - self.fingertip_workspace[:, 0]).reshape(
+            -1
+        ) / 2
+        self._fingertip_mode = self.config.action_mode == "fingertip"
+        self._action_dim = 3 * len(FINGERS) if self._fingertip_mode else _N_JOINTS
+        self.action_space = spaces.Box(-1.0, 1.0, (self._action_dim,), dtype=np.float32)
 
         self._step = 0
         self._needs_reset = True
         self._target_state = 0.0
         self._ref_pose: list[float] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # at release
-        self._action_buffer = np.zeros(_N_JOINTS)
+        self._action_buffer = np.zeros(self._action_dim)
         self._held = True
         self._dropped = False
         self._warnings = 0
@@ -291,6 +318,14 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         lo[s["qvel"]], hi[s["qvel"]] = -_QVEL_BOUND, _QVEL_BOUND
         lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
         return lo, hi
+
+    def _controller(self) -> FingertipIK:
+        """The differential-IK controller of the current world."""
+        world = self._world
+        ik = self._controllers.get(world.topology)
+        if ik is None or ik.model is not world.model:
+            ik = self._controllers[world.topology] = FingertipIK(world.model)
+        return ik
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:
         read = self._readouts.get(world.topology)
@@ -405,10 +440,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _check_action(self, action: np.ndarray) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
-        if a.shape != (_N_JOINTS,):
+        if a.shape != (self._action_dim,):
+            what = "fingertip targets" if self._fingertip_mode else "joint targets"
             raise ValueError(
-                f"action has shape {a.shape}: expected ({_N_JOINTS},) normalized joint targets "
-                "in [-1, 1]"
+                f"action has shape {a.shape}: expected ({self._action_dim},) normalized {what} "
+                f"in [-1, 1] (action_mode={self.config.action_mode!r})"
             )
         # a finite sum rules out NaN and inf cheaply; only then look element by element
         if not math.isfinite(float(a.sum())) and not bool(np.all(np.isfinite(a))):
@@ -417,9 +453,41 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         return np.clip(a, -1.0, 1.0, out=self._action_buffer)
 
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
-        """The actuator targets (rad, in ``joint_names`` order) that ``action`` commands."""
+        """The actuator targets (rad, in ``joint_names`` order) that ``action`` would command
+        now (in fingertip mode: the IK step from the last solution; nothing is changed)."""
         a = self._check_action(action)
+        if self._fingertip_mode:
+            return self._controller().control(self._box_targets(a), self._world.data)
         return self._ctrl_mid + a * self._ctrl_half
+
+    def _box_targets(self, a: np.ndarray) -> np.ndarray:
+        return (self._box_lo + (a + 1.0) * self._box_half).reshape(len(FINGERS), 3)
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        """(5, 3) fingertip targets (m, wrist frame) that ``action`` commands: the workspace
+        box point in fingertip mode, the forward kinematics of the joint targets in joint
+        mode."""
+        a = self._check_action(action).copy()
+        if self._fingertip_mode:
+            return self._box_targets(a)
+        return self._ik.fingertips(self._ctrl_mid + a * self._ctrl_half)
+
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
+        """The action (float32) commanding fingertip ``targets`` ((5, 3), m, wrist frame).
+
+        Fingertip mode: the targets' normalized box coordinates (a target outside its
+        finger's box gives values outside [-1, 1], which ``step`` clips to the box). Joint
+        mode: the normalized joint angles of the IK solution from the relaxed posture."""
+        t = np.asarray(targets, dtype=np.float64)
+        if t.shape != (len(FINGERS), 3) or not np.all(np.isfinite(t)):
+            raise ValueError(
+                f"targets of shape {t.shape}: expected finite (5, 3) fingertip positions (m, "
+                "wrist frame), thumb first"
+            )
+        if self._fingertip_mode:
+            return ((t.reshape(-1) - self._box_lo) / self._box_half - 1.0).astype(np.float32)
+        q = self._ik.solve(t).qpos
+        return ((q - self._ctrl_mid) / self._ctrl_half).astype(np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
@@ -428,8 +496,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         world, d, sched = self._world, self._world.data, self.schedule
         t = self._step
         phase = self._phases[t]
-        np.multiply(a, self._ctrl_half, out=a)
-        d.ctrl[self._actuators] = a + self._ctrl_mid  # as action_to_ctrl, without copies
+        if self._fingertip_mode:
+            d.ctrl[self._actuators] = self._controller().control(self._box_targets(a), d)
+        else:
+            np.multiply(a, self._ctrl_half, out=a)
+            d.ctrl[self._actuators] = a + self._ctrl_mid  # as action_to_ctrl, without copies
         if t == sched.release_start:
             # the moment of release: the reference pose, then the support lets go
             self._ref_pose = self._read.tool_pose_list()

@@ -28,6 +28,7 @@ __all__ = [
     "HAND_XML",
     "SCENE_XML",
     "OPEN_POSTURE_DEG",
+    "RELAXED_POSTURE_DEG",
     "HandError",
     "HandIndex",
     "assets_dir",
@@ -65,6 +66,20 @@ OPEN_POSTURE_DEG: dict[str, float] = {
 """The open hand every episode starts from (deg; joints not named are at 0): the thumb turned
 out of the palm, pointing palmar, the fingers straight and slightly extended, so that a tool
 can be presented at the grasp site without touching the hand."""
+
+
+RELAXED_POSTURE_DEG: dict[str, float] = {
+    "thumb_cmc_abd": 30.0,
+    "thumb_cmc_flex": 5.0,
+    "thumb_mcp": 20.0,
+    "thumb_ip": 20.0,
+    **{
+        f"{f}_{j}": v for f in FINGERS[1:] for j, v in (("mcp", 30.0), ("pip", 40.0), ("dip", 25.0))
+    },
+}
+"""A relaxed, half-closed hand (deg; joints not named at 0): the IK's default start and the
+posture its null-space term pulls toward (typical grasp postures are near MCP 60, PIP 60,
+DIP 40: Hume 1990; this is the open end of that)."""
 
 
 class HandError(ValueError):
@@ -176,6 +191,13 @@ class HandIndex:
     def open_posture(self) -> np.ndarray:
         """(21,) joint angles (rad) of :data:`OPEN_POSTURE_DEG`, in joint order."""
         return np.radians([OPEN_POSTURE_DEG.get(n[len(PREFIX) :], 0.0) for n in self.joint_names])
+
+    @cached_property
+    def relaxed_posture(self) -> np.ndarray:
+        """(21,) joint angles (rad) of :data:`RELAXED_POSTURE_DEG`, in joint order."""
+        return np.radians(
+            [RELAXED_POSTURE_DEG.get(n[len(PREFIX) :], 0.0) for n in self.joint_names]
+        )
 
     @cached_property
     def fingertip_site_ids(self) -> np.ndarray:

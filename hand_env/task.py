@@ -57,7 +57,9 @@ class TaskConfig:
     Attributes:
         tools: a split name (``train``, ``test``, ``ood``, ``paper``) or a sequence of
             ToolSpec; each reset draws one uniformly (unless ``options["tool"]`` says).
-        action_mode: ``joint``: normalized absolute joint position targets.
+        action_mode: ``joint``: normalized absolute joint position targets; ``fingertip``:
+            normalized fingertip targets inside per-finger workspace boxes, turned into joint
+            targets by the differential-IK controller every control step.
         frame_skip: physics steps (2 ms) per control step; 20 gives 25 Hz control.
         close_time, release_time, pulse_time, operate_time: phase durations (s); the
             perturb phase lasts 6 x pulse_time.
@@ -160,7 +162,7 @@ class TaskConfig:
         return tuple(f.name for f in fields(cls))
 
 
-ACTION_MODES = ("joint",)
+ACTION_MODES = ("joint", "fingertip")
 
 
 @dataclass(frozen=True)

@@ -14,74 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import mujoco
-import numpy as np
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
-
-
-def _controls(base: Any, action: np.ndarray, data: mujoco.MjData) -> np.ndarray:
-    """The ctrl vector the env's step will write for ``action``."""
-    if hasattr(base, "action_to_ctrl"):
-        return base.action_to_ctrl(action)
-    return np.clip(action, -1.0, 1.0) if data.ctrl.shape == action.shape else data.ctrl
-
-
-def _time_side_by_side(env: gym.Env, steps: int, seed: int) -> dict[str, float]:
-    """Env and raw physics per control step, interleaved; resets timed apart."""
-    base = env.unwrapped
-    rng = np.random.default_rng(seed)
-    env.action_space.seed(seed)
-    env_times, raw_times, reset_times = [], [], []
-    t0 = time.perf_counter()
-    env.reset(seed=seed)
-    reset_times.append(time.perf_counter() - t0)
-    scratch: dict[int, mujoco.MjData] = {}
-    frame_skip = int(getattr(base, "frame_skip", 1))
-    sim_time = 0.0
-    for _ in range(steps):
-        action = env.action_space.sample()
-        model, data = base.model, base.data
-        copy = scratch.get(id(model))
-        if copy is None:
-            copy = scratch[id(model)] = mujoco.MjData(model)
-        # the raw step runs first, on a copy of the state with the controls the env will set:
-        # both then start from memory the copy has just touched
-        mujoco.mj_copyData(copy, model, data)
-        copy.ctrl[:] = _controls(base, action, data)
-        t0 = time.perf_counter()
-        mujoco.mj_step(model, copy, nstep=frame_skip)
-        t1 = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(action)
-        t2 = time.perf_counter()
-        raw_times.append(t1 - t0)
-        env_times.append(t2 - t1)
-        sim_time += float(model.opt.timestep) * frame_skip
-        if terminated or truncated:
-            t0 = time.perf_counter()
-            env.reset(seed=int(rng.integers(2**31)))
-            reset_times.append(time.perf_counter() - t0)
-    env_total = sum(env_times) + sum(reset_times)
-    return {
-        "steps": steps,
-        "resets": len(reset_times),
-        "steps_per_s": steps / env_total,
-        "raw_steps_per_s": steps / sum(raw_times),
-        "env_over_raw": statistics.median(env_times) / statistics.median(raw_times),
-        "env_over_raw_mean": sum(env_times) / sum(raw_times),
-        "step_us_median": 1e6 * statistics.median(env_times),
-        "raw_us_median": 1e6 * statistics.median(raw_times),
-        "reset_ms": 1e3 * statistics.median(reset_times),
-        "sim_speed": sim_time / env_total,
-        "control_dt": float(base.model.opt.timestep) * frame_skip,
-    }
+from hand_env.timing import time_env_against_physics
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:
@@ -94,7 +34,7 @@ def _adroit(steps: int, seed: int) -> dict[str, float] | None:
         print(f"(AdroitHandHammer-v1 skipped: {err})", file=sys.stderr)
         return None
     try:
-        return _time_side_by_side(env, steps, seed)
+        return time_env_against_physics(env, steps, seed)
     finally:
         env.close()
 
@@ -120,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
 
     env = gym.make("ToolGrasp-v0", tools=args.tools)
     env.unwrapped.reset(seed=args.seed)
-    ours = _time_side_by_side(env, args.steps, args.seed)
+    ours = time_env_against_physics(env, args.steps, args.seed)
     env.close()
     result: dict[str, Any] = dict(ours)
     adroit = None if args.no_compare else _adroit(args.steps, args.seed)

@@ -1,0 +1,378 @@
+"""FingertipIK: differential inverse kinematics from fingertip targets to finger joints.
+
+Targets are the five fingertip sites' positions in the wrist frame (m), shape (5, 3), thumb
+first. Each finger is its own kinematic chain (the wrist is a fixed mount), so the five
+problems are independent; they are solved together, batched, as five small systems.
+
+One iteration, per finger f with Jacobian ``J`` (3 x n_f), error ``e = target - tip`` and a
+posture pull ``z = posture_gain * (q_relaxed - q)``:
+
+    lambda = damping + error_damping * |e|^2       (Levenberg-Marquardt damping)
+    dq     = z + J^T (J J^T + lambda I)^-1 (e - J z)
+           = (J^T J + lambda I)^-1 (J^T e + lambda z)
+
+the damped least-squares step with ``z`` projected on the task's (damped) null space; the
+second form, using ``I - J^T (J J^T + lambda I)^-1 J = lambda (J^T J + lambda I)^-1``, is what
+runs: one 21 x 21 solve for the whole hand (block diagonal, a block per finger).
+
+Joint limits: a joint resting on a limit that the task pushes further out is pinned before
+the solve (its Jacobian column dropped); a step that would still push a joint past its limit
+fixes that joint at the limit and, in ``solve``, solves again without it (``limit_passes``
+times), so the other joints of the chain take over instead of the chain stalling against the
+limit (the usual failure of a clamped thumb). Jacobians are MuJoCo's site Jacobians
+(``mj_jacSite``), tested against finite differences.
+
+A step on an unreachable target moves toward the closest reachable point; ``solve`` returns
+the best pose found with its residual, never NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hand_env.hand import FINGERS, HandIndex
+
+__all__ = ["FingertipIK", "IKConfig", "IKError", "IKResult"]
+
+_N_FINGERS = len(FINGERS)
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice when it is an increasing arithmetic sequence (a view then
+    replaces a gather)."""
+    if len(index) > 1:
+        step = int(index[1] - index[0])
+        if step > 0 and np.array_equal(index, index[0] + step * np.arange(len(index))):
+            return slice(int(index[0]), int(index[-1]) + 1, step)
+    return index
+
+
+class IKError(ValueError):
+    """Bad input to the IK: wrong shape, non-finite values, bad settings."""
+
+
+@dataclass(frozen=True)
+class IKConfig:
+    """Settings of :class:`FingertipIK`.
+
+    Attributes:
+        damping: base damping of J J^T (m^2).
+        error_damping: damping added per squared metre of a finger's error (unitless).
+        posture_gain: fraction of the way to the relaxed posture pursued per iteration, in
+            the null space of the fingertip task.
+        max_step: largest change of one joint in one iteration (rad).
+        limit_passes: re-solves per iteration after fixing joints at their limits.
+        restarts: extra starting postures ``solve`` tries when it has not converged.
+    """
+
+    damping: float = 1e-6  # (m^2)
+    error_damping: float = 0.2
+    posture_gain: float = 0.02
+    max_step: float = 0.6  # (rad)
+    limit_passes: int = 1
+    restarts: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("damping", "error_damping", "posture_gain", "max_step"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0 or (name == "max_step" and value == 0):
+                raise IKError(f"IKConfig.{name} = {value!r}: expected a finite number >= 0")
+        if self.posture_gain >= 1:
+            raise IKError(f"IKConfig.posture_gain = {self.posture_gain!r}: expected < 1")
+        for name in ("limit_passes", "restarts"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 0:
+                raise IKError(f"IKConfig.{name} = {value!r}: expected an integer >= 0")
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """What :meth:`FingertipIK.solve` found.
+
+    Attributes:
+        qpos: (21,) finger joint angles (rad), in ``HandIndex.joint_names`` order.
+        error: (5,) distance of each fingertip from its target (m), thumb first.
+        iterations: iterations used, restarts included.
+        converged: every fingertip within the tolerance.
+    """
+
+    qpos: np.ndarray
+    error: np.ndarray
+    iterations: int
+    converged: bool
+
+
+class FingertipIK:
+    """Fingertip-position IK for the ToolGrasp hand in any model that contains it.
+
+    Args:
+        model: a compiled ``mujoco.MjModel`` holding the hand (the hand alone, its scene or a
+            ToolGrasp world). The IK keeps its own ``MjData``; it never touches yours.
+        config: solver settings.
+    """
+
+    def __init__(self, model: mujoco.MjModel, config: IKConfig | None = None) -> None:
+        if not isinstance(model, mujoco.MjModel):
+            raise IKError(
+                f"FingertipIK takes a compiled mujoco.MjModel, got {type(model).__name__}; "
+                "load one with hand_env.hand.load_hand_model() or mujoco.MjModel.from_xml_path"
+            )
+        self.model = model
+        self.config = config or IKConfig()
+        self.hand = HandIndex(model)
+        self._data = mujoco.MjData(model)
+        mocap = self.hand.wrist_mocap_id
+        self._data.mocap_pos[mocap] = 0.0  # wrist at the origin: world frame = wrist frame
+        self._data.mocap_quat[mocap] = (1.0, 0.0, 0.0, 0.0)
+        self.site_names: tuple[str, ...] = tuple(f"rh_{f}_tip" for f in FINGERS)
+        self._sites = self.hand.fingertip_site_ids
+        self._joints = self.hand.joint_ids
+        self._qadr = self.hand.qpos_adr
+        self.lower, self.upper = self.hand.joint_range.T.copy()
+        self.relaxed = self.hand.relaxed_posture.copy()
+        self._n = len(self._joints)
+        self._finger_of_joint = self.hand.finger_of_joint
+        self._dofs = self.hand.dof_adr
+        self._dq = np.zeros(self._n)
+        self._a = np.zeros((self._n, self._n))
+        self._a_diag = np.einsum("ii->i", self._a)  # a writable view of the diagonal
+        self._b = np.zeros(self._n)
+        self._posture_target = self.config.posture_gain * self.relaxed
+        # contiguous address ranges (the usual case) are indexed by slices, which cost less
+        self._qadr_index = _as_slice(self._qadr)
+        self._dof_index = _as_slice(self._dofs)
+        self._site_index = _as_slice(self._sites)
+        self._jac_full = np.zeros((3 * _N_FINGERS, model.nv))  # site Jacobians, all dofs
+        self._jac_rows = [
+            (self._jac_full[3 * f : 3 * f + 3], int(site)) for f, site in enumerate(self._sites)
+        ]
+        # deterministic restarts: mid-range, then seeded random in-limit postures
+        rng = np.random.default_rng(12345)
+        restarts = [(self.lower + self.upper) / 2]
+        restarts += [rng.uniform(self.lower, self.upper) for _ in range(self.config.restarts)]
+        self._restarts = restarts[: self.config.restarts]
+
+    # -- kinematics -------------------------------------------------------------------------
+
+    def _tips(self, q: np.ndarray) -> np.ndarray:
+        """Fingertips (5, 3) at joint angles q (21,), possibly a view into the IK's own data
+        (copy it to keep it); leaves the kinematics in self._data."""
+        d = self._data
+        d.qpos[self._qadr_index] = q
+        mujoco.mj_kinematics(self.model, d)
+        return d.site_xpos[self._site_index]
+
+    def _jacobian(self) -> np.ndarray:
+        """(15, 21) Jacobian of the fingertips (rows finger by finger, x y z) with respect to
+        the finger joints, at the angles of the last :meth:`_tips` call."""
+        m, d = self.model, self._data
+        mujoco.mj_comPos(m, d)  # cdof, which mj_jac needs
+        for view, site in self._jac_rows:
+            mujoco.mj_jacSite(m, d, view, None, site)
+        jac = self._jac_full[:, self._dof_index]
+        if not jac.flags.c_contiguous:  # the mju_* routines need contiguous rows
+            jac = np.ascontiguousarray(jac)
+        return jac
+
+    def _forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        tips = self._tips(q)
+        return tips, self._jacobian()
+
+    def fingertips(self, qpos: np.ndarray) -> np.ndarray:
+        """(5, 3) fingertip positions (m, wrist frame) for finger joint angles ``qpos``."""
+        return self._tips(self._check_qpos(qpos)).copy()
+
+    def jacobian(self, qpos: np.ndarray) -> np.ndarray:
+        """(15, 21) d(fingertips)/d(qpos), rows finger by finger (x, y, z)."""
+        return self._forward(self._check_qpos(qpos))[1]
+
+    def workspace(self, samples: int = 4096, seed: int = 0, margin: float = 0.005) -> np.ndarray:
+        """(5, 2, 3) per-finger box [low, high] (m, wrist frame) holding the fingertip over
+        every corner of the joint ranges (each joint at a limit or mid-range) and ``samples``
+        seeded random in-limit configurations, widened by ``margin``."""
+        if samples < 1 or not np.isfinite(margin) or margin < 0:
+            raise IKError(f"samples = {samples!r}, margin = {margin!r}: expected >= 1 and >= 0")
+        rng = np.random.default_rng(seed)
+        configs = list(rng.uniform(self.lower, self.upper, (samples, self._n)))
+        # corners: finger by finger (fingers are independent), 3 levels per joint
+        levels = np.stack([self.lower, (self.lower + self.upper) / 2, self.upper])  # (3, 21)
+        longest = max(int(np.sum(self._finger_of_joint == f)) for f in range(_N_FINGERS))
+        for code in range(3**longest):
+            digits = [(code // 3**k) % 3 for k in range(longest)]
+            q = self.relaxed.copy()
+            for f in range(_N_FINGERS):
+                for k, j in enumerate(np.flatnonzero(self._finger_of_joint == f)):
+                    q[j] = levels[digits[k], j]
+            configs.append(q)
+        tips = np.array([self._tips(q).copy() for q in configs])
+        return np.stack([tips.min(axis=0) - margin, tips.max(axis=0) + margin], axis=1)
+
+    # -- checks ----------------------------------------------------------------------------
+
+    @staticmethod
+    def _check_targets(targets: np.ndarray) -> np.ndarray:
+        t = np.asarray(targets, dtype=np.float64)
+        if t.shape != (_N_FINGERS, 3):
+            raise IKError(
+                f"targets have shape {t.shape}: expected (5, 3) fingertip positions in the "
+                "wrist frame (m), thumb first"
+            )
+        if not math.isfinite(float(t.sum())):  # cheap; a NaN or inf anywhere shows in the sum
+            bad = sorted({FINGERS[i] for i in np.argwhere(~np.isfinite(t))[:, 0]})
+            if bad:
+                raise IKError(f"targets are not finite for {bad}")
+        return t
+
+    def _check_qpos(self, qpos: np.ndarray | None) -> np.ndarray:
+        if qpos is None:
+            return self.relaxed.copy()
+        q = np.asarray(qpos, dtype=np.float64)
+        if q.shape != self.lower.shape:
+            raise IKError(
+                f"qpos has shape {q.shape}: expected ({self.lower.size},) finger joint angles"
+            )
+        if not math.isfinite(float(q.sum())) and not np.all(np.isfinite(q)):
+            raise IKError("qpos has non-finite values")
+        return np.minimum(np.maximum(q, self.lower), self.upper)
+
+    # -- one iteration -----------------------------------------------------------------------
+
+    def _iterate(
+        self, q: np.ndarray, targets: np.ndarray, tol: float = 0.0, passes: int | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One damped least-squares iteration from q (21,); returns the new angles and each
+        finger's error (m) at q. When every error is already within ``tol`` it returns q
+        unchanged without computing a step. (Written for speed: MuJoCo's mju_* routines for
+        the products and the Cholesky solve, numpy ufuncs with ``out=``.)"""
+        err = targets - self._tips(q)  # (5, 3)
+        err_sq = np.einsum("ij,ij->i", err, err)
+        if err_sq.max() <= tol * tol:
+            return q, np.sqrt(err_sq)
+        jac = self._jacobian()  # (15, 21)
+        return self._update(q, err, err_sq, jac, passes), np.sqrt(err_sq)
+
+    def _update(
+        self,
+        q: np.ndarray,
+        err: np.ndarray,
+        err_sq: np.ndarray,
+        jac: np.ndarray,
+        passes: int | None = None,
+    ) -> np.ndarray:
+        """The damped least-squares step from q for fingertip errors err (5, 3) (squared
+        norms err_sq) with the (15, 21) contiguous Jacobian jac (modified in place); returns
+        the new angles."""
+        c = self.config
+        lam = err_sq.take(self._finger_of_joint)
+        lam *= c.error_damping
+        lam += c.damping  # (21,) per-joint damping, constant within a finger
+        a, b, dq = self._a, self._b, self._dq
+        mujoco.mju_mulMatTVec(b, jac, err.reshape(-1))  # J^T e, the descent direction
+        # joints resting on a limit that the task pushes further out are pinned up front
+        # (their columns dropped), so that the common case needs one solve only
+        at_lower, at_upper = q <= self.lower, q >= self.upper
+        if at_lower.any() or at_upper.any():
+            pinned = (at_lower & (b < 0)) | (at_upper & (b > 0))
+            jac[:, pinned] = 0.0
+            b[pinned] = 0.0
+        mujoco.mju_mulMatTMat(a, jac, jac)  # J^T J, block diagonal
+        self._a_diag += lam
+        b += lam * (self._posture_target - c.posture_gain * q)  # + lambda z
+        for _ in range((c.limit_passes if passes is None else passes) + 1):
+            chol = a.copy()
+            mujoco.mju_cholFactor(chol, 0.0)  # SPD: J^T J + lambda I, lambda > 0
+            mujoco.mju_cholSolve(dq, chol, b)
+            np.minimum(dq, c.max_step, out=dq)
+            np.maximum(dq, -c.max_step, out=dq)
+            q_new = q + dq
+            q_in = np.minimum(np.maximum(q_new, self.lower), self.upper)
+            blocked = q_in != q_new
+            if not blocked.any():
+                return q_new
+            # fix the blocked joints at their limits and solve again without them: a row of
+            # the identity pins dq_j to (limit - q_j), its column moves to the right side
+            fixed = np.flatnonzero(blocked)
+            pinned = q_in[fixed] - q[fixed]
+            b = b - a[:, fixed] @ pinned
+            a = a.copy()
+            a[fixed, :] = 0.0
+            a[:, fixed] = 0.0
+            a[fixed, fixed] = 1.0
+            b[fixed] = pinned
+        return q_in
+
+    def step(self, targets: np.ndarray, qpos: np.ndarray, iterations: int = 1) -> np.ndarray:
+        """``iterations`` warm-started iterations from ``qpos``: cheap enough for every control
+        step. Returns the new (21,) joint angles (rad), inside the joint limits.
+
+        One solve per iteration: joints that would cross a limit are clamped there, and the
+        next call (warm-started) pins them up front, so the chain does not stall."""
+        t = self._check_targets(targets)
+        if not isinstance(iterations, int) or iterations < 1:
+            raise IKError(f"iterations = {iterations!r}: expected a positive integer")
+        q = self._check_qpos(qpos)
+        for _ in range(iterations):
+            q, _ = self._iterate(q, t, passes=0)
+        return q
+
+    def control(self, targets: np.ndarray, data: mujoco.MjData) -> np.ndarray:
+        """One differential-IK step from the measured state in ``data`` (an MjData of this
+        IK's model whose position stage is current, as after ``mj_step1`` or ``mj_forward``):
+        the joint targets ``q + dq`` (21,) that move the fingertips toward ``targets`` (m,
+        wrist frame). Reuses the simulator's own kinematics: no forward pass of its own."""
+        t = self._check_targets(targets)
+        wrist = self.hand.wrist_body_id
+        rot = data.xmat[wrist].reshape(3, 3)
+        q = data.qpos[self._qadr_index].copy()
+        tips = (data.site_xpos[self._sites] - data.xpos[wrist]) @ rot  # (5, 3) wrist frame
+        m = self.model
+        for view, site in self._jac_rows:
+            mujoco.mj_jacSite(m, data, view, None, site)
+        jac = self._jac_full[:, self._dof_index]
+        # world-frame Jacobian rows into the wrist frame: R^T J, finger by finger
+        jac = (rot.T @ jac.reshape(_N_FINGERS, 3, -1)).reshape(3 * _N_FINGERS, -1)
+        err = t - tips
+        err_sq = (err * err).sum(axis=1)
+        return self._update(q, err, err_sq, np.ascontiguousarray(jac), passes=0)
+
+    def solve(
+        self,
+        targets: np.ndarray,
+        qpos: np.ndarray | None = None,
+        tol: float = 1e-3,
+        max_iters: int = 100,
+    ) -> IKResult:
+        """Iterate until every fingertip is within ``tol`` (m) of its target.
+
+        Starts from ``qpos`` (default: the relaxed posture); after ``max_iters`` iterations
+        without convergence it restarts from up to ``config.restarts`` other postures. Returns
+        the best pose found (the smallest worst-finger error).
+        """
+        t = self._check_targets(targets)
+        if not (np.isfinite(tol) and tol > 0):
+            raise IKError(f"tol = {tol!r}: expected a positive distance (m)")
+        if not isinstance(max_iters, int) or max_iters < 1:
+            raise IKError(f"max_iters = {max_iters!r}: expected a positive integer")
+        first = self._check_qpos(qpos)
+        best_q, best_worst, best_err, used = first, np.inf, np.full(_N_FINGERS, np.inf), 0
+        for start in [first, *self._restarts]:
+            q = start
+            for _ in range(max_iters):
+                q_next, err = self._iterate(q, t, tol)
+                used += 1
+                worst = float(err.max())
+                if worst < best_worst:
+                    best_q, best_worst, best_err = q, worst, err
+                if worst <= tol:
+                    return IKResult(q, err, used, True)
+                q = q_next
+            err = np.sqrt(((t - self._tips(q)) ** 2).sum(axis=1))
+            if err.max() < best_worst:
+                best_q, best_worst, best_err = q, float(err.max()), err
+            if best_worst <= tol:
+                return IKResult(best_q, best_err, used, True)
+        return IKResult(best_q, best_err, used, False)

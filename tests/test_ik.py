@@ -1,0 +1,185 @@
+"""FingertipIK: Jacobians, reachable targets, limits, unreachable targets, errors; the env's
+fingertip action mode."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hand_env import Cylinder, ToolGraspEnv
+from hand_env.hand import FINGERS, load_hand_model
+from hand_env.ik import FingertipIK, IKConfig, IKError
+from hand_env.scene import build_world
+
+
+@pytest.fixture(scope="module")
+def ik() -> FingertipIK:
+    return FingertipIK(load_hand_model())
+
+
+def random_configs(ik: FingertipIK, n: int, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(ik.lower, ik.upper, size=(n, ik.lower.size))
+
+
+@pytest.mark.parametrize("world", [False, True], ids=["hand", "world"])
+def test_jacobian_matches_finite_differences(world: bool) -> None:
+    model = build_world(Cylinder()).model if world else load_hand_model()
+    ik = FingertipIK(model)
+    for q in random_configs(ik, 5, seed=1):
+        jac = ik.jacobian(q)
+        assert jac.shape == (15, 21)
+        eps = 1e-6
+        numeric = np.zeros_like(jac)
+        for j in range(21):
+            dq = np.zeros(21)
+            dq[j] = eps
+            numeric[:, j] = (ik.fingertips(q + dq) - ik.fingertips(q - dq)).reshape(-1) / (2 * eps)
+        # away from limits (fingertips() clips to them), central differences are exact to
+        # O(eps^2); near a limit only the in-range side counts, so compare where both are in
+        inside = (q - eps > ik.lower) & (q + eps < ik.upper)
+        np.testing.assert_allclose(jac[:, inside], numeric[:, inside], atol=1e-7)
+
+
+def test_fingertips_are_in_the_wrist_frame() -> None:
+    env = ToolGraspEnv(tools=[Cylinder()])
+    env.reset(seed=0)
+    ik = FingertipIK(env.model)
+    q = env.data.qpos[env._world.hand.qpos_adr]
+    np.testing.assert_allclose(ik.fingertips(q), env.fingertip_positions(), atol=1e-9)
+    assert ik.site_names == tuple(f"rh_{f}_tip" for f in FINGERS)
+
+
+def test_random_reachable_targets_are_reached(ik: FingertipIK) -> None:
+    configs = random_configs(ik, 500, seed=0)
+    errors, iterations = [], []
+    for q in configs:
+        result = ik.solve(ik.fingertips(q))  # from the default (relaxed) posture
+        errors.append(result.error.max())
+        iterations.append(result.iterations)
+        assert np.all(result.qpos >= ik.lower) and np.all(result.qpos <= ik.upper)
+        assert result.converged == (result.error.max() <= 1e-3)
+    errors_arr = np.array(errors)
+    assert np.mean(errors_arr <= 1e-3) >= 0.99
+    assert np.median(iterations) <= 10
+
+
+def test_result_reports_true_errors(ik: FingertipIK) -> None:
+    q = random_configs(ik, 1, seed=3)[0]
+    targets = ik.fingertips(q)
+    result = ik.solve(targets)
+    np.testing.assert_allclose(
+        np.linalg.norm(ik.fingertips(result.qpos) - targets, axis=1), result.error, atol=1e-12
+    )
+
+
+def test_unreachable_targets_give_the_closest_pose_without_nan(ik: FingertipIK) -> None:
+    far = ik.fingertips(ik.relaxed) + np.array([0.0, 0.3, 0.0])  # 30 cm beyond the fingers
+    result = ik.solve(far, max_iters=50)
+    assert not result.converged
+    assert np.all(np.isfinite(result.qpos)) and np.all(np.isfinite(result.error))
+    assert np.all(result.qpos >= ik.lower) and np.all(result.qpos <= ik.upper)
+    # the fingers stretch toward the targets: straight (flexions near 0) and closer than before
+    start_error = np.linalg.norm(ik.fingertips(ik.relaxed) - far, axis=1)
+    assert np.all(result.error < start_error)
+    behind = far - np.array([0.0, 0.6, 0.0])  # behind the wrist
+    result = ik.solve(behind, max_iters=30)
+    assert np.all(np.isfinite(result.qpos))
+
+
+def test_step_is_warm_started_and_reduces_the_error(ik: FingertipIK) -> None:
+    q_goal = random_configs(ik, 1, seed=7)[0]
+    targets = ik.fingertips(q_goal)
+    q = ik.relaxed.copy()
+    start = np.linalg.norm(ik.fingertips(q) - targets, axis=1).max()
+    for _ in range(3):
+        q = ik.step(targets, q)
+        assert np.all(q >= ik.lower) and np.all(q <= ik.upper)
+    assert np.linalg.norm(ik.fingertips(q) - targets, axis=1).max() < 0.2 * start
+
+
+def test_control_steps_from_the_measured_state() -> None:
+    world = build_world(Cylinder())
+    model, data = world.model, world.data
+    mujoco.mj_forward(model, data)
+    ik = FingertipIK(model)
+    q = data.qpos[world.hand.qpos_adr].copy()
+    targets = ik.fingertips(q) + 0.005
+    q_cmd = ik.control(targets, data)
+    np.testing.assert_allclose(q_cmd, ik.step(targets, q), atol=1e-12)
+
+
+def test_errors_are_clear(ik: FingertipIK) -> None:
+    with pytest.raises(IKError, match=r"takes a compiled mujoco.MjModel, got str"):
+        FingertipIK("assets/hand/hand.xml")  # type: ignore[arg-type]
+    with pytest.raises(IKError, match=r"targets have shape \(4, 3\): expected \(5, 3\)"):
+        ik.solve(np.zeros((4, 3)))
+    bad = ik.fingertips(ik.relaxed)
+    bad[2, 1] = np.nan
+    with pytest.raises(IKError, match=r"not finite for \['middle'\]"):
+        ik.solve(bad)
+    bad[2, 1] = np.inf
+    with pytest.raises(IKError, match="not finite"):
+        ik.step(bad, ik.relaxed)
+    good = ik.fingertips(ik.relaxed)
+    with pytest.raises(IKError, match=r"qpos has shape \(3,\)"):
+        ik.solve(good, qpos=np.zeros(3))
+    with pytest.raises(IKError, match="tol = -1"):
+        ik.solve(good, tol=-1)
+    with pytest.raises(IKError, match="max_iters = 0"):
+        ik.solve(good, max_iters=0)
+    with pytest.raises(IKError, match="IKConfig.damping = -1"):
+        IKConfig(damping=-1)
+
+
+def test_workspace_boxes_hold_the_fingertips(ik: FingertipIK) -> None:
+    box = ik.workspace(samples=512, seed=1)
+    assert box.shape == (5, 2, 3) and np.all(box[:, 0] < box[:, 1])
+    for q in random_configs(ik, 50, seed=9):
+        tips = ik.fingertips(q)
+        assert np.all(tips >= box[:, 0] - 0.01) and np.all(tips <= box[:, 1] + 0.01)
+
+
+def test_fingertip_action_mode() -> None:
+    env = ToolGraspEnv(action_mode="fingertip", tools=[Cylinder(radius=0.012)])
+    assert env.action_space.shape == (15,)
+    env.reset(seed=0)
+    targets = env.fingertip_positions()
+    action = env.targets_to_action(targets)
+    np.testing.assert_allclose(env.action_to_targets(action), targets, atol=1e-6)
+    # holding the current fingertips still: the controller commands the current angles,
+    # moved only by the null-space pull toward the relaxed posture (posture_gain of the way)
+    q = env.data.qpos[env._world.hand.qpos_adr].copy()
+    pull = IKConfig().posture_gain * np.abs(env._ik.relaxed - q)
+    assert np.all(np.abs(env.action_to_ctrl(action) - q) <= pull + 1e-6)
+    obs, reward, terminated, truncated, info = env.step(action)
+    assert env.observation_space.contains(obs)
+    with pytest.raises(ValueError, match=r"expected \(15,\) normalized fingertip targets"):
+        env.step(np.zeros(21))
+    with pytest.raises(ValueError, match=r"expected finite \(5, 3\) fingertip positions"):
+        env.targets_to_action(np.zeros((5, 2)))
+
+
+def test_fingertip_mode_reaches_targets_in_free_space() -> None:
+    env = ToolGraspEnv(action_mode="fingertip", tools=[Cylinder(radius=0.006, length=0.05)])
+    env.reset(seed=0)
+    ik = FingertipIK(load_hand_model())
+    # a slightly flexed hand, fingertips well clear of the small tool
+    q = ik.lower + 0.15 * (ik.upper - ik.lower)
+    targets = ik.fingertips(q)
+    action = env.targets_to_action(targets)
+    for _ in range(20):
+        env.step(action)
+    error = np.linalg.norm(env.fingertip_positions() - targets, axis=1)
+    assert error.max() < 0.01, error
+
+
+def test_joint_mode_targets_go_through_the_ik() -> None:
+    env = ToolGraspEnv(tools=[Cylinder()])
+    env.reset(seed=0)
+    ik = FingertipIK(load_hand_model())
+    q = random_configs(ik, 1, seed=2)[0]
+    targets = ik.fingertips(q)
+    action = env.targets_to_action(targets)
+    assert action.shape == (21,)
+    np.testing.assert_allclose(env.action_to_targets(action), targets, atol=1.5e-3)
