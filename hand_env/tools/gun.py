@@ -10,7 +10,10 @@ import mujoco
 
 from hand_env.tools.base import METAL_RGBA, ToolSpec, ToolType
 
-__all__ = ["Gun"]
+__all__ = ["TRIGGER_BLADE_HALF_DEPTH", "TRIGGER_GAP", "Gun"]
+
+TRIGGER_GAP = 0.035  # (m) grip front face to the released blade's centre
+TRIGGER_BLADE_HALF_DEPTH = 0.004  # (m) half the blade's thickness along the pull
 
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 _CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
@@ -24,7 +27,8 @@ class Gun(ToolSpec):
     radial side of the hand, above the index finger); its cross-section is ``grip_depth``
     front to back (along y, the front facing distally) by ``grip_width`` (along z). The barrel
     leaves the top of the grip toward +y, at ``barrel_angle`` from the grip. The trigger sits
-    in front of the grip, 25 mm below its top, on a slide joint along -y: 0 released .. 1
+    in front of the grip, 25 mm below its top (``trigger_position``), on a slide joint along
+    -y: 0 released .. 1
     pulled through ``trigger_travel``, pushed back by a spring that needs ``trigger_force``
     to hold it fully pulled.
 
@@ -68,6 +72,16 @@ class Gun(ToolSpec):
     def state_qpos(self) -> float:
         return self.trigger * self.trigger_travel
 
+    def trigger_position(self) -> tuple[float, float, float]:
+        """Centre (m, tool frame) of the released trigger blade: 25 mm below the top of the
+        grip, 35 mm in front of it (where the curled index finger pulls it, like the trigger of a
+        glue gun), offset toward the index finger by 0.3 x grip_width."""
+        return (
+            self.grip_length / 2 - 0.025,
+            self.grip_depth / 2 + TRIGGER_GAP,
+            0.3 * self.grip_width,
+        )
+
     def build(self, body: Any) -> None:
         half_len, hd, hw = self.grip_length / 2, self.grip_depth / 2, self.grip_width / 2
         self._geom(body, "tool/grip", _BOX, (half_len, hd, hw))
@@ -96,9 +110,17 @@ class Gun(ToolSpec):
             rgba=METAL_RGBA,
         )
         # the trigger, on a spring-loaded slide in front of the grip
-        trigger_x = half_len - 0.025
-        body.add_site(name="tool/trigger_rest", pos=[trigger_x, hd + 0.004, 0.0])
-        trigger = body.add_body(name="tool/trigger", pos=[trigger_x, hd + 0.004, 0.0])
+        trigger_pos = self.trigger_position()
+        body.add_site(name="tool/trigger_rest", pos=list(trigger_pos))
+        trigger = body.add_body(name="tool/trigger", pos=list(trigger_pos))
+        # a stalk from the grip's front face to the trigger (the guard's role)
+        self._geom(
+            body,
+            "tool/trigger_stalk",
+            _BOX,
+            (0.004, TRIGGER_GAP / 2, 0.2 * hw),
+            (trigger_pos[0] + 0.016, hd + TRIGGER_GAP / 2, trigger_pos[2]),
+        )
         stiffness = self.trigger_force / self.trigger_travel  # (N/m)
         trigger.add_joint(
             name="tool/trigger_slide",
@@ -110,4 +132,10 @@ class Gun(ToolSpec):
             damping=0.5,
             armature=0.01,
         )
-        self._geom(trigger, "tool/trigger_blade", _BOX, (0.008, 0.004, 0.6 * hw), rgba=METAL_RGBA)
+        self._geom(
+            trigger,
+            "tool/trigger_blade",
+            _BOX,
+            (0.008, TRIGGER_BLADE_HALF_DEPTH, 0.3 * hw),
+            rgba=METAL_RGBA,
+        )

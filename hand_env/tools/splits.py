@@ -103,7 +103,7 @@ def _gun(depth: float, rng: np.random.Generator) -> ToolSpec:
         barrel_length=_u(rng, 0.10, 0.20),
         barrel_angle=math.radians(_u(rng, 100.0, 110.0)),
         trigger=0.0,
-        trigger_travel=_u(rng, 0.005, 0.015),
+        trigger_travel=_u(rng, 0.005, 0.012),
         trigger_force=_u(rng, 2.0, 5.0),
         density=_u(rng, 400.0, 800.0),
     )

@@ -1,0 +1,357 @@
+"""The grasp planner that builds the knowledge base: gesture templates refined in simulation.
+
+For a tool the planner
+
+1. picks the gesture from the tool's features (:func:`policies.gestures.gesture_for`);
+2. lays out fingertip targets by the gesture's template: each contact finger touches the
+   grasped part's cross-section (the convex hull of the generated geometry, at the state the
+   operation aims for: clamps shut, triggers pulled) at an angle around the part's axis and a
+   position along it, the target pressed ``press`` metres into the surface so that the
+   position servos squeeze; fingers without contact curl into the palm; on guns the index
+   (and, for
+   the two-finger trigger, the middle finger) sits on the trigger, pressed past its travel;
+3. refines the template's five parameters by the cross-entropy method, scoring each
+   candidate by a full episode of ToolGrasp-v0 in joint mode with the IK's joint targets held
+   constant (held through release and perturb, least displacement, operation done);
+4. validates the successful candidates, best first, on further presentation seeds; the first
+   that passes is the plan, and when none does the search goes on.
+
+Angles around the part's axis (``phi``, in the tool frame's y-z plane) are measured from the
+distal direction (+y) toward the far side (+z, away from the palm): 0 distal, pi/2 far side,
+pi proximal.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hand_env.env import ToolGraspEnv
+from hand_env.hand import FINGERS, HandIndex, load_hand_model
+from hand_env.ik import FingertipIK
+from hand_env.tools.base import ToolSpec, grip_section, palm_side_extent
+from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
+from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
+from policies.gestures import Gesture, gesture_for
+
+__all__ = ["PARAMETERS", "Plan", "Teacher", "TeacherConfig", "template_targets"]
+
+PARAMETERS = ("finger_angle", "thumb_angle", "press", "thumb_x", "finger_spread")
+"""The template parameters the search refines: contact angle of the fingers and of the thumb
+around the part's axis (rad), press depth into the surface (m), thumb position along the
+axis (m, tool frame), and a scale on the fingers' positions along the axis."""
+
+PAD_OFFSET = 0.006  # (m) from a fingertip site to its pad surface
+TRIGGER_EXTRA = 0.02  # (m) how far past full travel the trigger finger is aimed
+_NATURAL_X = {"index": 0.021, "middle": 0.004, "ring": -0.012, "little": -0.022}
+"""Fingers' positions along the part's axis (m, tool frame) when straight: their MCP x."""
+
+
+@dataclass(frozen=True)
+class TeacherConfig:
+    """Search settings. Attributes:
+    population: candidates per CEM iteration (the mean is always one of them).
+    elites: candidates the next distribution is fitted to.
+    iterations: CEM iterations at most.
+    search_seeds: presentation seeds every candidate is scored on (mean score; success on
+        all of them).
+    validation_seeds: further seeds the best candidate must also pass.
+    seed: base seed of the search."""
+
+    population: int = 8
+    elites: int = 3
+    iterations: int = 4
+    search_seeds: int = 2
+    validation_seeds: int = 1
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned grasp.
+
+    Attributes:
+        gesture: the gesture class.
+        fingertips: (5, 3) fingertip targets (m, wrist frame), thumb first.
+        joint_targets: (21,) the IK's joint angles for them (rad).
+        action: (21,) the env's normalized joint action for ``joint_targets``.
+        params: the template parameters (PARAMETERS order).
+        score: the best candidate's score.
+        success: the best candidate succeeded on the search seed and every validation seed.
+        episodes: simulated episodes spent.
+        seconds: wall time of the plan.
+    """
+
+    gesture: Gesture
+    fingertips: np.ndarray
+    joint_targets: np.ndarray
+    action: np.ndarray
+    params: np.ndarray
+    score: float
+    success: bool
+    episodes: int
+    seconds: float
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (monotone chain) of (k, 2) points."""
+    pts = sorted(set(map(tuple, np.round(points, 12))))
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def half(seq: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        out: list[tuple[float, float]] = []
+        for p in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _ray_distance(hull: np.ndarray, phi: float) -> float:
+    """Distance from the origin to the hull boundary along direction (cos phi, sin phi)."""
+    d = np.array([math.cos(phi), math.sin(phi)])
+    best = 0.0
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
+        e = b - a
+        denom = d[0] * e[1] - d[1] * e[0]
+        if abs(denom) < 1e-15:
+            continue
+        t = (a[0] * e[1] - a[1] * e[0]) / denom  # along the ray
+        s = (a[0] * d[1] - a[1] * d[0]) / denom  # along the edge
+        if t > 0 and -1e-9 <= s <= 1 + 1e-9:
+            best = max(best, t)
+    return best
+
+
+def _target_state_tool(tool: ToolSpec) -> ToolSpec:
+    """The tool as the operation leaves it: clamps shut, triggers pulled."""
+    if isinstance(tool, Clamp):
+        return dataclasses.replace(tool, open_angle=0.0)
+    if isinstance(tool, Gun):
+        return dataclasses.replace(tool, trigger=1.0)
+    return tool
+
+
+class _Geometry:
+    """What the template needs to know about one tool, in the tool frame (m)."""
+
+    def __init__(self, tool: ToolSpec, clearance: float) -> None:
+        target = _target_state_tool(tool)
+        self.hull = _hull(grip_section(target))
+        # the tool frame sits palm_side_extent + clearance above the grasp site (palm normal)
+        self.lift = palm_side_extent(tool) + clearance
+        self.tool = tool
+
+    def surface(self, phi: float, x: float, press: float) -> np.ndarray:
+        """A fingertip site target: pad on the surface at angle phi, pressed by press."""
+        rho = _ray_distance(self.hull, phi) + PAD_OFFSET - press
+        return np.array([x, rho * math.cos(phi), rho * math.sin(phi)])
+
+    def trigger(self, x_offset: float, press: float) -> np.ndarray:
+        """A site target on the trigger's front face, pushed past its full travel."""
+        gun = self.tool
+        assert isinstance(gun, Gun)
+        x, y, z = gun.trigger_position()
+        front = y + TRIGGER_BLADE_HALF_DEPTH  # released blade's front face
+        y = front + PAD_OFFSET - gun.trigger_travel - TRIGGER_EXTRA - press
+        return np.array([x + x_offset, y, z])
+
+
+_DEFAULTS = {
+    # gesture number -> (finger_angle, thumb_angle, press, thumb_x, finger_spread)
+    "wrap": (1.75, 1.2, 0.006, 0.03, 1.0),
+    "pinch": (1.6, 2.4, 0.004, 0.02, 1.0),
+    "hook": (1.75, 0.0, 0.008, 0.03, 1.0),
+}
+_STD = np.array([0.35, 0.5, 0.003, 0.012, 0.15])
+_LOW = np.array([0.0, -0.8, 0.0, -0.02, 0.6])
+_HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])
+
+
+def _family(gesture: Gesture) -> str:
+    if gesture.name == "clamp_hook":
+        return "hook"
+    return "wrap" if set(gesture.contacts) == set(FINGERS) else "pinch"
+
+
+def template_targets(
+    gesture: Gesture,
+    geometry: _Geometry,
+    params: np.ndarray,
+    site: np.ndarray,
+    curled_tips: np.ndarray,
+) -> np.ndarray:
+    """(5, 3) fingertip targets (m, wrist frame) of a gesture's template.
+
+    Args:
+        gesture: the gesture.
+        geometry: the tool's cross-section and lift.
+        params: the PARAMETERS values.
+        site: the grasp site's position in the wrist frame (m).
+        curled_tips: (5, 3) fingertips of the curled hand (targets of non-contact fingers).
+    """
+    finger_angle, thumb_angle, press, thumb_x, spread = params
+    tool_to_wrist = site + np.array([0.0, 0.0, geometry.lift])
+    targets = curled_tips.copy()
+    on_trigger = {
+        "gun_trigger_released": ("index",),
+        "gun_trigger_pulled": ("index",),
+        "gun_two_finger_trigger": ("index", "middle"),
+    }.get(gesture.name, ())
+    for f, finger in enumerate(FINGERS):
+        if finger not in gesture.contacts:
+            continue
+        if finger in on_trigger:
+            point = geometry.trigger(0.0 if finger == "index" else -0.016, press)
+        elif finger == "thumb":
+            point = geometry.surface(thumb_angle, thumb_x, press)
+        else:
+            point = geometry.surface(finger_angle, spread * _NATURAL_X[finger], press)
+        targets[f] = tool_to_wrist + point
+    return targets
+
+
+class Teacher:
+    """Plans grasps for tools by template and search in simulation.
+
+    Args:
+        config: search settings.
+        env: a ToolGrasp-v0 instance in joint mode to score candidates in (one is made).
+    """
+
+    def __init__(self, config: TeacherConfig | None = None, env: ToolGraspEnv | None = None):
+        self.config = config or TeacherConfig()
+        if self.config.elites > self.config.population or self.config.population < 2:
+            raise ValueError(
+                f"TeacherConfig population = {self.config.population}, elites = "
+                f"{self.config.elites}: expected population >= 2 and elites <= population"
+            )
+        self.env = env or ToolGraspEnv(tools="paper")
+        if self.env.config.action_mode != "joint":
+            raise ValueError("the teacher scores candidates in action_mode='joint'")
+        model = load_hand_model()
+        self.ik = FingertipIK(model)
+        hand = HandIndex(model)
+        self.site = np.array(model.site_pos[hand.grasp_site_id])  # (m, wrist frame)
+        closed = np.where(
+            [n.endswith("_abd") for n in hand.joint_names], 0.0, hand.joint_range[:, 1]
+        )
+        self.curled_tips = self.ik.fingertips(closed)  # fingers without contact curl in
+
+    def targets(self, tool: ToolSpec, params: np.ndarray | None = None) -> np.ndarray:
+        """The template's (5, 3) targets for ``tool`` (default parameters unless given)."""
+        gesture = gesture_for(tool.features())
+        geometry = _Geometry(tool, self.env.config.clearance)
+        p = np.array(_DEFAULTS[_family(gesture)]) if params is None else params
+        return template_targets(gesture, geometry, p, self.site, self.curled_tips)
+
+    def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q = self.ik.solve(targets, max_iters=60).qpos
+        lo, hi = self.ik.lower, self.ik.upper
+        return q, (2.0 * (q - lo) / (hi - lo) - 1.0).astype(np.float32)
+
+    def score(self, tool: ToolSpec, action: np.ndarray, seed: int) -> tuple[float, bool]:
+        """Run one episode holding ``action``; (score, success)."""
+        env = self.env
+        env.reset(seed=seed, options={"tool": tool})
+        max_disp = max_rot = 0.0
+        while True:
+            _, _, terminated, truncated, info = env.step(action)
+            if info["phase"] in ("release", "perturb"):
+                max_disp = max(max_disp, info["displacement"])
+                max_rot = max(max_rot, info["rotation"])
+            if terminated or truncated:
+                break
+        c = env.config
+        success = bool(info["is_success"])
+        score = (
+            10.0 * success
+            + 4.0 * info["held"]
+            + 2.0 * info["operated"]
+            + 2.0 * (not terminated)
+            - min(max_disp / c.position_tolerance, 3.0)
+            - min(max_rot / c.rotation_tolerance, 3.0)
+        )
+        return score, success
+
+    def plan(self, tool: ToolSpec, seed: int | None = None) -> Plan:
+        """Plan a grasp for ``tool`` (seconds of simulation)."""
+        t0 = time.perf_counter()
+        c = self.config
+        base_seed = c.seed if seed is None else seed
+        rng = np.random.default_rng(base_seed)
+        gesture = gesture_for(tool.features())
+        geometry = _Geometry(tool, self.env.config.clearance)
+        mean = np.array(_DEFAULTS[_family(gesture)])
+        std = _STD.copy()
+        episodes = 0
+        best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        for _ in range(c.iterations):
+            samples = [mean] + [
+                np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(c.population - 1)
+            ]
+            scored = []
+            for p in samples:
+                targets = template_targets(gesture, geometry, p, self.site, self.curled_tips)
+                q, action = self._action(targets)
+                results = []
+                for k in range(c.search_seeds):
+                    results.append(self.score(tool, action, base_seed + 100 * k))
+                    episodes += 1
+                    if not results[-1][1]:
+                        break  # failed on one seed: no need to try the others
+                s = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < c.search_seeds)
+                ok = all(r[1] for r in results) and len(results) == c.search_seeds
+                scored.append((s, ok, p, targets, q, action))
+            scored.sort(key=lambda item: -item[0])
+            validated = None
+            for item in scored:
+                if not item[1]:
+                    break  # sorted by score: successes come first
+                passed = True
+                for k in range(c.validation_seeds):
+                    _, ok = self.score(tool, item[5], base_seed + 100 * (c.search_seeds + k))
+                    episodes += 1
+                    passed = passed and ok
+                    if not ok:
+                        break
+                if passed:
+                    validated = item
+                    break
+            if validated is not None:
+                best = validated
+                break
+            if best is None or scored[0][0] > best[0]:
+                best = (scored[0][0], False, *scored[0][2:])
+            elites = np.array([item[2] for item in scored[: c.elites]])
+            mean = elites.mean(axis=0)
+            std = np.maximum(elites.std(axis=0), 0.1 * _STD)
+        assert best is not None
+        score, success, params, targets, q, action = best
+        return Plan(
+            gesture=gesture,
+            fingertips=targets,
+            joint_targets=q,
+            action=action,
+            params=np.asarray(params, dtype=float),
+            score=float(score),
+            success=success,
+            episodes=episodes,
+            seconds=time.perf_counter() - t0,
+        )
+
+
+def closed_clamp_fraction(tool: ToolSpec) -> float:
+    """A clamp's opening as a fraction of the widest (0 for other tools)."""
+    return tool.open_angle / CLAMP_MAX_OPEN if isinstance(tool, Clamp) else 0.0
