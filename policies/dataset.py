@@ -1,0 +1,238 @@
+"""The grasp knowledge base on disk: one ``.npz`` per split, built by the planner.
+
+Arrays (N samples, in tool-index order):
+
+| key | shape | meaning |
+|---|---|---|
+| ``index`` | (N,) int64 | the tool's index in ``tool_split(split, n, seed)`` |
+| ``features`` | (N, 3) float32 | tool type (1-3), open state (0-1), envelope radius (m) |
+| ``gesture`` | (N,) int64 | gesture number 1..15 |
+| ``fingertips`` | (N, 5, 3) float64 | planned fingertip targets (m, wrist frame), thumb first |
+| ``joint_targets`` | (N, 21) float64 | the IK's joint angles (rad) |
+| ``success`` | (N,) bool | the plan succeeded on every search and validation seed |
+| ``score`` | (N,) float64 | the plan's score |
+| ``params`` | (N, 5) float64 | the template parameters |
+| ``seconds`` | (N,) float64 | wall time of the plan |
+| ``tools`` | (N,) str | each tool as JSON (``ToolSpec.to_dict``) |
+| ``meta`` | () str | JSON: format version, split, n, seed |
+
+Writes are atomic (a temporary file, then ``os.replace``): an interrupted build keeps every
+sample saved before the interruption, and resuming adds the missing ones only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hand_env.tools import ToolSpec, from_dict, tool_split
+
+__all__ = ["FORMAT_VERSION", "DatasetError", "GraspDataset", "build_dataset"]
+
+FORMAT_VERSION = 1
+_ARRAYS = (
+    "index",
+    "features",
+    "gesture",
+    "fingertips",
+    "joint_targets",
+    "success",
+    "score",
+    "params",
+    "seconds",
+    "tools",
+)
+
+
+class DatasetError(ValueError):
+    """A dataset file that is missing, corrupt, or made with other settings."""
+
+
+@dataclass
+class GraspDataset:
+    """The arrays of one dataset file (see the module docstring)."""
+
+    arrays: dict[str, np.ndarray]
+    meta: dict[str, Any]
+
+    def __len__(self) -> int:
+        return int(self.arrays["index"].shape[0])
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.arrays[key]
+
+    def tools(self) -> list[ToolSpec]:
+        return [from_dict(json.loads(t)) for t in self.arrays["tools"]]
+
+    @classmethod
+    def empty(cls, meta: dict[str, Any]) -> GraspDataset:
+        arrays: dict[str, np.ndarray] = {
+            "index": np.zeros(0, np.int64),
+            "features": np.zeros((0, 3), np.float32),
+            "gesture": np.zeros(0, np.int64),
+            "fingertips": np.zeros((0, 5, 3)),
+            "joint_targets": np.zeros((0, 21)),
+            "success": np.zeros(0, bool),
+            "score": np.zeros(0),
+            "params": np.zeros((0, 5)),
+            "seconds": np.zeros(0),
+            "tools": np.zeros(0, dtype="<U1"),
+        }
+        return cls(arrays, dict(meta))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> GraspDataset:
+        path = Path(path)
+        if not path.is_file():
+            raise DatasetError(f"no dataset at {path}; build one with scripts/make_dataset.py")
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                arrays = {k: npz[k] for k in _ARRAYS}
+                meta = json.loads(str(npz["meta"]))
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+            raise DatasetError(
+                f"{path} is not a readable ToolGrasp dataset ({type(err).__name__}: {err})"
+            ) from err
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise DatasetError(
+                f"{path} has format version {meta.get('format_version')!r}; this ToolGrasp "
+                f"reads version {FORMAT_VERSION}"
+            )
+        n = arrays["index"].shape[0]
+        if any(a.shape[0] != n for a in arrays.values()):
+            raise DatasetError(f"{path} is inconsistent: arrays of different lengths")
+        return cls(arrays, meta)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write atomically, samples sorted by tool index."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        order = np.argsort(self.arrays["index"], kind="stable")
+        arrays = {k: v[order] for k, v in self.arrays.items()}
+        tmp = path.with_name(path.name + ".tmp.npz")
+        arrays["meta"] = np.array(json.dumps(self.meta))
+        np.savez(tmp, **arrays)  # type: ignore[arg-type]
+        os.replace(tmp, path)
+
+    def append(self, sample: dict[str, Any]) -> None:
+        for key in _ARRAYS:
+            value = np.asarray(sample[key])[None]
+            if key == "tools":
+                joined = list(self.arrays[key]) + [str(sample[key])]
+                self.arrays[key] = np.array(joined, dtype=str)
+            else:
+                self.arrays[key] = np.concatenate(
+                    [self.arrays[key], value.astype(self.arrays[key].dtype)]
+                )
+
+
+# -- building ------------------------------------------------------------------------------
+
+_TEACHER: Any = None
+
+
+def _init_worker() -> None:
+    global _TEACHER
+    from policies.teacher import Teacher
+
+    _TEACHER = Teacher()
+
+
+def _plan_one(job: tuple[int, dict[str, Any], int]) -> dict[str, Any]:
+    index, tool_dict, seed = job
+    tool = from_dict(tool_dict)
+    plan = _TEACHER.plan(tool, seed=seed)
+    return {
+        "index": index,
+        "features": tool.features().as_array(),
+        "gesture": plan.gesture.number,
+        "fingertips": plan.fingertips,
+        "joint_targets": plan.joint_targets,
+        "success": plan.success,
+        "score": plan.score,
+        "params": plan.params,
+        "seconds": plan.seconds,
+        "tools": json.dumps(tool_dict),
+    }
+
+
+def build_dataset(
+    split: str,
+    n: int | None,
+    out: str | os.PathLike[str],
+    workers: int = 1,
+    seed: int = 0,
+    save_every: int = 10,
+    progress: Callable[[int, int], None] | None = None,
+) -> GraspDataset:
+    """Plan every tool of ``tool_split(split, n, seed)`` into ``out``, resuming what is there.
+
+    Args:
+        split, n, seed: which tools (``n=None``: the split's default size).
+        out: the ``.npz`` path; an existing file made with the same settings is resumed.
+        workers: planner processes (each plans whole tools).
+        save_every: write the file after this many new samples (and at the end).
+        progress: called with (done, total) after each sample.
+    """
+    if not isinstance(workers, int) or workers < 1:
+        raise DatasetError(f"workers = {workers!r}: expected a positive integer")
+    tools = tool_split(split, n=n, seed=seed)
+    meta = {"format_version": FORMAT_VERSION, "split": split, "n": len(tools), "seed": seed}
+    out = Path(out)
+    if out.exists():
+        data = GraspDataset.load(out)
+        same = {k: data.meta.get(k) for k in meta} == meta
+        if not same:
+            raise DatasetError(
+                f"{out} holds a dataset made with {data.meta}, not {meta}: choose another --out "
+                "or delete it"
+            )
+    else:
+        data = GraspDataset.empty(meta)
+    done = set(data["index"].tolist())
+    jobs = [(i, t.to_dict(), seed * 100_003 + i) for i, t in enumerate(tools) if i not in done]
+    total = len(tools)
+    if progress:
+        progress(len(done), total)
+    unsaved = 0
+    try:
+        for sample in _run(jobs, workers):
+            data.append(sample)
+            unsaved += 1
+            if progress:
+                progress(len(data), total)
+            if unsaved >= save_every:
+                data.save(out)
+                unsaved = 0
+    finally:
+        if unsaved or not out.exists():
+            data.save(out)
+    return GraspDataset.load(out)
+
+
+def _run(jobs: list[tuple[int, dict[str, Any], int]], workers: int) -> Iterator[dict[str, Any]]:
+    if not jobs:
+        return
+    if workers == 1:
+        _init_worker()
+        for job in jobs:
+            yield _plan_one(job)
+        return
+    with get_context("spawn").Pool(workers, initializer=_init_worker) as pool:
+        yield from pool.imap_unordered(_plan_one, jobs)
+
+
+def describe(data: GraspDataset) -> str:
+    """One line: samples, success rate, seconds per plan."""
+    n = len(data)
+    rate = float(np.mean(data["success"])) if n else 0.0
+    secs = float(np.mean(data["seconds"])) if n else 0.0
+    return f"{n} samples, planner success {rate:.1%}, {secs:.2f} s per plan"

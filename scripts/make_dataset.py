@@ -1,0 +1,71 @@
+"""Build the grasp knowledge base for a tool split with the simulation planner.
+
+    python scripts/make_dataset.py --split train --out data/train.npz --workers 2
+
+Resumes an interrupted build (same split, n and seed): samples already in --out are kept and
+only the missing tools are planned. Writes are atomic.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from hand_env.tools import SPLITS
+from policies.dataset import DatasetError, build_dataset, describe
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--split", required=True, choices=SPLITS, help="tool split to plan")
+    parser.add_argument("--n", type=int, default=None, help="tools (default: the split's size)")
+    parser.add_argument("--out", type=Path, required=True, help="the .npz to write or resume")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    if args.n is not None and args.n < 1:
+        parser.error(f"--n {args.n}: expected a positive number of tools")
+    if args.workers < 1:
+        parser.error(f"--workers {args.workers}: expected at least 1")
+    if args.out.suffix != ".npz":
+        parser.error(f"--out {args.out}: expected a path ending in .npz")
+
+    bar = tqdm(total=0, unit="plan", desc=f"planning {args.split}")
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    try:
+        data = build_dataset(
+            args.split,
+            args.n,
+            args.out,
+            workers=args.workers,
+            seed=args.seed,
+            progress=progress,
+        )
+    except DatasetError as err:
+        bar.close()
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        bar.close()
+        print(
+            f"\ninterrupted: the samples planned so far are saved in {args.out}; run the "
+            "same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    bar.close()
+    print(f"{args.out}: {describe(data)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

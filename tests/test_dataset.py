@@ -1,0 +1,85 @@
+"""The knowledge-base files: schema, resume after an interruption, bad files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hand_env.tools import tool_split
+from policies.dataset import DatasetError, GraspDataset, build_dataset
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_schema_and_resume(tmp_path: Path) -> None:
+    out = tmp_path / "paper.npz"
+    seen: list[int] = []
+
+    def stop_after_two(done: int, total: int) -> None:
+        seen.append(done)
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_dataset("paper", 4, out, workers=1, save_every=1, progress=stop_after_two)
+    partial = GraspDataset.load(out)
+    assert len(partial) == 2  # nothing planned is lost
+    data = build_dataset("paper", 4, out, workers=1)
+    assert len(data) == 4
+    assert data["index"].tolist() == [0, 1, 2, 3]  # nothing duplicated, in order
+    np.testing.assert_array_equal(data["features"][:2], partial["features"])
+    assert data["features"].shape == (4, 3) and data["features"].dtype == np.float32
+    assert data["fingertips"].shape == (4, 5, 3)
+    assert data["joint_targets"].shape == (4, 21)
+    assert data["gesture"].min() >= 1 and data["gesture"].max() <= 15
+    assert data["success"].dtype == bool
+    assert data.tools() == tool_split("paper", 4)
+    assert data.meta == {"format_version": 1, "split": "paper", "n": 4, "seed": 0}
+
+
+def test_bad_files_and_settings(tmp_path: Path) -> None:
+    with pytest.raises(DatasetError, match="no dataset at"):
+        GraspDataset.load(tmp_path / "missing.npz")
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"not a zip file")
+    with pytest.raises(DatasetError, match="not a readable ToolGrasp dataset"):
+        GraspDataset.load(broken)
+    out = tmp_path / "one.npz"
+    build_dataset("paper", 1, out)
+    with pytest.raises(DatasetError, match="holds a dataset made with"):
+        build_dataset("paper", 2, out)
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(out.read_bytes()[:200])
+    with pytest.raises(DatasetError, match="not a readable"):
+        GraspDataset.load(truncated)
+    with pytest.raises(DatasetError, match="workers = 0"):
+        build_dataset("paper", 1, tmp_path / "x.npz", workers=0)
+
+
+def test_script_rejects_bad_arguments(tmp_path: Path) -> None:
+    script = str(ROOT / "scripts" / "make_dataset.py")
+    result = subprocess.run(
+        [sys.executable, script, "--split", "paper", "--out", str(tmp_path / "a.txt")],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "expected a path ending in .npz" in result.stderr
+    result = subprocess.run(
+        [sys.executable, script, "--split", "nope", "--out", str(tmp_path / "a.npz")],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "invalid choice: 'nope'" in result.stderr
+
+
+@pytest.mark.slow
+def test_parallel_build(tmp_path: Path) -> None:
+    out = tmp_path / "par.npz"
+    data = build_dataset("paper", 4, out, workers=2)
+    assert sorted(data["index"].tolist()) == [0, 1, 2, 3]
+    assert json.loads(json.dumps(data.meta))["split"] == "paper"

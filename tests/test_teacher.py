@@ -1,0 +1,74 @@
+"""The simulation grasp planner."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolSpec
+from hand_env.ik import FingertipIK
+from policies.teacher import PARAMETERS, Teacher, TeacherConfig, _hull, _ray_distance
+
+
+@pytest.fixture(scope="module")
+def teacher() -> Teacher:
+    return Teacher()
+
+
+def test_ray_distance_to_a_square_hull() -> None:
+    square = _hull(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [0, 0.5]], dtype=float))
+    assert len(square) == 4
+    assert _ray_distance(square, 0.0) == pytest.approx(1.0)
+    assert _ray_distance(square, math.pi / 4) == pytest.approx(math.sqrt(2))
+
+
+def test_template_targets_press_into_the_surface(teacher: Teacher) -> None:
+    tool = Cylinder(radius=0.015)
+    targets = teacher.targets(tool)
+    assert targets.shape == (5, 3)
+    # contact fingers sit a pad radius minus the press depth off the cylinder's axis
+    axis = teacher.site + np.array([0.0, 0.0, 0.015 + teacher.env.config.clearance])
+    dist = np.linalg.norm((targets - axis)[:, 1:], axis=1)
+    # (the hull is a 64-gon: between its corners it lies up to 0.12 % inside the circle)
+    np.testing.assert_allclose(dist, 0.015 + 0.006 - 0.006, atol=2e-5)
+
+
+def test_config_is_checked() -> None:
+    with pytest.raises(ValueError, match="elites <= population"):
+        Teacher(TeacherConfig(population=2, elites=3))
+
+
+@pytest.mark.parametrize(
+    "tool",
+    [Cylinder(radius=0.015), Clamp(open_angle=math.radians(18)), Gun()],
+    ids=["cylinder", "open clamp", "gun"],
+)
+def test_planner_succeeds(teacher: Teacher, tool: ToolSpec) -> None:
+    plan = teacher.plan(tool, seed=0)
+    assert plan.success, plan
+    assert plan.params.shape == (len(PARAMETERS),)
+    assert plan.episodes >= 3  # two search seeds and a validation seed at least
+    ik = FingertipIK(teacher.ik.model)
+    np.testing.assert_allclose(ik.fingertips(plan.joint_targets), plan.fingertips, atol=0.02)
+    assert np.all(plan.action >= -1) and np.all(plan.action <= 1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "tool",
+    [
+        Stick(variant="handle", radius=0.014),
+        Stick(variant="flashlight", radius=0.018),
+        Stick(variant="screwdriver", radius=0.016, length=0.1),
+        Stick(variant="hammer", radius=0.013, length=0.3),
+        Box(side=0.025),
+        Plate(),
+        Clamp(),
+        Cylinder(radius=0.02),
+    ],
+    ids=lambda t: t.topology,
+)
+def test_planner_succeeds_on_every_kind(teacher: Teacher, tool: ToolSpec) -> None:
+    assert teacher.plan(tool, seed=1).success
