@@ -33,6 +33,8 @@ __all__ = ["ToolGraspEnv"]
 
 _RESET_OPTIONS = ("tool", "target_state")
 _N_JOINTS = 21
+_IK_TOL = 1e-4  # (m) fingertip mode: the controller's IK tolerance
+_IK_FIRST_ITERATIONS = 30  # fingertip mode: IK iterations for an episode's first command
 _QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
 _FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the wrist
 _TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
@@ -93,10 +95,15 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``action_mode="fingertip"``: ``Box(-1, 1, (15,), float32)``, the five fingertip targets
     (thumb first, x y z, wrist frame), each normalized to its finger's workspace box
     ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the
-    fingertip over 4096 random in-limit joint configurations, widened by 5 mm). Every control
-    step the differential-IK controller (:meth:`hand_env.ik.FingertipIK.control`) takes one
-    damped least-squares step from the measured joint angles toward the targets, and
-    ``q + dq`` becomes the actuator targets. There is no separate grip
+    fingertip over every joint-range corner and 4096 random in-limit configurations,
+    widened by 5 mm). Every control step the differential-IK controller
+    (:meth:`hand_env.ik.FingertipIK.solve`) turns the targets into joint angles, and they
+    become the actuator targets: on an episode's first step a full solve (up to 30
+    iterations, to 0.1 mm) from the relaxed posture, after that ``ik_iterations``
+    warm-started iterations from the previous solution per step (none while the targets are
+    unchanged and the solution has converged). The servos then move the fingers along
+    joint-space paths, so held fingertip targets behave exactly like the IK's joint targets
+    in joint mode. There is no separate grip
     channel: a target placed a few millimetres inside a tool's surface makes the position
     servos squeeze (up to their force limits), which is how clamps are squeezed and triggers
     pulled. ``targets_to_action`` / ``action_to_targets`` convert between metres and actions
@@ -180,7 +187,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
     :class:`hand_env.task.TaskConfig` as a keyword: ``tools`` (split name or list of
     ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or ``"fingertip"``),
-    ``frame_skip`` (20),
+    ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (20),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
     ``operate_time`` (1.0 s), ``reward_type`` (``"dense"``), ``contact_reward_weight``
     (0.2), ``stability_reward_weight`` (0.5), ``operation_reward_weight`` (0.5),
@@ -256,10 +263,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         lo, hi = self._observation_bounds(hand.joint_range)
         self.observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32))
         self._obs_lo, self._obs_hi = lo, hi
-        # planning helpers on the hand alone (its kinematics are the same in every world);
-        # the controller of each world runs on that world's own model and data
+        # the IK runs on the hand alone: the fingers' kinematics are the same in every world
         self._ik = FingertipIK(load_hand_model())
-        self._controllers: dict[str, FingertipIK] = {}
+        self._q_cmd = np.zeros(_N_JOINTS)  # fingertip mode: the IK's current solution (rad)
+        self._last_targets = np.full(3 * len(FINGERS), np.nan)
+        self._started = False
+        self._converged = False
         self.fingertip_workspace = self._ik.workspace()  # (5, 2, 3) (m, wrist frame)
         self._box_lo = self.fingertip_workspace[:, 0].reshape(-1)
         self._box_half = (self.fingertip_workspace[:, 1] - self.fingertip_workspace[:, 0]).reshape(
@@ -319,13 +328,27 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
         return lo, hi
 
-    def _controller(self) -> FingertipIK:
-        """The differential-IK controller of the current world."""
-        world = self._world
-        ik = self._controllers.get(world.topology)
-        if ik is None or ik.model is not world.model:
-            ik = self._controllers[world.topology] = FingertipIK(world.model)
-        return ik
+    def _fingertip_command(self, a: np.ndarray, commit: bool) -> np.ndarray:
+        """Joint targets for normalized fingertip action ``a``. The first command of an
+        episode is solved in full from the relaxed posture (as the planner solves its joint
+        targets); later ones track from the current solution, and a converged solution is
+        reused while the targets stay unchanged."""
+        targets = self._box_lo + (a + 1.0) * self._box_half  # (15,)
+        if self._converged and np.array_equal(targets, self._last_targets):
+            return self._q_cmd
+        goal = targets.reshape(len(FINGERS), 3)
+        if self._started:
+            q = self._ik.step(goal, self._q_cmd, self.config.ik_iterations)
+            converged = False
+        else:
+            result = self._ik.solve(goal, tol=_IK_TOL, max_iters=_IK_FIRST_ITERATIONS, restarts=0)
+            q, converged = result.qpos, result.converged
+        if commit:
+            self._started = True
+            self._last_targets = targets
+            self._q_cmd = q
+            self._converged = converged
+        return q
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:
         read = self._readouts.get(world.topology)
@@ -396,6 +419,10 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._world = self._worlds.get(tool)
         self._read = self._readouts_for(self._world)
         self._read.refresh()
+        self._q_cmd = self._open_posture.copy()
+        self._last_targets[:] = np.nan
+        self._started = False
+        self._converged = False
         self._sensor_index = self._read.observation_index
         m, d = self._world.model, self._world.data
         mujoco.mj_resetData(m, d)
@@ -457,7 +484,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         now (in fingertip mode: the IK step from the last solution; nothing is changed)."""
         a = self._check_action(action)
         if self._fingertip_mode:
-            return self._controller().control(self._box_targets(a), self._world.data)
+            return self._fingertip_command(a, commit=False).copy()
         return self._ctrl_mid + a * self._ctrl_half
 
     def _box_targets(self, a: np.ndarray) -> np.ndarray:
@@ -497,7 +524,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         t = self._step
         phase = self._phases[t]
         if self._fingertip_mode:
-            d.ctrl[self._actuators] = self._controller().control(self._box_targets(a), d)
+            d.ctrl[self._actuators] = self._fingertip_command(a, commit=True)
         else:
             np.multiply(a, self._ctrl_half, out=a)
             d.ctrl[self._actuators] = a + self._ctrl_mid  # as action_to_ctrl, without copies

@@ -319,38 +319,20 @@ class FingertipIK:
             q, _ = self._iterate(q, t, passes=0)
         return q
 
-    def control(self, targets: np.ndarray, data: mujoco.MjData) -> np.ndarray:
-        """One differential-IK step from the measured state in ``data`` (an MjData of this
-        IK's model whose position stage is current, as after ``mj_step1`` or ``mj_forward``):
-        the joint targets ``q + dq`` (21,) that move the fingertips toward ``targets`` (m,
-        wrist frame). Reuses the simulator's own kinematics: no forward pass of its own."""
-        t = self._check_targets(targets)
-        wrist = self.hand.wrist_body_id
-        rot = data.xmat[wrist].reshape(3, 3)
-        q = data.qpos[self._qadr_index].copy()
-        tips = (data.site_xpos[self._sites] - data.xpos[wrist]) @ rot  # (5, 3) wrist frame
-        m = self.model
-        for view, site in self._jac_rows:
-            mujoco.mj_jacSite(m, data, view, None, site)
-        jac = self._jac_full[:, self._dof_index]
-        # world-frame Jacobian rows into the wrist frame: R^T J, finger by finger
-        jac = (rot.T @ jac.reshape(_N_FINGERS, 3, -1)).reshape(3 * _N_FINGERS, -1)
-        err = t - tips
-        err_sq = (err * err).sum(axis=1)
-        return self._update(q, err, err_sq, np.ascontiguousarray(jac), passes=0)
-
     def solve(
         self,
         targets: np.ndarray,
         qpos: np.ndarray | None = None,
         tol: float = 1e-3,
         max_iters: int = 100,
+        restarts: int | None = None,
     ) -> IKResult:
         """Iterate until every fingertip is within ``tol`` (m) of its target.
 
         Starts from ``qpos`` (default: the relaxed posture); after ``max_iters`` iterations
-        without convergence it restarts from up to ``config.restarts`` other postures. Returns
-        the best pose found (the smallest worst-finger error).
+        without convergence it restarts from up to ``restarts`` (default
+        ``config.restarts``) other postures. Returns the best pose found (the smallest
+        worst-finger error).
         """
         t = self._check_targets(targets)
         if not (np.isfinite(tol) and tol > 0):
@@ -359,7 +341,8 @@ class FingertipIK:
             raise IKError(f"max_iters = {max_iters!r}: expected a positive integer")
         first = self._check_qpos(qpos)
         best_q, best_worst, best_err, used = first, np.inf, np.full(_N_FINGERS, np.inf), 0
-        for start in [first, *self._restarts]:
+        extra = self._restarts if restarts is None else self._restarts[: max(0, restarts)]
+        for start in [first, *extra]:
             q = start
             for _ in range(max_iters):
                 q_next, err = self._iterate(q, t, tol)

@@ -60,6 +60,8 @@ class TaskConfig:
         action_mode: ``joint``: normalized absolute joint position targets; ``fingertip``:
             normalized fingertip targets inside per-finger workspace boxes, turned into joint
             targets by the differential-IK controller every control step.
+        ik_iterations: fingertip mode: warm-started IK iterations per control step after
+            the episode's first (which is solved in full).
         frame_skip: physics steps (2 ms) per control step; 20 gives 25 Hz control.
         close_time, release_time, pulse_time, operate_time: phase durations (s); the
             perturb phase lasts 6 x pulse_time.
@@ -85,6 +87,7 @@ class TaskConfig:
 
     tools: str | Sequence[ToolSpec] = "train"
     action_mode: str = "joint"
+    ik_iterations: int = 1
     frame_skip: int = 20
     close_time: float = 1.0  # (s)
     release_time: float = 0.4  # (s)
@@ -140,7 +143,7 @@ class TaskConfig:
             raise TaskConfigError(
                 f"reward_type = {self.reward_type!r}: expected 'dense' or 'sparse'"
             )
-        for name in ("frame_skip", "width", "height"):
+        for name in ("frame_skip", "width", "height", "ik_iterations"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise TaskConfigError(f"{name} = {value!r}: expected a positive integer")

@@ -3,7 +3,6 @@ fingertip action mode."""
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -98,17 +97,6 @@ def test_step_is_warm_started_and_reduces_the_error(ik: FingertipIK) -> None:
     assert np.linalg.norm(ik.fingertips(q) - targets, axis=1).max() < 0.2 * start
 
 
-def test_control_steps_from_the_measured_state() -> None:
-    world = build_world(Cylinder())
-    model, data = world.model, world.data
-    mujoco.mj_forward(model, data)
-    ik = FingertipIK(model)
-    q = data.qpos[world.hand.qpos_adr].copy()
-    targets = ik.fingertips(q) + 0.005
-    q_cmd = ik.control(targets, data)
-    np.testing.assert_allclose(q_cmd, ik.step(targets, q), atol=1e-12)
-
-
 def test_errors_are_clear(ik: FingertipIK) -> None:
     with pytest.raises(IKError, match=r"takes a compiled mujoco.MjModel, got str"):
         FingertipIK("assets/hand/hand.xml")  # type: ignore[arg-type]
@@ -147,11 +135,10 @@ def test_fingertip_action_mode() -> None:
     targets = env.fingertip_positions()
     action = env.targets_to_action(targets)
     np.testing.assert_allclose(env.action_to_targets(action), targets, atol=1e-6)
-    # holding the current fingertips still: the controller commands the current angles,
-    # moved only by the null-space pull toward the relaxed posture (posture_gain of the way)
-    q = env.data.qpos[env._world.hand.qpos_adr].copy()
-    pull = IKConfig().posture_gain * np.abs(env._ik.relaxed - q)
-    assert np.all(np.abs(env.action_to_ctrl(action) - q) <= pull + 1e-6)
+    # the commanded joint angles put the fingertips on the (reachable) targets
+    ctrl = env.action_to_ctrl(action)
+    np.testing.assert_allclose(env._ik.fingertips(ctrl), targets, atol=1e-3)
+    np.testing.assert_array_equal(ctrl, env.action_to_ctrl(action))  # nothing changed
     obs, reward, terminated, truncated, info = env.step(action)
     assert env.observation_space.contains(obs)
     with pytest.raises(ValueError, match=r"expected \(15,\) normalized fingertip targets"):
