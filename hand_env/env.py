@@ -29,7 +29,7 @@ from hand_env.tools.base import ToolSpec, ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.splits import SPLITS, tool_split
 
-__all__ = ["ToolGraspEnv"]
+__all__ = ["OBSERVATION_STRUCTURE", "ToolGraspEnv", "features_from_observation"]
 
 _RESET_OPTIONS = ("tool", "target_state")
 _N_JOINTS = 21
@@ -63,6 +63,35 @@ def _observation_layout() -> dict[str, int]:
 
 
 _SENSED = ("qpos", "qvel", "fingertips", "tool_pos", "tool_quat", "touch")
+
+
+def _slices(layout: dict[str, int]) -> dict[str, slice]:
+    out, start = {}, 0
+    for name, size in layout.items():
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+OBSERVATION_STRUCTURE: dict[str, slice] = _slices(_observation_layout())
+"""Slices of ToolGrasp-v0's observation by name (the same as each env's
+``observation_structure``)."""
+
+
+def features_from_observation(observation: np.ndarray) -> np.ndarray:
+    """(n, 3) or (3,) [tool type 1-3, open state, envelope radius] read from observations."""
+    obs = np.asarray(observation, dtype=np.float64)
+    s = OBSERVATION_STRUCTURE
+    if obs.shape[-1] != s["phase_progress"].stop:
+        raise ValueError(
+            f"observation of shape {obs.shape}: expected (..., {s['phase_progress'].stop}) "
+            "ToolGrasp-v0 observations"
+        )
+    tool_type = obs[..., s["tool_type"]].argmax(axis=-1) + 1.0
+    return np.stack(
+        [tool_type, obs[..., s["open_state"]][..., 0], obs[..., s["envelope_radius"]][..., 0]],
+        axis=-1,
+    )
 
 
 class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -248,11 +277,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._open_posture = hand.open_posture
 
         layout = _observation_layout()
-        self.observation_structure: dict[str, slice] = {}
-        start = 0
-        for name, size in layout.items():
-            self.observation_structure[name] = slice(start, start + size)
-            start += size
+        self.observation_structure: dict[str, slice] = dict(OBSERVATION_STRUCTURE)
+        start = sum(layout.values())
         self._obs = np.zeros(start)
         self._obs_clipped = np.zeros(start)
         self._n_sensed = sum(layout[name] for name in _SENSED)

@@ -7,11 +7,15 @@ Gestures that need more than those three inputs (a bar carried from above, a fla
 or knob) cannot be told apart by the network, so their slots go to cases the features do
 separate, and each of the six human modes keeps at least one class:
 
-- the hook (lift) takes the widest-open clamps, whose far handle is hooked by the fingers
-  while the palm holds the other (the thumb cannot span them);
+- the hook (lift) takes bars too thick to wrap (stick style, R >= 30 mm), carried on the
+  four flexed fingers without the thumb;
 - the lateral pinch takes very thin sticks (R 4-6 mm), held against the side of the index;
-- the power sphere takes sticks too thick for the fingers to close around (R >= 24 mm),
+- the power sphere takes sticks the fingers can no longer close around (24 <= R < 30 mm),
   grasped with the fingers spread.
+
+(A first version gave the hook to the widest-open clamps; in simulation the thumbless hook
+could not hold them through the perturbation pulses while the distal-type grasp could, so
+open clamps of any size from 16 mm on are distal type.)
 
 Thresholds are in millimetres of envelope radius; "open" means open_state >= 0.3 (a clamp
 opened by 9 deg or more, a trigger pulled by 30 % or more).
@@ -95,7 +99,7 @@ GESTURES: tuple[Gesture, ...] = (
         "distal type",
         _ALL,
         True,
-        "clamp style, open, 16 <= R < 24 mm: thumb and palm on one handle, fingers on the other",
+        "clamp style, open, R >= 16 mm: thumb and palm on one handle, fingers on the other",
     ),
     Gesture(
         3,
@@ -169,13 +173,13 @@ GESTURES: tuple[Gesture, ...] = (
     ),
     Gesture(
         10,
-        "clamp_hook",
-        ToolType.CLAMP,
+        "stick_hook",
+        ToolType.STICK,
         HumanMode.LIFT,
         "fixed hook",
         ("index", "middle", "ring", "little"),
         True,
-        "clamp style, open, R >= 24 mm: fingers hook the far handle, no thumb",
+        "stick style, R >= 30 mm: the four fingers hook the bar, no thumb",
     ),
     Gesture(
         11,
@@ -195,7 +199,7 @@ GESTURES: tuple[Gesture, ...] = (
         "power sphere",
         _ALL,
         True,
-        "stick style, R >= 24 mm: fingers spread",
+        "stick style, 24 <= R < 30 mm: fingers spread",
     ),
     Gesture(
         13,
@@ -238,7 +242,7 @@ def gesture_for(features: ToolFeatures) -> Gesture:
     number: int
     if features.tool_type == ToolType.CLAMP:
         if is_open:
-            number = 4 if r_mm < 16 else 2 if r_mm < 24 else 10
+            number = 4 if r_mm < 16 else 2
         else:
             number = 3 if r_mm < 9 else 5 if r_mm < 14 else 1
     elif features.tool_type == ToolType.STICK:
@@ -252,8 +256,10 @@ def gesture_for(features: ToolFeatures) -> Gesture:
             number = 7
         elif r_mm < 24:
             number = 6
-        else:
+        elif r_mm < 30:
             number = 12
+        else:
+            number = 10
     else:
         number = 15 if r_mm < 25 else 14 if is_open else 13
     return GESTURES[number - 1]

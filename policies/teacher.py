@@ -4,15 +4,19 @@ For a tool the planner
 
 1. picks the gesture from the tool's features (:func:`policies.gestures.gesture_for`);
 2. lays out fingertip targets by the gesture's template: each contact finger touches the
-   grasped part's cross-section (the convex hull of the generated geometry, at the state the
-   operation aims for: clamps shut, triggers pulled) at an angle around the part's axis and a
-   position along it, the target pressed ``press`` metres into the surface so that the
-   position servos squeeze; fingers without contact curl into the palm; on guns the index
-   (and, for
-   the two-finger trigger, the middle finger) sits on the trigger, pressed past its travel;
+   grasped part's envelope circle (the smallest circle around its cross-section, computed
+   from the generated geometry at the state the operation aims for: clamps shut, triggers
+   pulled) at an angle around the part's axis and a position along it, the target pressed
+   ``press`` metres inside so that the position servos squeeze; fingers without contact curl
+   into the palm; on guns the index (and, for the two-finger trigger, the middle finger)
+   sits on the trigger, pressed past its travel. Targets on the envelope circle, the
+   quantity the network reads, rather than on the exact outline, make the knowledge base a
+   function the network can learn: a square bar and a round handle of one envelope radius
+   get the same targets, and the squeeze closes the gap on the bar's flat faces;
 3. refines the template's five parameters by the cross-entropy method, scoring each
-   candidate by a full episode of ToolGrasp-v0 in joint mode with the IK's joint targets held
-   constant (held through release and perturb, least displacement, operation done);
+   candidate by full episodes of ToolGrasp-v0 in joint mode with the IK's joint targets held
+   constant (held through release and perturb, least displacement, operation done), less a
+   small penalty for straying from the template's defaults;
 4. validates the successful candidates, best first, on further presentation seeds; the first
    that passes is the plan, and when none does the search goes on.
 
@@ -35,6 +39,7 @@ from hand_env.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.tools.base import ToolSpec, grip_section, palm_side_extent
 from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
+from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from policies.gestures import Gesture, gesture_for
 
@@ -146,17 +151,26 @@ def _target_state_tool(tool: ToolSpec) -> ToolSpec:
 class _Geometry:
     """What the template needs to know about one tool, in the tool frame (m)."""
 
-    def __init__(self, tool: ToolSpec, clearance: float) -> None:
+    def __init__(self, tool: ToolSpec, clearance: float, surface: str = "envelope") -> None:
         target = _target_state_tool(tool)
-        self.hull = _hull(grip_section(target))
+        section = grip_section(target)
+        self.hull = _hull(section)
+        self.centre, self.radius = smallest_enclosing_circle(section)
+        self.kind = surface
         # the tool frame sits palm_side_extent + clearance above the grasp site (palm normal)
         self.lift = palm_side_extent(tool) + clearance
         self.tool = tool
 
     def surface(self, phi: float, x: float, press: float) -> np.ndarray:
-        """A fingertip site target: pad on the surface at angle phi, pressed by press."""
-        rho = _ray_distance(self.hull, phi) + PAD_OFFSET - press
-        return np.array([x, rho * math.cos(phi), rho * math.sin(phi)])
+        """A fingertip site target at angle phi, pressed by ``press``: on the envelope circle
+        (the default: what the network's envelope-radius input describes) or on the hull."""
+        if self.kind == "envelope":
+            rho = self.radius + PAD_OFFSET - press
+            y, z = self.centre
+        else:
+            rho = _ray_distance(self.hull, phi) + PAD_OFFSET - press
+            y, z = 0.0, 0.0
+        return np.array([x, y + rho * math.cos(phi), z + rho * math.sin(phi)])
 
     def trigger(self, x_offset: float, press: float) -> np.ndarray:
         """A site target on the trigger's front face, pushed past its full travel."""
@@ -180,7 +194,7 @@ _HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])
 
 
 def _family(gesture: Gesture) -> str:
-    if gesture.name == "clamp_hook":
+    if gesture.name == "stick_hook":
         return "hook"
     return "wrap" if set(gesture.contacts) == set(FINGERS) else "pinch"
 
@@ -293,8 +307,8 @@ class Teacher:
         rng = np.random.default_rng(base_seed)
         gesture = gesture_for(tool.features())
         geometry = _Geometry(tool, self.env.config.clearance)
-        mean = np.array(_DEFAULTS[_family(gesture)])
-        std = _STD.copy()
+        default = np.array(_DEFAULTS[_family(gesture)])
+        mean, std = default.copy(), _STD.copy()
         episodes = 0
         best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         for _ in range(c.iterations):
@@ -312,6 +326,9 @@ class Teacher:
                     if not results[-1][1]:
                         break  # failed on one seed: no need to try the others
                 s = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < c.search_seeds)
+                # stay near the template: the knowledge base then varies smoothly with the
+                # tool, which is what the network can learn (0.5 per squared sigma)
+                s -= 0.5 * float(np.sum(((p - default) / _STD) ** 2))
                 ok = all(r[1] for r in results) and len(results) == c.search_seeds
                 scored.append((s, ok, p, targets, q, action))
             scored.sort(key=lambda item: -item[0])

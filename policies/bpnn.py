@@ -1,0 +1,464 @@
+"""The paper's back-propagation network, its training rule, and BPNNPolicy.
+
+Two networks of the paper's shape (3 inputs, one hidden layer of log-sigmoid nodes, linear
+outputs), trained by the same rule:
+
+- the *membership* network, 3 -> 10 -> 16: the grades of membership of the 15 gesture classes
+  and the open/closed state (the paper's 16 outputs; targets one-hot and the open state);
+- the *fingertip* network, 3 -> 10 -> 15: the five fingertip positions relative to the wrist,
+  expressed in the env's fingertip-action units (each coordinate normalized to its finger's
+  workspace box, so +-1 spans the box; the paper does not give its output units, and these
+  make the error threshold E < 0.01 mean "an RMS error of 10 % of the box half-size").
+
+Two networks rather than one with 31 outputs: each is exactly the paper's shape, and a
+classification head does not compete with a regression head for the ten hidden nodes.
+
+Inputs (type 1-3, open state 0-1, envelope radius in m) are scaled to [-1, 1] with the
+training set's minimum and maximum (as MATLAB's mapminmax), stored in the checkpoint.
+
+Training (``optimizer="gdx"``, as MATLAB's traingdx): full-batch gradient descent with
+momentum 0.8 and an adaptive learning rate: a step whose error grows by more than 4 % is
+rejected and the rate cut by 0.7; a step that lowers the error raises the rate by 1.05. The
+error E is the mean squared error over the outputs. Converged when E < 0.01 on 5 consecutive
+iterations; failed after 5000. ``optimizer="adam"`` trains with Adam for comparison, judged
+by the same rule.
+
+The paper's robustness rules are reported by :meth:`BPNNPolicy.plan`: a largest membership
+below 0.6 means the tool belongs to no style (``verdict="no style"``); several equal maxima
+(within 0.01) mean the judgement is wrong (``verdict="ambiguous"``).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from hand_env.env import features_from_observation
+from hand_env.hand import FINGERS, load_hand_model
+from hand_env.ik import FingertipIK
+from policies.gestures import GESTURES, OPEN_THRESHOLD
+
+__all__ = [
+    "BPNN",
+    "BPNNError",
+    "BPNNPlan",
+    "BPNNPolicy",
+    "CHECKPOINT_FORMAT",
+    "TrainConfig",
+    "TrainResult",
+    "train_network",
+]
+
+CHECKPOINT_FORMAT = ("toolgrasp-bpnn", 1)
+NO_STYLE_THRESHOLD = 0.6
+TIE_TOLERANCE = 0.01
+N_MEMBERSHIP = len(GESTURES) + 1  # 15 gestures + the open/closed state
+N_FINGERTIP = 3 * len(FINGERS)
+
+
+class BPNNError(ValueError):
+    """A checkpoint or dataset the BPNN cannot use, or a training that failed."""
+
+
+class BPNN(torch.nn.Module):
+    """inputs -> hidden log-sigmoid nodes -> linear outputs."""
+
+    def __init__(self, n_in: int, hidden: int, n_out: int) -> None:
+        super().__init__()
+        self.hidden = torch.nn.Linear(n_in, hidden)
+        self.output = torch.nn.Linear(hidden, n_out)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.output(torch.sigmoid(self.hidden(x)))
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training settings (defaults: the paper's and MATLAB traingdx's).
+
+    Attributes:
+        hidden: hidden nodes (the paper: 10).
+        max_iters: iterations before the training counts as failed (5000).
+        goal: error threshold E (0.01), to be met on ``goal_streak`` consecutive iterations.
+        lr: initial learning rate. momentum: the paper's 0.8.
+        lr_inc, lr_dec, max_perf_inc: the adaptive-rate constants of traingdx.
+        optimizer: ``gdx`` (the paper's rule) or ``adam``.
+        seed: weight initialization.
+    """
+
+    hidden: int = 10
+    max_iters: int = 5000
+    goal: float = 0.01
+    goal_streak: int = 5
+    lr: float = 0.01
+    momentum: float = 0.8
+    lr_inc: float = 1.05
+    lr_dec: float = 0.7
+    max_perf_inc: float = 1.04
+    optimizer: str = "gdx"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.optimizer not in ("gdx", "adam"):
+            raise BPNNError(f"optimizer = {self.optimizer!r}: expected 'gdx' or 'adam'")
+        if self.hidden < 1 or self.max_iters < 1 or self.goal_streak < 1:
+            raise BPNNError("hidden, max_iters and goal_streak must be positive integers")
+        if not (0 <= self.momentum < 1 and self.lr > 0 and self.goal > 0):
+            raise BPNNError(
+                f"momentum = {self.momentum!r} (expected [0, 1)), lr = {self.lr!r} and "
+                f"goal = {self.goal!r} (expected > 0)"
+            )
+
+
+@dataclass
+class TrainResult:
+    """How one network's training went."""
+
+    converged: bool
+    iterations: int
+    error: float  # E at the end
+    seconds: float
+    history: list[float] = field(default_factory=list)  # E after every iteration
+
+
+def train_network(
+    net: BPNN, inputs: torch.Tensor, targets: torch.Tensor, config: TrainConfig
+) -> TrainResult:
+    """Train ``net`` in place on the full batch by the paper's rule (or Adam)."""
+    t0 = time.perf_counter()
+    params = list(net.parameters())
+    history: list[float] = []
+    streak = 0
+
+    def error() -> torch.Tensor:
+        return torch.mean((net(inputs) - targets) ** 2)
+
+    if config.optimizer == "adam":
+        opt = torch.optim.Adam(params, lr=config.lr * 2)
+        for it in range(1, config.max_iters + 1):
+            opt.zero_grad()
+            loss = error()
+            loss.backward()
+            opt.step()
+            with torch.no_grad():
+                e = float(error())
+            history.append(e)
+            streak = streak + 1 if e < config.goal else 0
+            if streak >= config.goal_streak:
+                return TrainResult(True, it, e, time.perf_counter() - t0, history)
+        return TrainResult(False, config.max_iters, history[-1], time.perf_counter() - t0, history)
+
+    lr = config.lr
+    velocity = [torch.zeros_like(p) for p in params]
+    loss = error()
+    grads = torch.autograd.grad(loss, params)
+    e = float(loss.detach())
+    for it in range(1, config.max_iters + 1):
+        with torch.no_grad():
+            saved = [p.detach().clone() for p in params]
+            for p, v, g in zip(params, velocity, grads, strict=True):
+                v.mul_(config.momentum).add_(g, alpha=-(1 - config.momentum) * lr)
+                p.add_(v)
+        new_loss = error()
+        e_new = float(new_loss.detach())
+        if e_new > e * config.max_perf_inc:
+            # the error grew too much: reject the step, cut the rate, drop the momentum
+            with torch.no_grad():
+                for p, s in zip(params, saved, strict=True):
+                    p.copy_(s)
+                for v in velocity:
+                    v.zero_()
+            lr *= config.lr_dec
+        else:
+            if e_new < e:
+                lr *= config.lr_inc
+            e = e_new
+            grads = torch.autograd.grad(new_loss, params)
+        history.append(e)
+        streak = streak + 1 if e < config.goal else 0
+        if streak >= config.goal_streak:
+            return TrainResult(True, it, e, time.perf_counter() - t0, history)
+    return TrainResult(False, config.max_iters, e, time.perf_counter() - t0, history)
+
+
+@dataclass(frozen=True)
+class BPNNPlan:
+    """The network's plan for one tool.
+
+    Attributes:
+        gesture: gesture number 1..15 (the largest membership).
+        memberships: (15,) membership grades of the gestures.
+        open_state: the 16th output, the open/closed state (0 closed .. 1 open).
+        fingertips: (5, 3) fingertip targets (m, wrist frame), thumb first.
+        verdict: ``ok``, ``no style`` (largest membership < 0.6) or ``ambiguous`` (several
+            equal maxima).
+    """
+
+    gesture: int
+    memberships: np.ndarray
+    open_state: float
+    fingertips: np.ndarray
+    verdict: str
+
+    @property
+    def is_open(self) -> bool:
+        return self.open_state >= OPEN_THRESHOLD
+
+
+@dataclass
+class _Weights:
+    """Both networks as numpy arrays, for fast inference."""
+
+    w1: np.ndarray  # (3, 2h): both hidden layers side by side
+    b1: np.ndarray  # (2h,)
+    w2_m: np.ndarray  # (h, 16)
+    b2_m: np.ndarray
+    w2_f: np.ndarray  # (h, 15)
+    b2_f: np.ndarray
+    hidden: int
+
+
+_WORKSPACE: dict[str, np.ndarray] = {}
+
+
+def default_workspace() -> np.ndarray:
+    """(5, 2, 3) the env's fingertip workspace boxes (the same computation the env does)."""
+    if "box" not in _WORKSPACE:
+        _WORKSPACE["box"] = FingertipIK(load_hand_model()).workspace()
+    return _WORKSPACE["box"]
+
+
+class BPNNPolicy:
+    """The two networks with their input scaling and output layout.
+
+    Build with :meth:`fit` or :meth:`load`. ``plan`` maps tool features to a
+    :class:`BPNNPlan`; ``predict`` maps ToolGrasp-v0 observations to fingertip-mode actions,
+    batched, as SB3 policies do.
+    """
+
+    def __init__(
+        self,
+        membership: BPNN,
+        fingertip: BPNN,
+        input_low: np.ndarray,
+        input_high: np.ndarray,
+        workspace: np.ndarray | None = None,
+        training: dict[str, Any] | None = None,
+    ) -> None:
+        self.membership = membership.double().eval()
+        self.fingertip = fingertip.double().eval()
+        self.input_low = np.asarray(input_low, dtype=np.float64)
+        self.input_high = np.asarray(input_high, dtype=np.float64)
+        self.workspace = default_workspace() if workspace is None else np.asarray(workspace)
+        self._box_lo = self.workspace[:, 0].reshape(-1)
+        self._box_half = (self.workspace[:, 1] - self.workspace[:, 0]).reshape(-1) / 2
+        self.training = training or {}
+        self._weights = self._numpy_weights()
+
+    # -- data preparation -------------------------------------------------------------------
+
+    def scale_inputs(self, features: np.ndarray) -> np.ndarray:
+        span = np.where(self.input_high > self.input_low, self.input_high - self.input_low, 1.0)
+        return 2.0 * (np.asarray(features, dtype=np.float64) - self.input_low) / span - 1.0
+
+    def tips_to_units(self, fingertips: np.ndarray) -> np.ndarray:
+        """(n, 5, 3) metres -> (n, 15) workspace-box units (the env's fingertip action)."""
+        flat = np.asarray(fingertips, dtype=np.float64).reshape(-1, N_FINGERTIP)
+        return (flat - self._box_lo) / self._box_half - 1.0
+
+    def units_to_tips(self, units: np.ndarray) -> np.ndarray:
+        flat = self._box_lo + (np.asarray(units) + 1.0) * self._box_half
+        return flat.reshape(-1, len(FINGERS), 3)
+
+    @staticmethod
+    def membership_targets(gestures: np.ndarray, open_states: np.ndarray) -> np.ndarray:
+        """(n, 16): one-hot gestures (numbers 1..15) and the open state."""
+        out = np.zeros((len(gestures), N_MEMBERSHIP))
+        out[np.arange(len(gestures)), np.asarray(gestures) - 1] = 1.0
+        out[:, -1] = open_states
+        return out
+
+    # -- training ---------------------------------------------------------------------------
+
+    @classmethod
+    def fit(
+        cls,
+        features: np.ndarray,
+        gestures: np.ndarray,
+        fingertips: np.ndarray,
+        config: TrainConfig | None = None,
+        workspace: np.ndarray | None = None,
+    ) -> tuple[BPNNPolicy, TrainResult, TrainResult]:
+        """Train both networks on (n, 3) features, (n,) gesture numbers and (n, 5, 3)
+        fingertips (m, wrist frame). Returns the policy and each network's result."""
+        config = config or TrainConfig()
+        features = np.asarray(features, dtype=np.float64)
+        if features.ndim != 2 or features.shape[1] != 3 or len(features) < 2:
+            raise BPNNError(f"features of shape {features.shape}: expected (n >= 2, 3)")
+        if np.asarray(fingertips).shape != (len(features), len(FINGERS), 3):
+            raise BPNNError(
+                f"fingertips of shape {np.asarray(fingertips).shape}: expected "
+                f"({len(features)}, 5, 3)"
+            )
+        torch.manual_seed(config.seed)
+        membership = BPNN(3, config.hidden, N_MEMBERSHIP).double()
+        fingertip = BPNN(3, config.hidden, N_FINGERTIP).double()
+        policy = cls(membership, fingertip, features.min(axis=0), features.max(axis=0), workspace)
+        x = torch.from_numpy(policy.scale_inputs(features))
+        y_m = torch.from_numpy(policy.membership_targets(gestures, features[:, 1]))
+        y_f = torch.from_numpy(policy.tips_to_units(fingertips))
+        result_m = train_network(policy.membership, x, y_m, config)
+        result_f = train_network(policy.fingertip, x, y_f, config)
+        policy.training = {
+            "optimizer": config.optimizer,
+            "hidden": config.hidden,
+            "samples": len(features),
+            "membership_iterations": result_m.iterations,
+            "fingertip_iterations": result_f.iterations,
+            "membership_error": result_m.error,
+            "fingertip_error": result_f.error,
+            "converged": result_m.converged and result_f.converged,
+        }
+        policy._weights = policy._numpy_weights()
+        return policy, result_m, result_f
+
+    # -- inference ----------------------------------------------------------------------------
+
+    def _numpy_weights(self) -> _Weights:
+        m, f = self.membership, self.fingertip
+        with torch.no_grad():
+            return _Weights(
+                w1=np.concatenate([m.hidden.weight.numpy().T, f.hidden.weight.numpy().T], 1),
+                b1=np.concatenate([m.hidden.bias.numpy(), f.hidden.bias.numpy()]),
+                w2_m=m.output.weight.numpy().T.copy(),
+                b2_m=m.output.bias.numpy().copy(),
+                w2_f=f.output.weight.numpy().T.copy(),
+                b2_f=f.output.bias.numpy().copy(),
+                hidden=m.hidden.out_features,
+            )
+
+    def outputs(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Raw outputs for (n, 3) features: (n, 16) memberships + state, (n, 15) box units."""
+        w = self._weights
+        x = self.scale_inputs(features)
+        h = 1.0 / (1.0 + np.exp(-(x @ w.w1 + w.b1)))
+        k = w.hidden
+        return h[..., :k] @ w.w2_m + w.b2_m, h[..., k:] @ w.w2_f + w.b2_f
+
+    def plan(self, features: np.ndarray) -> BPNNPlan:
+        """The plan for one tool's features ``[type, open state, envelope radius]``."""
+        f = np.asarray(features, dtype=np.float64)
+        if f.shape != (3,) or not np.all(np.isfinite(f)):
+            raise BPNNError(f"features {features!r}: expected 3 finite numbers")
+        m, units = self.outputs(f)
+        grades = m[:15]
+        best = int(np.argmax(grades))
+        top = grades[best]
+        if top < NO_STYLE_THRESHOLD:
+            verdict = "no style"
+        elif int(np.sum(grades >= top - TIE_TOLERANCE)) > 1:
+            verdict = "ambiguous"
+        else:
+            verdict = "ok"
+        return BPNNPlan(
+            gesture=best + 1,
+            memberships=grades.copy(),
+            open_state=float(m[15]),
+            fingertips=self.units_to_tips(units)[0],
+            verdict=verdict,
+        )
+
+    def verdicts(self, features: np.ndarray) -> np.ndarray:
+        """(n,) verdict strings of the robustness rules, batched."""
+        m, _ = self.outputs(np.asarray(features, dtype=np.float64).reshape(-1, 3))
+        grades = m[:, :15]
+        top = grades.max(axis=1, keepdims=True)
+        ties = (grades >= top - TIE_TOLERANCE).sum(axis=1) > 1
+        out = np.where(
+            top[:, 0] < NO_STYLE_THRESHOLD, "no style", np.where(ties, "ambiguous", "ok")
+        )
+        return out
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Fingertip-mode actions (float32, clipped to [-1, 1]) for one observation (82,) or
+        a batch (n, 82). The network is deterministic; ``deterministic`` is accepted for SB3
+        compatibility."""
+        features = features_from_observation(observation)
+        _, units = self.outputs(features)
+        return np.clip(units, -1.0, 1.0).astype(np.float32), None
+
+    # -- checkpoints ----------------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the checkpoint atomically."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        payload = {
+            "format": CHECKPOINT_FORMAT[0],
+            "version": CHECKPOINT_FORMAT[1],
+            "hidden": self._weights.hidden,
+            "membership": self.membership.state_dict(),
+            "fingertip": self.fingertip.state_dict(),
+            "input_low": torch.from_numpy(self.input_low),
+            "input_high": torch.from_numpy(self.input_high),
+            "workspace": torch.from_numpy(np.asarray(self.workspace, dtype=np.float64)),
+            "inputs": ["tool_type", "open_state", "envelope_radius"],
+            "membership_outputs": [g.name for g in GESTURES] + ["open_state"],
+            "fingertip_outputs": [f"{f}_{a}" for f in FINGERS for a in "xyz"],
+            "fingertip_units": "normalized to the workspace box (-1 low, +1 high)",
+            "training": {k: v for k, v in self.training.items()},
+        }
+        tmp = path.with_name(path.name + ".tmp")
+        torch.save(payload, tmp)
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> BPNNPolicy:
+        """Read a checkpoint (``torch.load(weights_only=True)``), checking what it holds."""
+        path = Path(path)
+        if not path.is_file():
+            raise BPNNError(f"no BPNN checkpoint at {path}; train one with scripts/train_bpnn.py")
+        try:
+            payload = torch.load(path, weights_only=True, map_location="cpu")
+        except Exception as err:  # truncated zip, bad pickle, not a torch file
+            raise BPNNError(
+                f"{path} is not a readable BPNN checkpoint (corrupt or truncated?): "
+                f"{type(err).__name__}: {err}"
+            ) from err
+        if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT[0]:
+            raise BPNNError(f"{path} is not a ToolGrasp BPNN checkpoint")
+        if payload.get("version") != CHECKPOINT_FORMAT[1]:
+            raise BPNNError(
+                f"{path} has checkpoint version {payload.get('version')!r}; this ToolGrasp "
+                f"reads version {CHECKPOINT_FORMAT[1]}"
+            )
+        if payload.get("membership_outputs") != [g.name for g in GESTURES] + ["open_state"]:
+            raise BPNNError(f"{path} was trained for other gesture classes than this ToolGrasp's")
+        hidden = int(payload["hidden"])
+        membership = BPNN(3, hidden, N_MEMBERSHIP).double()
+        fingertip = BPNN(3, hidden, N_FINGERTIP).double()
+        try:
+            membership.load_state_dict(payload["membership"])
+            fingertip.load_state_dict(payload["fingertip"])
+        except (RuntimeError, KeyError) as err:
+            raise BPNNError(f"{path} holds weights of another shape: {err}") from err
+        return cls(
+            membership,
+            fingertip,
+            payload["input_low"].numpy(),
+            payload["input_high"].numpy(),
+            payload["workspace"].numpy(),
+            dict(payload.get("training", {})),
+        )
