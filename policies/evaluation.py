@@ -39,7 +39,7 @@ class EpisodeResult:
     episode_return: float
     steps: int
     dropped: bool
-    seconds_per_plan: float  # mean wall time of one predict() call (s)
+    seconds_per_plan: float  # wall time of the episode's first predict() call (s)
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,8 @@ def evaluate(
             while True:
                 t0 = time.perf_counter()
                 action, _ = policy.predict(obs, deterministic=True)
-                plan_time += time.perf_counter() - t0
+                if steps == 0:  # the first decision of the episode: the plan
+                    plan_time = time.perf_counter() - t0
                 obs, reward, terminated, truncated, info = env.step(action)
                 total += float(reward)
                 steps += 1
@@ -104,7 +105,7 @@ def evaluate(
                     episode_return=total,
                     steps=steps,
                     dropped=bool(terminated),
-                    seconds_per_plan=plan_time / steps,
+                    seconds_per_plan=plan_time,
                 )
             )
     return results

@@ -43,7 +43,7 @@ from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from policies.gestures import Gesture, gesture_for
 
-__all__ = ["PARAMETERS", "Plan", "Teacher", "TeacherConfig", "template_targets"]
+__all__ = ["PARAMETERS", "Plan", "PlannerPolicy", "Teacher", "TeacherConfig", "template_targets"]
 
 PARAMETERS = ("finger_angle", "thumb_angle", "press", "thumb_x", "finger_spread")
 """The template parameters the search refines: contact angle of the fingers and of the thumb
@@ -372,3 +372,30 @@ class Teacher:
 def closed_clamp_fraction(tool: ToolSpec) -> float:
     """A clamp's opening as a fraction of the widest (0 for other tools)."""
     return tool.open_angle / CLAMP_MAX_OPEN if isinstance(tool, Clamp) else 0.0
+
+
+class PlannerPolicy:
+    """The planner as a policy for evaluation: at the start of each episode it plans for the
+    env's current tool (privileged access to the ToolSpec, which only the knowledge-base
+    builder has) and then holds the plan's joint action. Use it with a joint-mode env."""
+
+    def __init__(self, teacher: Teacher, env: ToolGraspEnv) -> None:
+        self.teacher = teacher
+        self.env = env
+        self._action: np.ndarray | None = None
+        self._tool: ToolSpec | None = None
+        self.last_plan: Plan | None = None
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: object = None,
+        episode_start: object = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        progress = float(np.asarray(observation)[..., -1].reshape(-1)[0])
+        if self._action is None or progress == 0.0 or self.env.tool is not self._tool:
+            self._tool = self.env.tool
+            self.last_plan = self.teacher.plan(self._tool)
+            self._action = self.last_plan.action
+        return self._action.copy(), None

@@ -9,26 +9,42 @@ import argparse
 import json
 import os
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from hand_env import ToolGraspEnv, tool_split
 from hand_env.tools import SPLITS
+from policies.bpnn import BPNNError, BPNNPolicy
 from policies.evaluation import Policy, evaluate, summarise
 from policies.random_policy import RandomPolicy
 from policies.scripted import ScriptedClosePolicy
+from policies.teacher import PlannerPolicy, Teacher
 
-POLICIES: dict[str, Callable[[ToolGraspEnv, int], Policy]] = {
-    "random": lambda env, seed: RandomPolicy(env.action_space.shape[0], seed),
-    "scripted": lambda env, seed: ScriptedClosePolicy(env.joint_names),
-}
+
+def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
+    if name == "bpnn":
+        if args.bpnn is None:
+            raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
+        env = ToolGraspEnv(tools="paper", action_mode="fingertip")
+        return BPNNPolicy.load(args.bpnn), env
+    env = ToolGraspEnv(tools="paper")
+    if name == "random":
+        return RandomPolicy(env.action_space.shape[0], args.seed), env
+    if name == "scripted":
+        return ScriptedClosePolicy(env.joint_names), env
+    return PlannerPolicy(Teacher(), env), env
+
+
+POLICY_NAMES = ("random", "scripted", "planner", "bpnn")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--splits", nargs="+", default=["test", "paper"], choices=SPLITS)
-    parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=list(POLICIES))
+    parser.add_argument(
+        "--policies", nargs="+", default=["random", "scripted"], choices=POLICY_NAMES
+    )
+    parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint for --policies bpnn")
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write every number to this JSON file")
@@ -36,10 +52,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.n is not None and args.n < 1:
         parser.error(f"--n {args.n}: expected a positive number of tools")
 
-    env = ToolGraspEnv(tools="paper")
     report: dict[str, Any] = {}
     for name in args.policies:
-        policy = POLICIES[name](env, args.seed)
+        try:
+            policy, env = _make(name, args)
+        except BPNNError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
         report[name] = {}
         for split in args.splits:
             tools = tool_split(split, n=args.n, seed=args.seed)

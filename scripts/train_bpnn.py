@@ -1,0 +1,110 @@
+"""Train the BPNN on a knowledge-base dataset by the paper's rule.
+
+    python scripts/train_bpnn.py --data data/train.npz --test data/test.npz --out results/bpnn.pt
+
+Prints the iterations to convergence and the train and test errors, saves the checkpoint and
+a loss-curve PNG beside it. Exits with status 1 when a network does not converge within
+5000 iterations (the paper's failure rule).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from policies.bpnn import BPNNError, BPNNPolicy, TrainConfig, TrainResult
+from policies.dataset import DatasetError, GraspDataset
+
+
+def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
+    """E of both networks, gesture accuracy and fingertip RMS (mm) on successful plans."""
+    ok = data["success"]
+    features = data["features"][ok].astype(np.float64)
+    m, units = policy.outputs(features)
+    target_m = policy.membership_targets(data["gesture"][ok], features[:, 1])
+    target_u = policy.tips_to_units(data["fingertips"][ok])
+    tips = policy.units_to_tips(units)
+    return {
+        "membership_E": float(np.mean((m - target_m) ** 2)),
+        "fingertip_E": float(np.mean((units - target_u) ** 2)),
+        "gesture_accuracy": float(np.mean(m[:, :15].argmax(axis=1) + 1 == data["gesture"][ok])),
+        "fingertip_rms_mm": float(1e3 * np.sqrt(np.mean((tips - data["fingertips"][ok]) ** 2))),
+        "samples": int(ok.sum()),
+    }
+
+
+def save_curve(results: dict[str, TrainResult], goal: float, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, r in results.items():
+        ax.semilogy(np.arange(1, len(r.history) + 1), r.history, label=f"{name} network")
+    ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal E = {goal}")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("E (mean squared error)")
+    ax.set_title("BPNN training")
+    ax.legend()
+    fig.tight_layout()
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, required=True, help="training dataset (.npz)")
+    parser.add_argument("--test", type=Path, help="test dataset (.npz), for the test error")
+    parser.add_argument("--out", type=Path, required=True, help="checkpoint path (.pt)")
+    parser.add_argument("--optimizer", choices=["gdx", "adam"], default="gdx")
+    parser.add_argument("--hidden", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-iters", type=int, default=5000, help="the paper's limit: 5000")
+    args = parser.parse_args(argv)
+    try:
+        config = TrainConfig(
+            hidden=args.hidden, optimizer=args.optimizer, seed=args.seed, max_iters=args.max_iters
+        )
+        train = GraspDataset.load(args.data)
+        test = GraspDataset.load(args.test) if args.test else None
+        ok = train["success"]
+        if ok.sum() < 2:
+            raise BPNNError(f"{args.data} has {int(ok.sum())} successful plans: need at least 2")
+        policy, result_m, result_f = BPNNPolicy.fit(
+            train["features"][ok], train["gesture"][ok], train["fingertips"][ok], config
+        )
+    except (BPNNError, DatasetError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    for name, r in (("membership", result_m), ("fingertip", result_f)):
+        state = "converged" if r.converged else "FAILED to converge"
+        print(
+            f"{name} network: {state} after {r.iterations} iterations, E = {r.error:.4f}, "
+            f"{r.seconds:.2f} s"
+        )
+    print("train:", {k: round(v, 4) for k, v in errors(policy, train).items()})
+    if test is not None:
+        print("test: ", {k: round(v, 4) for k, v in errors(policy, test).items()})
+    policy.save(args.out)
+    curve = args.out.with_suffix(".loss.png")
+    save_curve({"membership": result_m, "fingertip": result_f}, config.goal, curve)
+    print(f"wrote {args.out} and {curve}")
+    if not (result_m.converged and result_f.converged):
+        print(
+            f"error: training failed: E >= {config.goal} after {config.max_iters} iterations "
+            "(the paper's failure rule)",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
