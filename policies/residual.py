@@ -1,0 +1,93 @@
+"""A residual on the BPNN's fingertip action, as a Gymnasium wrapper for SB3 agents.
+
+The wrapped env must be ToolGrasp-v0 in ``action_mode="fingertip"``. At each reset the BPNN
+plans the tool from the observation's features; every step the agent's action ``r`` in
+[-1, 1]^15 is scaled by ``scale`` and added to that plan:
+
+    env action = clip(bpnn_action + scale * r, -1, 1)
+
+in the env's fingertip units (each coordinate normalized to its finger's workspace box, so
+``scale = 0.2`` lets the agent move a fingertip target by up to a tenth of its box). With
+``r = 0`` the wrapped env behaves exactly as the BPNN alone. With ``include_base_action``
+(the default) the BPNN's action is appended to the observation.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from policies.bpnn import BPNNPolicy
+
+__all__ = ["BPNNResidualWrapper"]
+
+
+class BPNNResidualWrapper(gym.Wrapper):
+    """Residual actions on top of the BPNN's plan (see the module docstring).
+
+    Args:
+        env: ToolGrasp-v0 in fingertip mode (possibly wrapped, e.g. by a TimeLimit).
+        policy: the trained BPNN.
+        scale: residual scale in fingertip units (> 0).
+        include_base_action: append the BPNN's 15-value action to the observation.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        policy: BPNNPolicy,
+        scale: float = 0.2,
+        include_base_action: bool = True,
+    ) -> None:
+        super().__init__(env)
+        mode = getattr(env.unwrapped, "config", None)
+        if mode is None or getattr(mode, "action_mode", None) != "fingertip":
+            raise ValueError(
+                "BPNNResidualWrapper needs ToolGrasp-v0 with action_mode='fingertip', got "
+                f"{env.unwrapped!r}"
+            )
+        if not (np.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale = {scale!r}: expected a positive number")
+        self.policy = policy
+        self.scale = float(scale)
+        self.include_base_action = include_base_action
+        n = int(np.prod(env.action_space.shape or (0,)))
+        self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
+        if include_base_action:
+            inner = env.observation_space
+            assert isinstance(inner, spaces.Box)
+            self.observation_space = spaces.Box(
+                np.concatenate([inner.low, -np.ones(n, np.float32)]),
+                np.concatenate([inner.high, np.ones(n, np.float32)]),
+                dtype=np.float32,
+            )
+        self._base = np.zeros(n, dtype=np.float32)
+
+    def _observe(self, obs: np.ndarray) -> np.ndarray:
+        if not self.include_base_action:
+            return obs
+        return np.concatenate([obs, self._base]).astype(np.float32)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._base = self.policy.predict(obs)[0]
+        info["bpnn_action"] = self._base.copy()
+        return self._observe(obs), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        residual = np.asarray(action, dtype=np.float64)
+        if residual.shape != self._base.shape or not np.all(np.isfinite(residual)):
+            raise ValueError(
+                f"residual action of shape {residual.shape} with values {residual.tolist()}: "
+                f"expected {self._base.shape} finite values in [-1, 1]"
+            )
+        combined = np.clip(
+            self._base + self.scale * np.clip(residual, -1.0, 1.0), -1.0, 1.0
+        ).astype(np.float32)
+        obs, reward, terminated, truncated, info = self.env.step(combined)
+        return self._observe(obs), float(reward), terminated, truncated, info

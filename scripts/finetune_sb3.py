@@ -1,0 +1,229 @@
+"""Train an SB3 agent on ToolGrasp-v0: a residual on the BPNN's plan, or from scratch.
+
+    python scripts/finetune_sb3.py --mode residual --bpnn results/bpnn.pt --steps 200000 \\
+        --out runs/ppo_residual
+    python scripts/finetune_sb3.py --mode fingertip --steps 200000 --out runs/ppo_fingertip
+
+Modes: ``residual`` (BPNNResidualWrapper on fingertip mode), ``fingertip`` and ``joint`` (the
+same algorithm from scratch on the plain action modes, the baselines). Every run writes, in
+--out: ``config.json`` (the run's configuration), ``monitor/`` (episode returns and success),
+``eval/evaluations.npz`` (the evaluation callback on the test split), ``tb/`` (TensorBoard),
+``checkpoints/`` (the model and its step count, written atomically every --checkpoint-every
+steps) and ``model.zip`` at the end. Running the same command again resumes from the last
+checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+@dataclass
+class RunConfig:
+    """One training run."""
+
+    mode: str = "residual"
+    """``residual``, ``fingertip`` or ``joint``."""
+    algo: str = "ppo"
+    """``ppo`` or ``sac``."""
+    steps: int = 200_000
+    """environment steps in total (all envs together)."""
+    n_envs: int = 1
+    """parallel envs (SubprocVecEnv when more than one)."""
+    seed: int = 0
+    bpnn: str | None = None
+    """BPNN checkpoint (residual mode)."""
+    residual_scale: float = 0.2
+    """residual scale in fingertip units."""
+    train_tools: str = "train"
+    eval_tools: str = "test"
+    eval_every: int = 10_000
+    """evaluate on the eval split every this many steps."""
+    eval_episodes: int = 20
+    checkpoint_every: int = 20_000
+    out: str = "runs/ppo_residual"
+    progress_bar: bool = True
+    tensorboard: bool = True
+
+
+def make_env(config: RunConfig, tools: str, rank: int, monitor_dir: Path | None):  # type: ignore[no-untyped-def]
+    """A thunk building one env: ToolGrasp-v0 -> Monitor -> (residual wrapper)."""
+
+    def thunk() -> gym.Env:
+        from stable_baselines3.common.monitor import Monitor
+
+        import hand_env  # noqa: F401  (a fresh subprocess registers the env here)
+        from policies.bpnn import BPNNPolicy
+        from policies.residual import BPNNResidualWrapper
+
+        action_mode = "joint" if config.mode == "joint" else "fingertip"
+        env = gym.make("ToolGrasp-v0", tools=tools, action_mode=action_mode)
+        if monitor_dir is not None:
+            monitor_dir.mkdir(parents=True, exist_ok=True)
+            env = Monitor(env, str(monitor_dir / f"env{rank}"), info_keywords=("is_success",))
+        if config.mode == "residual":
+            assert config.bpnn is not None
+            env = BPNNResidualWrapper(env, BPNNPolicy.load(config.bpnn), config.residual_scale)
+        env.reset(seed=config.seed + rank)
+        return env
+
+    return thunk
+
+
+class AtomicCheckpoint:
+    """Saves the model every ``every`` steps to ``folder/latest.zip`` atomically."""
+
+    def __init__(self, folder: Path, every: int) -> None:
+        self.folder, self.every = folder, every
+        folder.mkdir(parents=True, exist_ok=True)
+
+    def save(self, model: Any) -> None:
+        tmp = self.folder / "latest.tmp.zip"
+        model.save(tmp)
+        os.replace(tmp, self.folder / "latest.zip")
+        meta = self.folder / "latest.json"
+        tmp_meta = self.folder / "latest.tmp.json"
+        tmp_meta.write_text(json.dumps({"num_timesteps": int(model.num_timesteps)}))
+        os.replace(tmp_meta, meta)
+
+
+def train(config: RunConfig) -> dict[str, Any]:
+    """Run (or resume) one training run; returns a summary."""
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    if config.mode not in ("residual", "fingertip", "joint"):
+        raise SystemExit(f"error: mode {config.mode!r}: expected residual, fingertip or joint")
+    if config.algo not in ("ppo", "sac"):
+        raise SystemExit(f"error: algo {config.algo!r}: expected ppo or sac")
+    if config.mode == "residual" and not (config.bpnn and Path(config.bpnn).is_file()):
+        raise SystemExit(f"error: residual mode needs --bpnn CHECKPOINT (got {config.bpnn!r})")
+    if config.steps < 1 or config.n_envs < 1:
+        raise SystemExit("error: --steps and --n-envs must be positive")
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "config.tmp.json"
+    tmp.write_text(json.dumps(dataclasses.asdict(config), indent=2))
+    os.replace(tmp, out / "config.json")
+
+    thunks = [
+        make_env(config, config.train_tools, i, out / "monitor") for i in range(config.n_envs)
+    ]
+    venv = SubprocVecEnv(thunks) if config.n_envs > 1 else DummyVecEnv(thunks)
+    eval_env = DummyVecEnv([make_env(config, config.eval_tools, 10_000, None)])
+    algo = {"ppo": PPO, "sac": SAC}[config.algo]
+    checkpoints = AtomicCheckpoint(out / "checkpoints", config.checkpoint_every)
+    tb = str(out / "tb") if config.tensorboard else None
+    latest = out / "checkpoints" / "latest.zip"
+    if latest.is_file():
+        model = algo.load(latest, env=venv, device="cpu", tensorboard_log=tb)
+        print(f"resuming from {latest} at step {model.num_timesteps}")
+    else:
+        kwargs: dict[str, Any] = {"seed": config.seed, "device": "cpu", "tensorboard_log": tb}
+        if config.algo == "ppo":
+            kwargs.update(n_steps=max(64, 1024 // config.n_envs), batch_size=128, n_epochs=5)
+        model = algo("MlpPolicy", venv, verbose=0, **kwargs)
+
+    class Checkpointing(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps % config.checkpoint_every < config.n_envs:
+                checkpoints.save(self.model)
+            return True
+
+    evaluation = EvalCallback(
+        eval_env,
+        n_eval_episodes=config.eval_episodes,
+        eval_freq=max(1, config.eval_every // config.n_envs),
+        log_path=str(out / "eval"),
+        best_model_save_path=None,
+        deterministic=True,
+        verbose=0,
+    )
+    remaining = config.steps - model.num_timesteps
+    t0 = time.perf_counter()
+    if remaining > 0:
+        model.learn(
+            total_timesteps=remaining,
+            callback=CallbackList([evaluation, Checkpointing()]),
+            reset_num_timesteps=False,
+            progress_bar=config.progress_bar,
+            tb_log_name=f"{config.algo}_{config.mode}",
+        )
+    seconds = time.perf_counter() - t0
+    checkpoints.save(model)
+    final = out / "model.tmp.zip"
+    model.save(final)
+    os.replace(final, out / "model.zip")
+    venv.close()
+    eval_env.close()
+    summary = {
+        "steps": int(model.num_timesteps),
+        "seconds": seconds,
+        "steps_per_s": max(0, remaining) / seconds if seconds > 0 and remaining > 0 else None,
+    }
+    tmp = out / "summary.tmp.json"
+    tmp.write_text(json.dumps(summary, indent=2))
+    os.replace(tmp, out / "summary.json")
+    return summary
+
+
+def learning_curve(run: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
+    """(steps, success rate) of a run's evaluations on the eval split."""
+    path = Path(run) / "eval" / "evaluations.npz"
+    with np.load(path) as data:
+        steps = data["timesteps"]
+        success = data["successes"].mean(axis=1) if "successes" in data else np.zeros(len(steps))
+    return steps, success
+
+
+def main(argv: list[str] | None = None) -> int:
+    defaults = RunConfig()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--mode", default=defaults.mode, choices=["residual", "fingertip", "joint"])
+    parser.add_argument("--algo", default=defaults.algo, choices=["ppo", "sac"])
+    parser.add_argument("--steps", type=int, default=defaults.steps)
+    parser.add_argument("--n-envs", type=int, default=defaults.n_envs)
+    parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument("--bpnn", default=None, help="BPNN checkpoint (residual mode)")
+    parser.add_argument("--residual-scale", type=float, default=defaults.residual_scale)
+    parser.add_argument("--eval-every", type=int, default=defaults.eval_every)
+    parser.add_argument("--eval-episodes", type=int, default=defaults.eval_episodes)
+    parser.add_argument("--checkpoint-every", type=int, default=defaults.checkpoint_every)
+    parser.add_argument("--out", default=defaults.out)
+    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-tensorboard", action="store_true")
+    args = parser.parse_args(argv)
+    config = RunConfig(
+        mode=args.mode,
+        algo=args.algo,
+        steps=args.steps,
+        n_envs=args.n_envs,
+        seed=args.seed,
+        bpnn=args.bpnn,
+        residual_scale=args.residual_scale,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        checkpoint_every=args.checkpoint_every,
+        out=args.out,
+        progress_bar=not args.no_progress,
+        tensorboard=not args.no_tensorboard,
+    )
+    summary = train(config)
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
