@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+import gymnasium as gym
 import numpy as np
 
-from hand_env.env import ToolGraspEnv
 from hand_env.tools.base import ToolSpec
 
 __all__ = ["EpisodeResult", "KindSummary", "Policy", "evaluate", "summarise", "wilson_interval"]
@@ -76,7 +76,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 def evaluate(
     policy: Policy,
-    env: ToolGraspEnv,
+    env: gym.Env,
     tools: Sequence[ToolSpec],
     seed: int = 0,
     episodes_per_tool: int = 1,

@@ -71,7 +71,8 @@ def make_env(config: RunConfig, tools: str, rank: int, monitor_dir: Path | None)
         env = gym.make("ToolGrasp-v0", tools=tools, action_mode=action_mode)
         if monitor_dir is not None:
             monitor_dir.mkdir(parents=True, exist_ok=True)
-            env = Monitor(env, str(monitor_dir / f"env{rank}"), info_keywords=("is_success",))
+        filename = str(monitor_dir / f"env{rank}") if monitor_dir is not None else None
+        env = Monitor(env, filename, info_keywords=("is_success",))
         if config.mode == "residual":
             assert config.bpnn is not None
             env = BPNNResidualWrapper(env, BPNNPolicy.load(config.bpnn), config.residual_scale)

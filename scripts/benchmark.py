@@ -1,0 +1,261 @@
+"""The ToolGrasp benchmark: every policy on the test, ood and paper splits.
+
+    MUJOCO_GL=egl python scripts/benchmark.py --out results
+
+Builds what is missing (the knowledge-base datasets, the BPNN checkpoint), trains the RL agents
+with a small budget (``--full``: the 200k-step budget of the headline numbers; ``--use-saved``:
+keep agents already trained in --out), then evaluates random, scripted, planner, BPNN,
+BPNN + PPO residual and PPO from scratch (fingertip mode), and writes into --out:
+``benchmark.md`` (the tables), ``benchmark.json`` (every number: per policy, split and tool
+kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``),
+``success_per_kind.png`` and ``learning_curves.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import finetune_sb3  # noqa: E402  (the training script beside this one)
+
+from hand_env import ToolGraspEnv, tool_split  # noqa: E402
+from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
+from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
+from policies.evaluation import EpisodeResult, evaluate, summarise  # noqa: E402
+from policies.random_policy import RandomPolicy  # noqa: E402
+from policies.residual import BPNNResidualWrapper  # noqa: E402
+from policies.scripted import ScriptedClosePolicy  # noqa: E402
+from policies.teacher import PlannerPolicy, Teacher  # noqa: E402
+
+SPLIT_SIZES = {"test": None, "ood": 30, "paper": None}  # None: the split's default size
+POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
+
+
+def stage(text: str) -> None:
+    print(f"\n== {text} ({time.strftime('%H:%M:%S')})", flush=True)
+
+
+def planner_on_dataset(data: GraspDataset, env: ToolGraspEnv, seed: int) -> list[EpisodeResult]:
+    """The planner's stored plans for the test tools, run on the evaluation seeds."""
+    results = []
+    for i, (tool, q, secs) in enumerate(
+        zip(data.tools(), data["joint_targets"], data["seconds"], strict=True)
+    ):
+        action = ((q - env._ctrl_mid) / env._ctrl_half).astype(np.float32)
+        env.reset(seed=seed + i, options={"tool": tool})
+        total, steps = 0.0, 0
+        while True:
+            _, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            steps += 1
+            if terminated or truncated:
+                break
+        results.append(
+            EpisodeResult(
+                tool.topology, bool(info["is_success"]), total, steps, bool(terminated), float(secs)
+            )
+        )
+    return results
+
+
+def _cell(summary: dict[str, Any], kind: str) -> str:
+    if kind not in summary:
+        return "-"
+    lo, hi = summary[kind]["ci95"]
+    return f"{100 * summary[kind]['success_rate']:.0f}% ({100 * lo:.0f}-{100 * hi:.0f})"
+
+
+def table(report: dict[str, Any], split: str) -> str:
+    kinds = sorted({k for p in report.values() for k in p.get(split, {}) if k != "all"})
+    header = "| policy | all | " + " | ".join(kinds) + " | mean return | s per plan |"
+    lines = [header, "|" + "---|" * (len(kinds) + 4)]
+    for name, per_split in report.items():
+        s = per_split.get(split)
+        if not s:
+            continue
+
+        row = [_cell(s, "all")] + [_cell(s, k) for k in kinds]
+        lines.append(
+            f"| {name} | "
+            + " | ".join(row)
+            + f" | {s['all']['mean_return']:.1f} | {s['all']['seconds_per_plan']:.1e} |"
+        )
+    return "\n".join(lines)
+
+
+def plots(
+    report: dict[str, Any], curves: dict[str, tuple[np.ndarray, np.ndarray]], out: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = sorted(k for k in report["planner"]["test"] if k != "all") + ["all"]
+    fig, ax = plt.subplots(figsize=(11, 4))
+    width = 0.8 / len(report)
+    for i, (name, per_split) in enumerate(report.items()):
+        rates = [100 * per_split["test"].get(k, {"success_rate": 0})["success_rate"] for k in kinds]
+        ax.bar(np.arange(len(kinds)) + i * width, rates, width, label=name)
+    ax.set_xticks(np.arange(len(kinds)) + 0.4 - width / 2, kinds, rotation=30, ha="right")
+    ax.set_ylabel("success on the test split (%)")
+    ax.legend(ncol=3, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "success_per_kind.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, (steps, success) in curves.items():
+        ax.plot(steps, 100 * success, marker="o", label=name)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("success on the test split (%)")
+    ax.set_title("PPO learning curves (eval callback)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "learning_curves.png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--data", type=Path, default=Path("data"), help="dataset folder")
+    parser.add_argument("--full", action="store_true", help="200k RL steps per agent")
+    parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")
+    parser.add_argument("--use-saved", action="store_true", help="keep trained agents in --out")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, default=None, help="default: OUT/benchmark.json")
+    args = parser.parse_args(argv)
+    steps = args.steps or (200_000 if args.full else 20_000)
+    if steps < 1000:
+        parser.error(f"--steps {steps}: at least 1000")
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+
+    stage("knowledge base (the planner; built once, resumable)")
+    datasets = {}
+    for split in ("train", "test"):
+        path = args.data / f"{split}.npz"
+        data = build_dataset(
+            split,
+            None,
+            path,
+            workers=args.workers,
+            seed=args.seed,
+            progress=lambda d, t, s=split: print(f"\r  {s}: {d}/{t} plans", end="", flush=True),
+        )
+        print(f"\r  {path}: {describe(data)}")
+        datasets[split] = data
+
+    stage("BPNN (the paper's rule)")
+    checkpoint = out / "bpnn.pt"
+    train = datasets["train"]
+    ok = train["success"]
+    policy, result_m, result_f = BPNNPolicy.fit(
+        train["features"][ok], train["gesture"][ok], train["fingertips"][ok], TrainConfig()
+    )
+    policy.save(checkpoint)
+    print(
+        f"  membership: {result_m.iterations} iterations (converged {result_m.converged}); "
+        f"fingertips: {result_f.iterations} (converged {result_f.converged}); {checkpoint}"
+    )
+
+    stage(f"RL agents, {steps} steps each")
+    curves: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    agents: dict[str, Any] = {}
+    from stable_baselines3 import PPO
+
+    for name, mode in (("bpnn+ppo", "residual"), ("ppo", "fingertip")):
+        run = out / "runs" / name.replace("+", "_")
+        if not (args.use_saved and (run / "model.zip").is_file()):
+            config = finetune_sb3.RunConfig(
+                mode=mode,
+                steps=steps,
+                seed=args.seed,
+                bpnn=str(checkpoint),
+                out=str(run),
+                eval_every=max(2000, steps // 8),
+                eval_episodes=20,
+                checkpoint_every=max(5000, steps // 4),
+            )
+            summary = finetune_sb3.train(config)
+            print(f"  {name}: {summary}")
+        agents[name] = PPO.load(run / "model.zip", device="cpu")
+        curves[name] = finetune_sb3.learning_curve(run)
+
+    stage("evaluation")
+    joint_env = ToolGraspEnv(tools="paper")
+    tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip")
+    teacher = Teacher(env=ToolGraspEnv(tools="paper"))
+    makers = {
+        "random": (lambda: RandomPolicy(21, args.seed), joint_env),
+        "scripted": (lambda: ScriptedClosePolicy(joint_env.joint_names), joint_env),
+        "planner": (lambda: PlannerPolicy(teacher, joint_env), joint_env),
+        "bpnn": (lambda: policy, tip_env),
+        # the residual agent acts through the same wrapper it was trained in
+        "bpnn+ppo": (lambda: agents["bpnn+ppo"], BPNNResidualWrapper(tip_env, policy, 0.2)),
+        "ppo": (lambda: agents["ppo"], tip_env),
+    }
+    report: dict[str, Any] = {}
+    for name in POLICIES:
+        make, env = makers[name]
+        report[name] = {}
+        for split, n in SPLIT_SIZES.items():
+            t0 = time.perf_counter()
+            if name == "planner" and split == "test":
+                results = planner_on_dataset(datasets["test"], joint_env, args.seed)
+            else:
+                tools = datasets["test"].tools() if split == "test" else tool_split(split, n=n)
+                results = evaluate(make(), env, tools, seed=args.seed)
+            summary = summarise(results)
+            report[name][split] = {k: v.as_dict() for k, v in summary.items()}
+            print(
+                f"  {name:9s} {split:5s}: {100 * summary['all'].success_rate:5.1f}% of "
+                f"{summary['all'].episodes} ({time.perf_counter() - t0:.0f} s)",
+                flush=True,
+            )
+
+    stage("writing results")
+    md = [
+        "# ToolGrasp benchmark",
+        "",
+        f"RL budget: {steps} steps per agent; seed {args.seed}; "
+        f"{time.perf_counter() - t_start:.0f} s in all.",
+        "",
+    ]
+    for split in SPLIT_SIZES:
+        md += [
+            f"## {split} split: success (95% Wilson interval) per tool kind",
+            "",
+            table(report, split),
+            "",
+        ]
+    text = "\n".join(md)
+    (out / "benchmark.md").write_text(text)
+    json_path = args.json or out / "benchmark.json"
+    tmp = json_path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"steps": steps, "seed": args.seed, "policies": report}, indent=2))
+    os.replace(tmp, json_path)
+    plots(report, curves, out)
+    print(text)
+    print(
+        f"\nwrote {out}/benchmark.md, {json_path}, {out}/success_per_kind.png, "
+        f"{out}/learning_curves.png in {time.perf_counter() - t_start:.0f} s"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

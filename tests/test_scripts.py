@@ -1,0 +1,81 @@
+"""The training scripts run end to end on tiny budgets, in subprocesses (as a user runs them)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tests.test_bpnn import synthetic
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_finetune_sb3_trains_evaluates_checkpoints_and_resumes(tmp_path: Path) -> None:
+    from policies.bpnn import BPNNPolicy
+
+    features, gestures, tips = synthetic()
+    BPNNPolicy.fit(features, gestures, tips)[0].save(tmp_path / "bpnn.pt")
+    out = tmp_path / "run"
+    common = [
+        "--bpnn",
+        str(tmp_path / "bpnn.pt"),
+        "--out",
+        str(out),
+        "--eval-every",
+        "128",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-every",
+        "128",
+        "--no-progress",
+        "--no-tensorboard",
+    ]
+    script = str(ROOT / "scripts" / "finetune_sb3.py")
+    result = run(script, "--mode", "residual", "--steps", "256", *common)
+    assert result.returncode == 0, result.stderr[-2000:]
+    config = json.loads((out / "config.json").read_text())
+    assert config["mode"] == "residual" and config["steps"] == 256
+    assert (out / "model.zip").is_file() and (out / "checkpoints" / "latest.zip").is_file()
+    with np.load(out / "eval" / "evaluations.npz") as evaluations:
+        assert len(evaluations["timesteps"]) >= 1 and "successes" in evaluations
+    result = run(script, "--mode", "residual", "--steps", "512", *common)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "resuming from" in result.stdout
+    assert json.loads((out / "summary.json").read_text())["steps"] >= 512
+
+
+def test_finetune_sb3_refuses_residual_without_a_bpnn(tmp_path: Path) -> None:
+    result = run(
+        str(ROOT / "scripts" / "finetune_sb3.py"),
+        "--mode",
+        "residual",
+        "--steps",
+        "100",
+        "--out",
+        str(tmp_path / "r"),
+    )
+    assert result.returncode != 0 and "needs --bpnn CHECKPOINT" in result.stderr
+
+
+def test_evaluate_script_prints_tables(tmp_path: Path) -> None:
+    result = run(
+        str(ROOT / "scripts" / "evaluate.py"),
+        "--splits",
+        "paper",
+        "--policies",
+        "scripted",
+        "--json",
+        str(tmp_path / "e.json"),
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "| all |" in result.stdout
+    report = json.loads((tmp_path / "e.json").read_text())
+    assert report["scripted"]["paper"]["all"]["episodes"] == 5
