@@ -25,7 +25,7 @@ from hand_env.task import (
     default_target_state,
     is_operable,
 )
-from hand_env.tools.base import ToolSpec, ToolType
+from hand_env.tools.base import ToolSpec, ToolType, compiled_tool
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.splits import SPLITS, tool_split
 
@@ -248,6 +248,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.config = TaskConfig(**kwargs)
         self.render_mode = render_mode
         self._tools = self._resolve_tools(self.config.tools, "tools")
+        for tool in self._tools:
+            # compile each tool of the pool once now (its small model, its envelope), so that
+            # a reset only copies numbers into a world: about 1 ms per tool, here
+            compiled_tool(tool)
+            tool.features()
         self._split_cache: dict[str, list[ToolSpec]] = {}
         self._worlds = WorldCache()
         self._readouts: dict[str, Readouts] = {}

@@ -243,17 +243,19 @@ class FingertipIK:
 
     def _iterate(
         self, q: np.ndarray, targets: np.ndarray, tol: float = 0.0, passes: int | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """One damped least-squares iteration from q (21,); returns the new angles and each
-        finger's error (m) at q. When every error is already within ``tol`` it returns q
-        unchanged without computing a step. (Written for speed: MuJoCo's mju_* routines for
-        the products and the Cholesky solve, numpy ufuncs with ``out=``.)"""
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """One damped least-squares iteration from q (21,); returns the new angles, each
+        finger's squared error (m^2) at q and the largest of them. When every error is
+        already within ``tol`` it returns q unchanged without computing a step. (Written for
+        speed: MuJoCo's mju_* routines for the products and the Cholesky solve, numpy ufuncs
+        with ``out=``.)"""
         err = targets - self._tips(q)  # (5, 3)
         err_sq = np.einsum("ij,ij->i", err, err)
-        if err_sq.max() <= tol * tol:
-            return q, np.sqrt(err_sq)
+        worst = float(err_sq.max())
+        if worst <= tol * tol:
+            return q, err_sq, worst
         jac = self._jacobian()  # (15, 21)
-        return self._update(q, err, err_sq, jac, passes), np.sqrt(err_sq)
+        return self._update(q, err, err_sq, jac, passes), err_sq, worst
 
     def _update(
         self,
@@ -316,7 +318,7 @@ class FingertipIK:
             raise IKError(f"iterations = {iterations!r}: expected a positive integer")
         q = self._check_qpos(qpos)
         for _ in range(iterations):
-            q, _ = self._iterate(q, t, passes=0)
+            q = self._iterate(q, t, passes=0)[0]
         return q
 
     def solve(
@@ -340,22 +342,23 @@ class FingertipIK:
         if not isinstance(max_iters, int) or max_iters < 1:
             raise IKError(f"max_iters = {max_iters!r}: expected a positive integer")
         first = self._check_qpos(qpos)
-        best_q, best_worst, best_err, used = first, np.inf, np.full(_N_FINGERS, np.inf), 0
+        best_q, best_worst, best_err_sq, used = first, np.inf, np.full(_N_FINGERS, np.inf), 0
+        tol_sq = tol * tol
         extra = self._restarts if restarts is None else self._restarts[: max(0, restarts)]
         for start in [first, *extra]:
             q = start
             for _ in range(max_iters):
-                q_next, err = self._iterate(q, t, tol)
+                q_next, err_sq, worst = self._iterate(q, t, tol)
                 used += 1
-                worst = float(err.max())
                 if worst < best_worst:
-                    best_q, best_worst, best_err = q, worst, err
-                if worst <= tol:
-                    return IKResult(q, err, used, True)
+                    best_q, best_worst, best_err_sq = q, worst, err_sq
+                if worst <= tol_sq:
+                    return IKResult(q, np.sqrt(err_sq), used, True)
                 q = q_next
-            err = np.sqrt(((t - self._tips(q)) ** 2).sum(axis=1))
-            if err.max() < best_worst:
-                best_q, best_worst, best_err = q, float(err.max()), err
-            if best_worst <= tol:
-                return IKResult(best_q, best_err, used, True)
-        return IKResult(best_q, best_err, used, False)
+            err = t - self._tips(q)
+            err_sq = np.einsum("ij,ij->i", err, err)
+            if err_sq.max() < best_worst:
+                best_q, best_worst, best_err_sq = q, float(err_sq.max()), err_sq
+            if best_worst <= tol_sq:
+                return IKResult(best_q, np.sqrt(best_err_sq), used, True)
+        return IKResult(best_q, np.sqrt(best_err_sq), used, False)
