@@ -7,8 +7,6 @@ python scripts/bench_bpnn.py --checkpoint results/bpnn.pt --json results/bench_b
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import statistics
 import sys
 import time
@@ -18,6 +16,7 @@ import numpy as np
 
 from hand_env.env import OBSERVATION_STRUCTURE
 from policies.bpnn import BPNNError, BPNNPolicy
+from policies.files import write_json
 
 
 def time_calls(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
@@ -71,10 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{result['batch_predict_ms']:.2f} ms"
     )
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(result, indent=2))
-        os.replace(tmp, args.json)
+        write_json(args.json, result)
     return 0
 
 

@@ -12,8 +12,6 @@ same way in the same run.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -22,6 +20,7 @@ import gymnasium as gym
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
 from hand_env.timing import time_env_against_physics
+from policies.files import write_json
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:
@@ -80,10 +79,7 @@ def main(argv: list[str] | None = None) -> int:
             f"\nsim speed ToolGrasp / Adroit hammer: {ours['sim_speed'] / adroit['sim_speed']:.2f}"
         )
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(result, indent=2))
-        os.replace(tmp, args.json)
+        write_json(args.json, result)
         print(f"\nwrote {args.json}")
     return 0
 

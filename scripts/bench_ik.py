@@ -14,8 +14,6 @@ in fingertip mode against the raw physics of the same step.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import statistics
 import sys
 import time
@@ -27,6 +25,7 @@ import numpy as np
 
 from hand_env.hand import FINGER_JOINTS, FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
+from policies.files import write_json
 
 TOL = 1e-3  # (m)
 
@@ -232,10 +231,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{env['raw_us_median']:.0f} us: ratio {env['env_over_raw']:.3f}"
             )
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(result, indent=2))
-        os.replace(tmp, args.json)
+        write_json(args.json, result)
         print(f"\nwrote {args.json}")
     return 0
 

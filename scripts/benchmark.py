@@ -14,7 +14,7 @@ kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_p
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import os
 import sys
 import time
@@ -33,6 +33,7 @@ from hand_env import ToolGraspEnv, tool_split  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
 from policies.evaluation import EpisodeResult, evaluate, summarise  # noqa: E402
+from policies.files import write_json  # noqa: E402
 from policies.random_policy import RandomPolicy  # noqa: E402
 from policies.residual import BPNNResidualWrapper  # noqa: E402
 from policies.scripted import ScriptedClosePolicy  # noqa: E402
@@ -46,27 +47,34 @@ def stage(text: str) -> None:
     print(f"\n== {text} ({time.strftime('%H:%M:%S')})", flush=True)
 
 
+class StoredPlans:
+    """The planner's plans from the knowledge base, replayed one episode per tool in order
+    (the plans were made by the same planner: replaying them spares planning them again)."""
+
+    def __init__(self, actions: np.ndarray) -> None:
+        self.actions, self.episode = actions, -1
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
+            self.episode += 1
+        return self.actions[self.episode], None
+
+
 def planner_on_dataset(data: GraspDataset, env: ToolGraspEnv, seed: int) -> list[EpisodeResult]:
-    """The planner's stored plans for the test tools, run on the evaluation seeds."""
-    results = []
-    for i, (tool, q, secs) in enumerate(
-        zip(data.tools(), data["joint_targets"], data["seconds"], strict=True)
-    ):
-        action = ((q - env._ctrl_mid) / env._ctrl_half).astype(np.float32)
-        env.reset(seed=seed + i, options={"tool": tool})
-        total, steps = 0.0, 0
-        while True:
-            _, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            steps += 1
-            if terminated or truncated:
-                break
-        results.append(
-            EpisodeResult(
-                tool.topology, bool(info["is_success"]), total, steps, bool(terminated), float(secs)
-            )
-        )
-    return results
+    """The planner's stored plans for the test tools, run on the evaluation seeds, with the
+    planning time the dataset recorded."""
+    actions = ((data["joint_targets"] - env._ctrl_mid) / env._ctrl_half).astype(np.float32)
+    results = evaluate(StoredPlans(actions), env, data.tools(), seed=seed)
+    return [
+        dataclasses.replace(r, seconds_per_plan=float(s))
+        for r, s in zip(results, data["seconds"], strict=True)
+    ]
 
 
 def _cell(summary: dict[str, Any], kind: str) -> str:
@@ -245,9 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n".join(md)
     (out / "benchmark.md").write_text(text)
     json_path = args.json or out / "benchmark.json"
-    tmp = json_path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"steps": steps, "seed": args.seed, "policies": report}, indent=2))
-    os.replace(tmp, json_path)
+    write_json(json_path, {"steps": steps, "seed": args.seed, "policies": report})
     plots(report, curves, out)
     print(text)
     print(

@@ -6,8 +6,6 @@ python scripts/evaluate.py --splits test paper --policies random scripted --json
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -16,6 +14,7 @@ from hand_env import ToolGraspEnv, tool_split
 from hand_env.tools import SPLITS
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.evaluation import Policy, evaluate, summarise
+from policies.files import write_json
 from policies.random_policy import RandomPolicy
 from policies.scripted import ScriptedClosePolicy
 from policies.teacher import PlannerPolicy, Teacher
@@ -73,10 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"| {s.episodes} | {s.mean_return:.1f} | {s.seconds_per_plan:.2e} |"
                 )
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(report, indent=2))
-        os.replace(tmp, args.json)
+        write_json(args.json, report)
         print(f"\nwrote {args.json}")
     return 0
 

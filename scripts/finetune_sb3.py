@@ -28,6 +28,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from policies.files import write_json
+
 
 @dataclass
 class RunConfig:
@@ -93,10 +95,7 @@ class AtomicCheckpoint:
         tmp = self.folder / "latest.tmp.zip"
         model.save(tmp)
         os.replace(tmp, self.folder / "latest.zip")
-        meta = self.folder / "latest.json"
-        tmp_meta = self.folder / "latest.tmp.json"
-        tmp_meta.write_text(json.dumps({"num_timesteps": int(model.num_timesteps)}))
-        os.replace(tmp_meta, meta)
+        write_json(self.folder / "latest.json", {"num_timesteps": int(model.num_timesteps)})
 
 
 def train(config: RunConfig) -> dict[str, Any]:
@@ -115,9 +114,7 @@ def train(config: RunConfig) -> dict[str, Any]:
         raise SystemExit("error: --steps and --n-envs must be positive")
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / "config.tmp.json"
-    tmp.write_text(json.dumps(dataclasses.asdict(config), indent=2))
-    os.replace(tmp, out / "config.json")
+    write_json(out / "config.json", dataclasses.asdict(config))
 
     thunks = [
         make_env(config, config.train_tools, i, out / "monitor") for i in range(config.n_envs)
@@ -174,9 +171,7 @@ def train(config: RunConfig) -> dict[str, Any]:
         "seconds": seconds,
         "steps_per_s": max(0, remaining) / seconds if seconds > 0 and remaining > 0 else None,
     }
-    tmp = out / "summary.tmp.json"
-    tmp.write_text(json.dumps(summary, indent=2))
-    os.replace(tmp, out / "summary.json")
+    write_json(out / "summary.json", summary)
     return summary
 
 
