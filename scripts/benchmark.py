@@ -39,7 +39,6 @@ from policies.residual import BPNNResidualWrapper  # noqa: E402
 from policies.scripted import ScriptedClosePolicy  # noqa: E402
 from policies.teacher import PlannerPolicy, Teacher  # noqa: E402
 
-SPLIT_SIZES = {"test": None, "ood": 30, "paper": None}  # None: the split's default size
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 
 
@@ -144,7 +143,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, default=None, help="default: OUT/benchmark.json")
+    parser.add_argument("--train-tools", type=int, default=None, help="default: 240")
+    parser.add_argument("--test-tools", type=int, default=None, help="default: 60")
+    parser.add_argument("--ood-tools", type=int, default=30)
     args = parser.parse_args(argv)
+    for flag in ("train_tools", "test_tools", "ood_tools"):
+        value = getattr(args, flag)
+        if value is not None and value < 1:
+            parser.error(f"--{flag.replace('_', '-')} {value}: expected a positive number")
+    split_sizes = {"test": args.test_tools, "ood": args.ood_tools, "paper": None}
     steps = args.steps or (200_000 if args.full else 20_000)
     if steps < 1000:
         parser.error(f"--steps {steps}: at least 1000")
@@ -154,11 +161,11 @@ def main(argv: list[str] | None = None) -> int:
 
     stage("knowledge base (the planner; built once, resumable)")
     datasets = {}
-    for split in ("train", "test"):
-        path = args.data / f"{split}.npz"
+    for split, n in (("train", args.train_tools), ("test", args.test_tools)):
+        path = args.data / (f"{split}.npz" if n is None else f"{split}_{n}.npz")
         data = build_dataset(
             split,
-            None,
+            n,
             path,
             workers=args.workers,
             seed=args.seed,
@@ -220,7 +227,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in POLICIES:
         make, env = makers[name]
         report[name] = {}
-        for split, n in SPLIT_SIZES.items():
+        for split, n in split_sizes.items():
             t0 = time.perf_counter()
             if name == "planner" and split == "test":
                 results = planner_on_dataset(datasets["test"], joint_env, args.seed)
@@ -243,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{time.perf_counter() - t_start:.0f} s in all.",
         "",
     ]
-    for split in SPLIT_SIZES:
+    for split in split_sizes:
         md += [
             f"## {split} split: success (95% Wilson interval) per tool kind",
             "",

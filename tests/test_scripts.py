@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.test_bpnn import synthetic
 
@@ -79,3 +80,30 @@ def test_evaluate_script_prints_tables(tmp_path: Path) -> None:
     assert "| all |" in result.stdout
     report = json.loads((tmp_path / "e.json").read_text())
     assert report["scripted"]["paper"]["all"]["episodes"] == 5
+
+
+@pytest.mark.slow
+def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
+    result = run(
+        str(ROOT / "scripts" / "benchmark.py"),
+        "--out",
+        str(tmp_path / "results"),
+        "--data",
+        str(tmp_path / "data"),
+        "--train-tools",
+        "9",
+        "--test-tools",
+        "5",
+        "--ood-tools",
+        "3",
+        "--steps",
+        "1000",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    report = json.loads((tmp_path / "results" / "benchmark.json").read_text())
+    for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
+        for split in ("test", "ood", "paper"):
+            entry = report["policies"][policy][split]["all"]
+            assert set(entry) >= {"success_rate", "ci95", "episodes"}
+    for name in ("benchmark.md", "success_per_kind.png", "learning_curves.png", "bpnn.pt"):
+        assert (tmp_path / "results" / name).is_file()
