@@ -201,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
                 seed=args.seed,
                 bpnn=str(checkpoint),
                 out=str(run),
-                eval_every=max(2000, steps // 8),
+                eval_every=min(steps, max(500, steps // 8)),
                 eval_episodes=20,
                 checkpoint_every=max(5000, steps // 4),
             )

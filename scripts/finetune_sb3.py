@@ -176,8 +176,11 @@ def train(config: RunConfig) -> dict[str, Any]:
 
 
 def learning_curve(run: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, success rate) of a run's evaluations on the eval split."""
+    """(steps, success rate) of a run's evaluations on the eval split (empty before the first
+    evaluation)."""
     path = Path(run) / "eval" / "evaluations.npz"
+    if not path.is_file():
+        return np.zeros(0), np.zeros(0)
     with np.load(path) as data:
         steps = data["timesteps"]
         success = data["successes"].mean(axis=1) if "successes" in data else np.zeros(len(steps))
