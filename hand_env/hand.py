@@ -227,15 +227,3 @@ class HandIndex:
         names = [f"{PREFIX}touch_{f}" for f in FINGERS] + [PALM_TOUCH_SENSOR]
         ids = [_require_id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, n) for n in names]
         return np.asarray(self.model.sensor_adr[ids])
-
-    @cached_property
-    def body_finger(self) -> np.ndarray:
-        """(nbody,) index into FINGERS of each hand body, 5 for the wrist/palm, -1 otherwise."""
-        owner = np.full(self.model.nbody, -1, dtype=np.int64)
-        owner[self.wrist_body_id] = len(FINGERS)
-        for body in range(self.model.nbody):
-            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_BODY, body) or ""
-            for i, finger in enumerate(FINGERS):
-                if name.startswith(f"{PREFIX}{finger}_"):
-                    owner[body] = i
-        return owner

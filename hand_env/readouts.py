@@ -21,14 +21,9 @@ from hand_env.tools.base import ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.gun import Gun
 
-__all__ = ["N_CONTACT_GROUPS", "Readouts", "quat_angle_between", "rotation_angle"]
+__all__ = ["N_CONTACT_GROUPS", "Readouts", "quat_angle_between"]
 
 N_CONTACT_GROUPS = len(FINGERS) + 1  # five fingers, then the palm
-
-
-def rotation_angle(quat: np.ndarray) -> float:
-    """Angle (rad) of the rotation a unit quaternion ``[w, x, y, z]`` represents."""
-    return float(2.0 * np.arctan2(np.linalg.norm(quat[1:]), abs(quat[0])))
 
 
 def quat_angle_between(q1: Sequence[float], q2: Sequence[float]) -> float:

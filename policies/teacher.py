@@ -38,7 +38,7 @@ from hand_env.env import ToolGraspEnv
 from hand_env.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.tools.base import ToolSpec, grip_section, palm_side_extent
-from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
+from hand_env.tools.clamp import Clamp
 from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from policies.gestures import Gesture, gesture_for
@@ -367,11 +367,6 @@ class Teacher:
             episodes=episodes,
             seconds=time.perf_counter() - t0,
         )
-
-
-def closed_clamp_fraction(tool: ToolSpec) -> float:
-    """A clamp's opening as a fraction of the widest (0 for other tools)."""
-    return tool.open_angle / CLAMP_MAX_OPEN if isinstance(tool, Clamp) else 0.0
 
 
 class PlannerPolicy:

@@ -329,3 +329,27 @@ def test_rgb_array_rendering() -> None:
     env.reset(options={"tool": Gun()})  # another topology: another renderer
     assert env.render().shape == (120, 160, 3)
     env.close()
+
+
+def test_named_readouts_match_the_simulator() -> None:
+    env = make(tools=[Cylinder(radius=0.015)])
+    env.reset(seed=0)
+    action = closed_hand_action(env.joint_names)
+    for _ in range(20):
+        env.step(action)
+    read, d, hand = env._read, env.data, env._world.hand
+    np.testing.assert_allclose(read.joint_positions(), d.qpos[hand.qpos_adr], atol=1e-12)
+    np.testing.assert_allclose(read.joint_velocities(), d.qvel[hand.dof_adr], atol=1e-12)
+    np.testing.assert_allclose(read.touch(), d.sensordata[hand.touch_sensor_adr])
+    contacts = read.contacts_per_finger()
+    assert contacts.shape == (6,) and contacts.sum() > 0  # the closed hand touches the tool
+    tool_geoms = set(env._world.tool_geoms.tolist())
+    touching = sum(
+        1
+        for i in range(d.ncon)
+        if (int(d.contact.geom[i][0]) in tool_geoms) != (int(d.contact.geom[i][1]) in tool_geoms)
+        and env.model.geom_bodyid[d.contact.geom[i]].min() > 0
+    )
+    assert contacts.sum() == touching  # every hand-tool contact, counted once (floor excluded)
+    pos, quat = read.tool_pose_in_palm()
+    assert np.linalg.norm(quat) == pytest.approx(1.0)
