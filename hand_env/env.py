@@ -479,7 +479,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._tool_weight = self._world.tool_mass * float(np.linalg.norm(m.opt.gravity))
         self._operable = is_operable(tool)
         self._set_episode_constants()
-        obs = self._observation(Phase.CLOSE, 0.0)
+        state = self._read.tool_state()
+        obs = self._observation(Phase.CLOSE, 0.0, state)
         info = self._info(
             Phase.CLOSE,
             0.0,
@@ -487,8 +488,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             self._read.contacts_per_finger(),
             RewardTerms(),
             False,
-            self._operation_done(Phase.CLOSE),
+            self._operation_done(Phase.CLOSE, state),
             "",
+            state,
         )
         if self.render_mode == "human":
             self.render()
@@ -583,7 +585,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
         warning = self._physics_warning()
         contacts = self._read.contacts_per_finger()
-        obs = self._observation(phase, self._progress[t])
+        state = self._read.tool_state()
+        obs = self._observation(phase, self._progress[t], state)
         pose = self._read.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
         displacement = rotation = 0.0
         dropped = False
@@ -599,39 +602,39 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             dropped = math.hypot(*pose[:3]) > self.config.drop_distance
             self._dropped = self._dropped or dropped
 
-        operated = self._operation_done(phase)
+        operated = self._operation_done(phase, state)
         success = (
             self._step >= sched.operate_start and self._held and not self._dropped and operated
         )
-        terms = self._reward_terms(phase, contacts, displacement, rotation, success, dropped)
+        terms = self._reward_terms(phase, contacts, displacement, rotation, success, dropped, state)
         terminated = dropped
         truncated = bool(warning) or self._step >= sched.length
         if terminated or truncated:
             self._needs_reset = True
         info = self._info(
-            phase, displacement, rotation, contacts, terms, success, operated, warning
+            phase, displacement, rotation, contacts, terms, success, operated, warning, state
         )
         if self.render_mode == "human":
             self.render()
         return obs, terms.total, terminated, truncated, info
 
     def _physics_warning(self) -> str:
-        d = self._world.data
+        """A new MuJoCo warning since the last check, or "". MuJoCo's own checks of qpos,
+        qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the
+        state and count a warning, so a non-finite state shows here too."""
         count = int(self._warning_counts.sum())
-        if count != self._warnings:
-            self._warnings = count
-            names = [mujoco.mjtWarning(i).name for i, n in enumerate(self._warning_counts) if n > 0]
-            return "MuJoCo warning: " + ", ".join(names)
-        if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
-            return "non-finite state (qpos or qvel)"
-        return ""
+        if count == self._warnings:
+            return ""
+        self._warnings = count
+        names = [mujoco.mjtWarning(i).name for i, n in enumerate(self._warning_counts) if n > 0]
+        return "MuJoCo warning: " + ", ".join(names)
 
-    def _operation_done(self, phase: Phase) -> bool:
+    def _operation_done(self, phase: Phase, state: float) -> bool:
         if not self._operable:
             return True
         if phase != Phase.OPERATE:
             return False
-        error = abs(self._read.tool_state() - self._target_state)
+        error = abs(state - self._target_state)
         if self.tool.tool_type == ToolType.CLAMP:
             return error * CLAMP_MAX_OPEN <= self.config.clamp_tolerance
         return error <= self.config.trigger_tolerance
@@ -644,6 +647,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         rotation: float,
         success: bool,
         dropped: bool,
+        state: float,
     ) -> RewardTerms:
         c = self.config
         terms = RewardTerms()
@@ -657,17 +661,17 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             )
             terms.stability = c.stability_reward_weight * keep
         if phase == Phase.OPERATE and self._operable:
-            error = abs(self._read.tool_state() - self._target_state)
+            error = abs(state - self._target_state)
             terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
         if dropped:
             terms.drop = -c.drop_penalty_weight
         return terms
 
-    def _observation(self, phase: Phase, progress: float) -> np.ndarray:
+    def _observation(self, phase: Phase, progress: float, state: float) -> np.ndarray:
         """A fresh float32 observation (never a view of an internal buffer)."""
         o = self._obs
         np.take(self._world.data.sensordata, self._sensor_index, out=o[: self._n_sensed])
-        o[self._i_tool_state] = self._read.tool_state()
+        o[self._i_tool_state] = state
         o[self._phase_slice] = 0.0
         o[self._phase_slice.start + int(phase)] = 1.0
         o[self._i_progress] = min(1.0, progress)
@@ -693,6 +697,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         success: bool,
         operated: bool,
         warning: str,
+        state: float,
     ) -> dict[str, Any]:
         info: dict[str, Any] = {
             "phase": phase.label,
@@ -702,7 +707,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             "displacement": displacement,
             "rotation": rotation,
             "contacts": contacts,
-            "tool_state": self._read.tool_state(),
+            "tool_state": state,
             "target_state": self._target_state,
             "held": self._held,
             "operated": operated,
