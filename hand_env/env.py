@@ -297,7 +297,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         # the IK runs on the hand alone: the fingers' kinematics are the same in every world
         self._ik = FingertipIK(load_hand_model())
         self._q_cmd = np.zeros(_N_JOINTS)  # fingertip mode: the IK's current solution (rad)
-        self._last_targets = np.full(3 * len(FINGERS), np.nan)
+        self._last_targets = np.full((len(FINGERS), 3), np.nan)
         self._started = False
         self._converged = False
         self.fingertip_workspace = self._ik.workspace()  # (5, 2, 3) (m, wrist frame)
@@ -364,10 +364,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         episode is solved in full from the relaxed posture (as the planner solves its joint
         targets); later ones track from the current solution, and a converged solution is
         reused while the targets stay unchanged."""
-        targets = self._box_lo + (a + 1.0) * self._box_half  # (15,)
-        if self._converged and np.array_equal(targets, self._last_targets):
+        goal = self._box_targets(a)  # (5, 3)
+        if self._converged and np.array_equal(goal, self._last_targets):
             return self._q_cmd
-        goal = targets.reshape(len(FINGERS), 3)
         if self._started:
             q = self._ik.step(goal, self._q_cmd, self.config.ik_iterations)
             converged = False
@@ -376,7 +375,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             q, converged = result.qpos, result.converged
         if commit:
             self._started = True
-            self._last_targets = targets
+            self._last_targets = goal
             self._q_cmd = q
             self._converged = converged
         return q
@@ -521,6 +520,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._ctrl_mid + a * self._ctrl_half
 
     def _box_targets(self, a: np.ndarray) -> np.ndarray:
+        """(5, 3) fingertip targets (m, wrist frame) of normalized fingertip action ``a``."""
         return (self._box_lo + (a + 1.0) * self._box_half).reshape(len(FINGERS), 3)
 
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:

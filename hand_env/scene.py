@@ -33,7 +33,6 @@ from hand_env.tools.base import (
     ToolSpec,
     compiled_tool,
     palm_side_extent,
-    tool_only_spec,
 )
 
 __all__ = [
@@ -138,20 +137,17 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
     """
     joints = [f"rh_{f}_{j}" for f in FINGERS for j in FINGER_JOINTS[f]]
     add = spec.add_sensor
-    for joint in joints:
-        add(
-            name=f"{SENSOR_PREFIX}qpos/{joint}",
-            type=mujoco.mjtSensor.mjSENS_JOINTPOS,
-            objtype=mujoco.mjtObj.mjOBJ_JOINT,
-            objname=joint,
-        )
-    for joint in joints:
-        add(
-            name=f"{SENSOR_PREFIX}qvel/{joint}",
-            type=mujoco.mjtSensor.mjSENS_JOINTVEL,
-            objtype=mujoco.mjtObj.mjOBJ_JOINT,
-            objname=joint,
-        )
+    for group, kind in (
+        ("qpos", mujoco.mjtSensor.mjSENS_JOINTPOS),
+        ("qvel", mujoco.mjtSensor.mjSENS_JOINTVEL),
+    ):
+        for joint in joints:
+            add(
+                name=f"{SENSOR_PREFIX}{group}/{joint}",
+                type=kind,
+                objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                objname=joint,
+            )
     for finger in FINGERS:
         add(
             name=f"{SENSOR_PREFIX}tip/{finger}",
@@ -240,12 +236,11 @@ class ToolWorld:
         support = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, SUPPORT_BODY))
         self.support_mocap = int(m.body_mocapid[support])
         self.support_eq = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, SUPPORT_WELD))
-        self.tool_geoms = np.flatnonzero(
-            np.isin(m.geom_bodyid, np.flatnonzero(self._is_tool_body()))
-        )
+        is_tool_body = self._is_tool_body()
+        self.tool_geoms = np.flatnonzero(is_tool_body[m.geom_bodyid])
         self.state_qpos = -1
         for j in range(m.njnt):
-            if j != free and self._is_tool_body()[m.jnt_bodyid[j]]:
+            if j != free and is_tool_body[m.jnt_bodyid[j]]:
                 self.state_qpos = int(m.jnt_qposadr[j])
         self.sensor_adr = self._sensor_slices()
         self._maps = self._index_maps(compiled_tool(self.tool))
@@ -375,8 +370,6 @@ class ToolWorld:
 
 def build_world(tool: ToolSpec) -> ToolWorld:
     """Compile a world for ``tool``'s topology, with ``tool`` loaded."""
-    spec = tool_only_spec(tool)  # validates that the tool builds on its own first
-    del spec
     model = _world_spec(tool).compile()
     return ToolWorld(model, mujoco.MjData(model), tool.topology, tool)
 

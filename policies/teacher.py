@@ -152,10 +152,11 @@ class _Geometry:
     """What the template needs to know about one tool, in the tool frame (m)."""
 
     def __init__(self, tool: ToolSpec, clearance: float, surface: str = "envelope") -> None:
-        target = _target_state_tool(tool)
-        section = grip_section(target)
-        self.hull = _hull(section)
+        if surface not in ("envelope", "hull"):
+            raise ValueError(f"surface = {surface!r}: expected 'envelope' or 'hull'")
+        section = grip_section(_target_state_tool(tool))
         self.centre, self.radius = smallest_enclosing_circle(section)
+        self.hull = _hull(section) if surface == "hull" else None
         self.kind = surface
         # the tool frame sits palm_side_extent + clearance above the grasp site (palm normal)
         self.lift = palm_side_extent(tool) + clearance
@@ -168,6 +169,7 @@ class _Geometry:
             rho = self.radius + PAD_OFFSET - press
             y, z = self.centre
         else:
+            assert self.hull is not None
             rho = _ray_distance(self.hull, phi) + PAD_OFFSET - press
             y, z = 0.0, 0.0
         return np.array([x, y + rho * math.cos(phi), z + rho * math.sin(phi)])
