@@ -33,8 +33,6 @@ __all__ = ["OBSERVATION_STRUCTURE", "ToolGraspEnv", "features_from_observation"]
 
 _RESET_OPTIONS = ("tool", "target_state")
 _N_JOINTS = 21
-_IK_TOL = 1e-4  # (m) fingertip mode: the controller's IK tolerance
-_IK_FIRST_ITERATIONS = 30  # fingertip mode: IK iterations for an episode's first command
 _QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
 _FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the wrist
 _TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
@@ -123,20 +121,20 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``action_mode="fingertip"``: ``Box(-1, 1, (15,), float32)``, the five fingertip targets
     (thumb first, x y z, wrist frame), each normalized to its finger's workspace box
-    ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the
-    fingertip over every joint-range corner and 4096 random in-limit configurations,
-    widened by 5 mm). Every control step the differential-IK controller
-    (:meth:`hand_env.ik.FingertipIK.solve`) turns the targets into joint angles, and they
-    become the actuator targets: on an episode's first step a full solve (up to 30
-    iterations, to 0.1 mm) from the relaxed posture, after that ``ik_iterations``
-    warm-started iterations from the previous solution per step (none while the targets are
-    unchanged and the solution has converged). The servos then move the fingers along
-    joint-space paths, so held fingertip targets behave exactly like the IK's joint targets
-    in joint mode. There is no separate grip
-    channel: a target placed a few millimetres inside a tool's surface makes the position
-    servos squeeze (up to their force limits), which is how clamps are squeezed and triggers
-    pulled. ``targets_to_action`` / ``action_to_targets`` convert between metres and actions
-    (in joint mode they go through the IK and the forward kinematics).
+    ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the fingertip
+    over every joint-range corner and 4096 random in-limit configurations, widened by 5 mm).
+    Every control step the differential-IK controller (:mod:`hand_env.ik`) turns the targets
+    into joint angles, and they become the actuator targets: on an episode's first step a full
+    solve from the relaxed posture (:meth:`~hand_env.ik.FingertipIK.solve_command`: to 1 mm, 60
+    iterations per start, restarts), held while the targets stay unchanged; when they change,
+    ``ik_iterations`` warm-started iterations from the previous command per step (continued
+    while the new targets stay unchanged). The servos then move the fingers along joint-space
+    paths, so held fingertip targets behave exactly like the planner's joint targets in joint
+    mode. There is no separate grip channel: a target placed a few millimetres inside a tool's
+    surface makes the position servos squeeze (up to their force limits), which is how clamps
+    are squeezed and triggers pulled. ``targets_to_action`` / ``action_to_targets`` convert
+    between metres and actions (in joint mode they go through the IK and the forward
+    kinematics).
 
     In both modes the wrist mount is not actuated by the policy. Values outside [-1, 1] are
     clipped; NaN, inf or a wrong shape raise ``ValueError``.
@@ -299,7 +297,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._q_cmd = np.zeros(_N_JOINTS)  # fingertip mode: the IK's current solution (rad)
         self._last_targets = np.full((len(FINGERS), 3), np.nan)
         self._started = False
-        self._converged = False
+        self._settled = False
         self.fingertip_workspace = self._ik.workspace()  # (5, 2, 3) (m, wrist frame)
         self._box_lo = self.fingertip_workspace[:, 0].reshape(-1)
         self._box_half = (self.fingertip_workspace[:, 1] - self.fingertip_workspace[:, 0]).reshape(
@@ -361,23 +359,23 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _fingertip_command(self, a: np.ndarray, commit: bool) -> np.ndarray:
         """Joint targets for normalized fingertip action ``a``. The first command of an
-        episode is solved in full from the relaxed posture (as the planner solves its joint
-        targets); later ones track from the current solution, and a converged solution is
-        reused while the targets stay unchanged."""
+        episode is solved in full (``FingertipIK.solve_command``, as the planner solves its
+        joint targets) and held while the targets stay unchanged; later, changed targets are
+        tracked from the current command by ``config.ik_iterations`` iterations per step,
+        and a tracked command goes on iterating toward targets that then stay unchanged."""
         goal = self._box_targets(a)  # (5, 3)
-        if self._converged and np.array_equal(goal, self._last_targets):
+        if self._settled and np.array_equal(goal, self._last_targets):
             return self._q_cmd
         if self._started:
             q = self._ik.step(goal, self._q_cmd, self.config.ik_iterations)
-            converged = False
+            settled = False
         else:
-            result = self._ik.solve(goal, tol=_IK_TOL, max_iters=_IK_FIRST_ITERATIONS, restarts=0)
-            q, converged = result.qpos, result.converged
+            q, settled = self._ik.solve_command(goal).qpos, True
         if commit:
             self._started = True
             self._last_targets = goal
             self._q_cmd = q
-            self._converged = converged
+            self._settled = settled
         return q
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:
@@ -452,7 +450,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._q_cmd = self._open_posture.copy()
         self._last_targets[:] = np.nan
         self._started = False
-        self._converged = False
+        self._settled = False
         self._sensor_index = self._read.observation_index
         m, d = self._world.model, self._world.data
         mujoco.mj_resetData(m, d)
@@ -546,7 +544,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         if self._fingertip_mode:
             return ((t.reshape(-1) - self._box_lo) / self._box_half - 1.0).astype(np.float32)
-        q = self._ik.solve(t).qpos
+        q = self._ik.solve_command(t).qpos
         return ((q - self._ctrl_mid) / self._ctrl_half).astype(np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

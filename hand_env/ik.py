@@ -36,7 +36,10 @@ import numpy as np
 
 from hand_env.hand import FINGERS, HandIndex
 
-__all__ = ["FingertipIK", "IKConfig", "IKError", "IKResult"]
+__all__ = ["COMMAND_ITERATIONS", "COMMAND_TOL", "FingertipIK", "IKConfig", "IKError", "IKResult"]
+
+COMMAND_TOL = 1e-3  # (m) tolerance of a joint command solved for held fingertip targets
+COMMAND_ITERATIONS = 60  # iterations per start of such a solve
 
 _N_FINGERS = len(FINGERS)
 
@@ -362,3 +365,10 @@ class FingertipIK:
             if best_worst <= tol_sq:
                 return IKResult(best_q, np.sqrt(best_err_sq), used, True)
         return IKResult(best_q, np.sqrt(best_err_sq), used, False)
+
+    def solve_command(self, targets: np.ndarray) -> IKResult:
+        """The joint command for held fingertip targets: a full solve from the relaxed
+        posture (``COMMAND_TOL``, ``COMMAND_ITERATIONS`` per start, the configured restarts).
+        The env's fingertip mode commands this on an episode's first step and the planner's
+        joint targets are this, so a plan's targets and its joint targets act alike."""
+        return self.solve(targets, tol=COMMAND_TOL, max_iters=COMMAND_ITERATIONS)

@@ -273,7 +273,7 @@ class Teacher:
         return template_targets(gesture, geometry, p, self.site, self.curled_tips)
 
     def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q = self.ik.solve(targets, max_iters=60).qpos
+        q = self.ik.solve_command(targets).qpos
         lo, hi = self.ik.lower, self.ik.upper
         return q, (2.0 * (q - lo) / (hi - lo) - 1.0).astype(np.float32)
 

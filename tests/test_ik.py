@@ -170,3 +170,28 @@ def test_joint_mode_targets_go_through_the_ik() -> None:
     action = env.targets_to_action(targets)
     assert action.shape == (21,)
     np.testing.assert_allclose(env.action_to_targets(action), targets, atol=1.5e-3)
+
+
+def test_held_fingertip_targets_act_like_the_planners_joint_targets() -> None:
+    """A plan's fingertip targets in fingertip mode and its joint targets
+    (``solve_command``) in joint mode command the same joints all episode, also when some
+    targets are out of reach and the solve does not converge."""
+    tool = Cylinder(radius=0.015)
+    tip_env = ToolGraspEnv(action_mode="fingertip", tools=[tool])
+    joint_env = ToolGraspEnv(action_mode="joint", tools=[tool])
+    tip_env.reset(seed=3)
+    joint_env.reset(seed=3)
+    ik = FingertipIK(load_hand_model())
+    closed = ik.lower + 0.8 * (ik.upper - ik.lower)  # curled into the cylinder
+    tip_action = np.clip(tip_env.targets_to_action(ik.fingertips(closed)), -1.0, 1.0)
+    tip_action[3:6] = 1.0  # the index aimed at its workspace box's far corner
+    targets = tip_env.action_to_targets(tip_action)  # what the box can command
+    assert not ik.solve_command(targets).converged
+    joint_action = joint_env.targets_to_action(targets)
+    for _ in range(30):
+        tip_env.step(tip_action)
+        joint_env.step(joint_action)
+        np.testing.assert_allclose(
+            tip_env.data.ctrl, joint_env.data.ctrl, atol=2e-5 * np.pi
+        )  # float32 rounding of the joint action only
+    np.testing.assert_allclose(tip_env.data.qpos, joint_env.data.qpos, atol=1e-4)
