@@ -105,7 +105,10 @@ class Readouts:
         return self.data.sensordata[self.contact].astype(np.int64)
 
     def tool_state(self) -> float:
-        """The tool's state now: 0 closed/released .. 1 open/pulled (0 without a joint)."""
+        """The tool's state now: 0 closed/released .. 1 open/pulled (0 without a joint),
+        clipped to [0, 1]: a trigger pressed into its stop, or jaws pressed shut, overshoots
+        the soft joint limit a little but is at the end of its travel."""
         if self.state_adr < 0:
             return 0.0
-        return float(self.data.sensordata[self.state_adr]) * self.state_scale
+        state = float(self.data.sensordata[self.state_adr]) * self.state_scale
+        return min(max(state, 0.0), 1.0)

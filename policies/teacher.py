@@ -43,13 +43,23 @@ from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from policies.gestures import Gesture, gesture_for
 
-__all__ = ["PARAMETERS", "Plan", "PlannerPolicy", "Teacher", "TeacherConfig", "template_targets"]
+__all__ = [
+    "PARAMETERS",
+    "PLANNING_SEEDS",
+    "Plan",
+    "PlannerPolicy",
+    "Teacher",
+    "TeacherConfig",
+    "template_targets",
+]
 
 PARAMETERS = ("finger_angle", "thumb_angle", "press", "thumb_x", "finger_spread")
 """The template parameters the search refines: contact angle of the fingers and of the thumb
 around the part's axis (rad), press depth into the surface (m), thumb position along the
 axis (m, tool frame), and a scale on the fingers' positions along the axis."""
 
+PLANNING_SEEDS = 10**12
+"""The planner's presentation seeds start here (see TeacherConfig)."""
 PAD_OFFSET = 0.006  # (m) from a fingertip site to its pad surface
 TRIGGER_EXTRA = 0.02  # (m) how far past full travel the trigger finger is aimed
 _NATURAL_X = {"index": 0.021, "middle": 0.004, "ring": -0.012, "little": -0.022}
@@ -65,14 +75,27 @@ class TeacherConfig:
     search_seeds: presentation seeds every candidate is scored on (mean score; success on
         all of them).
     validation_seeds: further seeds the best candidate must also pass.
-    seed: base seed of the search."""
+    seed: base seed of the search.
+
+    The presentation seeds of a plan with base seed ``b`` are ``PLANNING_SEEDS + 10 * b + k``
+    (k = 0, 1, ...): far from the small seeds evaluations use, so that a plan is never
+    evaluated on a presentation it was chosen on."""
 
     population: int = 8
     elites: int = 3
     iterations: int = 4
     search_seeds: int = 2
-    validation_seeds: int = 1
+    validation_seeds: int = 2
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.search_seeds < 1 or self.validation_seeds < 0:
+            raise ValueError(
+                f"TeacherConfig search_seeds = {self.search_seeds}, validation_seeds = "
+                f"{self.validation_seeds}: expected >= 1 and >= 0"
+            )
+        if self.search_seeds + self.validation_seeds > 10:
+            raise ValueError("TeacherConfig: at most 10 presentation seeds per plan")
 
 
 @dataclass(frozen=True)
@@ -307,6 +330,7 @@ class Teacher:
         c = self.config
         base_seed = c.seed if seed is None else seed
         rng = np.random.default_rng(base_seed)
+        seeds = [PLANNING_SEEDS + 10 * base_seed + k for k in range(10)]
         gesture = gesture_for(tool.features())
         geometry = _Geometry(tool, self.env.config.clearance)
         default = np.array(_DEFAULTS[_family(gesture)])
@@ -323,24 +347,27 @@ class Teacher:
                 q, action = self._action(targets)
                 results = []
                 for k in range(c.search_seeds):
-                    results.append(self.score(tool, action, base_seed + 100 * k))
+                    results.append(self.score(tool, action, seeds[k]))
                     episodes += 1
                     if not results[-1][1]:
                         break  # failed on one seed: no need to try the others
                 s = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < c.search_seeds)
                 # stay near the template: the knowledge base then varies smoothly with the
                 # tool, which is what the network can learn (0.5 per squared sigma)
-                s -= 0.5 * float(np.sum(((p - default) / _STD) ** 2))
+                deviation = 0.5 * float(np.sum(((p - default) / _STD) ** 2))
+                s -= deviation
                 ok = all(r[1] for r in results) and len(results) == c.search_seeds
-                scored.append((s, ok, p, targets, q, action))
-            scored.sort(key=lambda item: -item[0])
+                scored.append((s, ok, p, targets, q, action, deviation))
+            # successes first, the least deviation from the template first among them (so
+            # the template itself is kept wherever it works), then the rest by score
+            scored.sort(key=lambda item: (not item[1], item[6] if item[1] else -item[0]))
             validated = None
             for item in scored:
                 if not item[1]:
                     break  # sorted by score: successes come first
                 passed = True
                 for k in range(c.validation_seeds):
-                    _, ok = self.score(tool, item[5], base_seed + 100 * (c.search_seeds + k))
+                    _, ok = self.score(tool, item[5], seeds[c.search_seeds + k])
                     episodes += 1
                     passed = passed and ok
                     if not ok:
@@ -349,10 +376,10 @@ class Teacher:
                     validated = item
                     break
             if validated is not None:
-                best = validated
+                best = validated[:6]
                 break
             if best is None or scored[0][0] > best[0]:
-                best = (scored[0][0], False, *scored[0][2:])
+                best = (scored[0][0], False, *scored[0][2:6])
             elites = np.array([item[2] for item in scored[: c.elites]])
             mean = elites.mean(axis=0)
             std = np.maximum(elites.std(axis=0), 0.1 * _STD)
