@@ -37,7 +37,9 @@ from hand_env.tools import ToolSpec, from_dict, tool_split
 
 __all__ = ["FORMAT_VERSION", "DatasetError", "GraspDataset", "build_dataset"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""Raised whenever the planner changes what it plans (2: feature siblings, planning seeds
+apart from evaluation seeds), so that a stale knowledge base is refused, not reused."""
 _ARRAYS = (
     "index",
     "features",
@@ -104,7 +106,7 @@ class GraspDataset:
         if meta.get("format_version") != FORMAT_VERSION:
             raise DatasetError(
                 f"{path} has format version {meta.get('format_version')!r}; this ToolGrasp "
-                f"reads version {FORMAT_VERSION}"
+                f"reads version {FORMAT_VERSION} (an older planner made it: delete it to rebuild)"
             )
         n = arrays["index"].shape[0]
         if any(a.shape[0] != n for a in arrays.values()):

@@ -48,6 +48,9 @@ class RunConfig:
     """BPNN checkpoint (residual mode)."""
     residual_scale: float = 0.2
     """residual scale in fingertip units."""
+    log_std_init: float | None = None
+    """initial log standard deviation of PPO's Gaussian actions; None: -1 in residual mode
+    (exploration starts near the BPNN's plan instead of drowning it), SB3's 0 otherwise."""
     train_tools: str = "train"
     eval_tools: str = "test"
     eval_every: int = 10_000
@@ -57,6 +60,15 @@ class RunConfig:
     out: str = "runs/ppo_residual"
     progress_bar: bool = True
     tensorboard: bool = True
+    torch_threads: int = 1
+    """torch threads of the learner (a 64 x 64 MLP runs fastest on one; the envs need the
+    other cores)."""
+
+
+def ppo_settings(n_envs: int) -> dict[str, Any]:
+    """PPO's settings here (SB3 defaults otherwise): 1024 steps per rollout over all envs,
+    minibatches of 128, 5 epochs."""
+    return {"n_steps": max(64, 1024 // n_envs), "batch_size": 128, "n_epochs": 5}
 
 
 def make_env(config: RunConfig, tools: str, rank: int, monitor_dir: Path | None):  # type: ignore[no-untyped-def]
@@ -112,9 +124,14 @@ def train(config: RunConfig) -> dict[str, Any]:
         raise SystemExit(f"error: residual mode needs --bpnn CHECKPOINT (got {config.bpnn!r})")
     if config.steps < 1 or config.n_envs < 1:
         raise SystemExit("error: --steps and --n-envs must be positive")
+    if config.torch_threads < 1:
+        raise SystemExit(f"error: torch_threads = {config.torch_threads}: expected >= 1")
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", dataclasses.asdict(config))
+    import torch
+
+    torch.set_num_threads(config.torch_threads)
 
     thunks = [
         make_env(config, config.train_tools, i, out / "monitor") for i in range(config.n_envs)
@@ -131,7 +148,11 @@ def train(config: RunConfig) -> dict[str, Any]:
     else:
         kwargs: dict[str, Any] = {"seed": config.seed, "device": "cpu", "tensorboard_log": tb}
         if config.algo == "ppo":
-            kwargs.update(n_steps=max(64, 1024 // config.n_envs), batch_size=128, n_epochs=5)
+            kwargs.update(ppo_settings(config.n_envs))
+            log_std = config.log_std_init
+            if log_std is None:
+                log_std = -1.0 if config.mode == "residual" else 0.0
+            kwargs["policy_kwargs"] = {"log_std_init": log_std}
         model = algo("MlpPolicy", venv, verbose=0, **kwargs)
 
     class Checkpointing(BaseCallback):
@@ -197,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=defaults.seed)
     parser.add_argument("--bpnn", default=None, help="BPNN checkpoint (residual mode)")
     parser.add_argument("--residual-scale", type=float, default=defaults.residual_scale)
+    parser.add_argument(
+        "--log-std-init", type=float, default=None, help="default: -1 residual, 0 otherwise"
+    )
     parser.add_argument("--eval-every", type=int, default=defaults.eval_every)
     parser.add_argument("--eval-episodes", type=int, default=defaults.eval_episodes)
     parser.add_argument("--checkpoint-every", type=int, default=defaults.checkpoint_every)
@@ -212,6 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed,
         bpnn=args.bpnn,
         residual_scale=args.residual_scale,
+        log_std_init=args.log_std_init,
         eval_every=args.eval_every,
         eval_episodes=args.eval_episodes,
         checkpoint_every=args.checkpoint_every,

@@ -37,7 +37,7 @@ def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
     }
 
 
-def save_curve(results: dict[str, TrainResult], goal: float, path: Path) -> None:
+def save_curve(results: dict[str, TrainResult], goals: dict[str, float], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,8 +45,10 @@ def save_curve(results: dict[str, TrainResult], goal: float, path: Path) -> None
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, r in results.items():
-        ax.semilogy(np.arange(1, len(r.history) + 1), r.history, label=f"{name} network")
-    ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal E = {goal}")
+        line = ax.semilogy(np.arange(1, len(r.history) + 1), r.history, label=f"{name} network")
+        ax.axhline(
+            goals[name], color=line[0].get_color(), ls="--", lw=0.8, label=f"goal {goals[name]}"
+        )
     ax.set_xlabel("iteration")
     ax.set_ylabel("E (mean squared error)")
     ax.set_title("BPNN training")
@@ -67,10 +69,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--hidden", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-iters", type=int, default=5000, help="the paper's limit: 5000")
+    defaults = TrainConfig()
+    parser.add_argument(
+        "--goal", type=float, default=defaults.goal, help="membership network's E threshold"
+    )
+    parser.add_argument(
+        "--fingertip-goal",
+        type=float,
+        default=defaults.fingertip_goal,
+        help="fingertip network's E threshold (0.01: the paper's for both; see TrainConfig)",
+    )
     args = parser.parse_args(argv)
     try:
         config = TrainConfig(
-            hidden=args.hidden, optimizer=args.optimizer, seed=args.seed, max_iters=args.max_iters
+            hidden=args.hidden,
+            optimizer=args.optimizer,
+            seed=args.seed,
+            max_iters=args.max_iters,
+            goal=args.goal,
+            fingertip_goal=args.fingertip_goal,
         )
         train = GraspDataset.load(args.data)
         test = GraspDataset.load(args.test) if args.test else None
@@ -94,12 +111,17 @@ def main(argv: list[str] | None = None) -> int:
         print("test: ", {k: round(v, 4) for k, v in errors(policy, test).items()})
     policy.save(args.out)
     curve = args.out.with_suffix(".loss.png")
-    save_curve({"membership": result_m, "fingertip": result_f}, config.goal, curve)
+    save_curve(
+        {"membership": result_m, "fingertip": result_f},
+        {"membership": config.goal, "fingertip": config.fingertip_goal},
+        curve,
+    )
     print(f"wrote {args.out} and {curve}")
     if not (result_m.converged and result_f.converged):
         print(
-            f"error: training failed: E >= {config.goal} after {config.max_iters} iterations "
-            "(the paper's failure rule)",
+            f"error: training failed: E above its goal (membership {config.goal}, fingertip "
+            f"{config.fingertip_goal}) after {config.max_iters} iterations (the paper's "
+            "failure rule)",
             file=sys.stderr,
         )
         return 1

@@ -13,7 +13,7 @@ import torch
 from hand_env import ToolGraspEnv
 from hand_env.env import OBSERVATION_STRUCTURE
 from policies.bpnn import BPNN, BPNNError, BPNNPolicy, TrainConfig, train_network
-from policies.dataset import GraspDataset
+from policies.dataset import FORMAT_VERSION, GraspDataset
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -154,7 +154,9 @@ def test_checkpoint_round_trip_and_bad_files(policy: BPNNPolicy, tmp_path: Path)
 
 def test_train_script_fails_clearly(tmp_path: Path) -> None:
     features, gestures, tips = synthetic(20)
-    data = GraspDataset.empty({"format_version": 1, "split": "train", "n": 20, "seed": 0})
+    data = GraspDataset.empty(
+        {"format_version": FORMAT_VERSION, "split": "train", "n": 20, "seed": 0}
+    )
     for i in range(20):
         data.append(
             {

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hand_env.tools import tool_split
-from policies.dataset import DatasetError, GraspDataset, build_dataset
+from policies.dataset import FORMAT_VERSION, DatasetError, GraspDataset, build_dataset
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,7 +39,7 @@ def test_schema_and_resume(tmp_path: Path) -> None:
     assert data["gesture"].min() >= 1 and data["gesture"].max() <= 15
     assert data["success"].dtype == bool
     assert data.tools() == tool_split("paper", 4)
-    assert data.meta == {"format_version": 1, "split": "paper", "n": 4, "seed": 0}
+    assert data.meta == {"format_version": FORMAT_VERSION, "split": "paper", "n": 4, "seed": 0}
 
 
 def test_bad_files_and_settings(tmp_path: Path) -> None:

@@ -9,7 +9,14 @@ import pytest
 
 from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolSpec
 from hand_env.ik import FingertipIK
-from policies.teacher import PARAMETERS, Teacher, TeacherConfig, _hull, _ray_distance
+from policies.teacher import (
+    PARAMETERS,
+    Teacher,
+    TeacherConfig,
+    _hull,
+    _ray_distance,
+    feature_siblings,
+)
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +31,8 @@ def test_ray_distance_to_a_square_hull() -> None:
     assert _ray_distance(square, math.pi / 4) == pytest.approx(math.sqrt(2))
 
 
-def test_template_targets_press_into_the_surface(teacher: Teacher) -> None:
+def test_template_targets_press_into_the_surface() -> None:
+    teacher = Teacher(TeacherConfig(siblings=False))  # laid out on the cylinder itself
     tool = Cylinder(radius=0.015)
     targets = teacher.targets(tool)
     assert targets.shape == (5, 3)
@@ -33,6 +41,47 @@ def test_template_targets_press_into_the_surface(teacher: Teacher) -> None:
     dist = np.linalg.norm((targets - axis)[:, 1:], axis=1)
     # (the hull is a 64-gon: between its corners it lies up to 0.12 % inside the circle)
     np.testing.assert_allclose(dist, 0.015 + 0.006 - 0.006, atol=2e-5)
+
+
+@pytest.mark.parametrize(
+    "tool",
+    [
+        Cylinder(radius=0.015),
+        Box(side=0.03),
+        Stick(variant="hammer", radius=0.014, length=0.3),
+        Plate(width=0.04, thickness=0.007),
+        Plate(width=0.03, thickness=0.015),
+    ],
+    ids=["cylinder", "box", "hammer", "thin plate", "thick plate"],
+)
+def test_feature_siblings_share_the_features(tool: ToolSpec) -> None:
+    siblings = feature_siblings(tool)
+    assert len(siblings) == 1
+    sibling = siblings[0]
+    np.testing.assert_allclose(
+        sibling.features().as_array(), tool.features().as_array(), atol=2e-4
+    )  # (m: a cylinder's section is a 64-gon)
+    if isinstance(tool, Plate):
+        assert isinstance(sibling, Plate) and abs(sibling.thickness - tool.thickness) > 0.004
+    else:
+        assert isinstance(sibling, Cylinder if isinstance(tool, Box) else Box)
+
+
+def test_closed_clamps_have_a_plate_sibling_open_clamps_and_guns_none() -> None:
+    closed = Clamp(open_angle=math.radians(2.0))
+    (plate,) = feature_siblings(closed)
+    assert isinstance(plate, Plate)
+    assert plate.features().envelope_radius == pytest.approx(closed.features().envelope_radius)
+    assert feature_siblings(Clamp(open_angle=math.radians(20.0))) == []
+    assert feature_siblings(Gun()) == []
+
+
+def test_round_and_square_bars_of_one_envelope_get_one_template(teacher: Teacher) -> None:
+    round_bar = Cylinder(radius=0.014)
+    square_bar = Box(side=0.014 * math.sqrt(2))
+    np.testing.assert_allclose(
+        teacher.targets(round_bar), teacher.targets(square_bar), atol=3e-4
+    )  # both laid out on the square bar, the one nearer the palm
 
 
 def test_config_is_checked() -> None:

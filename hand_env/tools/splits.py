@@ -40,6 +40,10 @@ class SplitError(ValueError):
     """An unknown split name or a bad split size."""
 
 
+PLATE_THICKNESS = (0.006, 0.016)
+"""(m) the plates' thickness range in every split (the features do not measure it)."""
+
+
 @dataclass(frozen=True)
 class _Family:
     """How to sample one tool family: the primary size range and a constructor."""
@@ -120,7 +124,7 @@ def _box(side: float, rng: np.random.Generator) -> ToolSpec:
 def _plate(width: float, rng: np.random.Generator) -> ToolSpec:
     return Plate(
         width=width,
-        thickness=_u(rng, 0.006, 0.016),
+        thickness=_u(rng, *PLATE_THICKNESS),
         length=_u(rng, 0.12, 0.20),
         density=_u(rng, 300.0, 1200.0),
     )
