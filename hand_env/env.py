@@ -104,7 +104,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     squeezed / triggers pulled. Tools are procedural (:mod:`hand_env.tools`): clamps, sticks
     (handle, flashlight, screwdriver, hammer), guns, cylinders, square boxes and plates.
 
-    ## Episode phases (control steps at ``1 / dt`` Hz; ``dt = frame_skip * 0.002`` s)
+    ## Episode phases (control steps at ``1 / dt`` Hz; ``dt = frame_skip * 0.004`` s)
     | phase | default length | what happens |
     |---|---|---|
     | ``close`` | 1.0 s (25 steps) | the tool hangs on the support; the fingers close |
@@ -214,7 +214,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
     :class:`hand_env.task.TaskConfig` as a keyword: ``tools`` (split name or list of
     ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or ``"fingertip"``),
-    ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (20),
+    ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (10),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
     ``operate_time`` (1.0 s), ``reward_type`` (``"dense"``), ``contact_reward_weight``
     (0.2), ``stability_reward_weight`` (0.5), ``operation_reward_weight`` (0.5),

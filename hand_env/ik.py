@@ -70,6 +70,10 @@ class IKConfig:
         max_step: largest change of one joint in one iteration (rad).
         limit_passes: re-solves per iteration after fixing joints at their limits.
         restarts: extra starting postures ``solve`` tries when it has not converged.
+        stall_iterations, stall_tol: ``solve`` gives up a start (and goes on to the next)
+            after ``stall_iterations`` iterations in a row that did not shrink the worst
+            finger's error by ``stall_tol`` (m): out-of-reach targets stop costing the full
+            ``max_iters`` per start.
     """
 
     damping: float = 1e-6  # (m^2)
@@ -78,6 +82,8 @@ class IKConfig:
     max_step: float = 0.6  # (rad)
     limit_passes: int = 1
     restarts: int = 3
+    stall_iterations: int = 5
+    stall_tol: float = 1e-4  # (m)
 
     def __post_init__(self) -> None:
         for name in ("damping", "error_damping", "posture_gain", "max_step"):
@@ -86,9 +92,15 @@ class IKConfig:
                 raise IKError(f"IKConfig.{name} = {value!r}: expected a finite number >= 0")
         if self.posture_gain >= 1:
             raise IKError(f"IKConfig.posture_gain = {self.posture_gain!r}: expected < 1")
-        for name in ("limit_passes", "restarts"):
+        if not (np.isfinite(self.stall_tol) and self.stall_tol >= 0):
+            raise IKError(f"IKConfig.stall_tol = {self.stall_tol!r}: expected a distance >= 0 (m)")
+        for name in ("limit_passes", "restarts", "stall_iterations"):
             value = getattr(self, name)
-            if not isinstance(value, int) or value < 0:
+            if (
+                not isinstance(value, int)
+                or value < 0
+                or (name == "stall_iterations" and value == 0)
+            ):
                 raise IKError(f"IKConfig.{name} = {value!r}: expected an integer >= 0")
 
 
@@ -348,8 +360,10 @@ class FingertipIK:
         best_q, best_worst, best_err_sq, used = first, np.inf, np.full(_N_FINGERS, np.inf), 0
         tol_sq = tol * tol
         extra = self._restarts if restarts is None else self._restarts[: max(0, restarts)]
+        stall_n, stall_tol = self.config.stall_iterations, self.config.stall_tol
         for start in [first, *extra]:
             q = start
+            start_best, stalled = np.inf, 0  # (m) this start's smallest worst-finger error
             for _ in range(max_iters):
                 q_next, err_sq, worst = self._iterate(q, t, tol)
                 used += 1
@@ -358,6 +372,13 @@ class FingertipIK:
                 if worst <= tol_sq:
                     return IKResult(q, np.sqrt(err_sq), used, True)
                 q = q_next
+                distance = float(np.sqrt(worst))
+                if distance < start_best - stall_tol:
+                    start_best, stalled = distance, 0
+                else:
+                    stalled += 1
+                    if stalled >= stall_n:
+                        break  # no progress: this start is done
             err = t - self._tips(q)
             err_sq = np.einsum("ij,ij->i", err, err)
             if err_sq.max() < best_worst:

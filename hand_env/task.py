@@ -62,7 +62,7 @@ class TaskConfig:
             targets by the differential-IK controller every control step.
         ik_iterations: fingertip mode: warm-started IK iterations per control step after
             the episode's first (which is solved in full).
-        frame_skip: physics steps (2 ms) per control step; 20 gives 25 Hz control.
+        frame_skip: physics steps (4 ms) per control step; 10 gives 25 Hz control.
         close_time, release_time, pulse_time, operate_time: phase durations (s); the
             perturb phase lasts 6 x pulse_time.
         reward_type: ``dense`` (shaping terms + success bonus) or ``sparse`` (success alone).
@@ -88,7 +88,7 @@ class TaskConfig:
     tools: str | Sequence[ToolSpec] = "train"
     action_mode: str = "joint"
     ik_iterations: int = 1
-    frame_skip: int = 20
+    frame_skip: int = 10
     close_time: float = 1.0  # (s)
     release_time: float = 0.4  # (s)
     pulse_time: float = 0.2  # (s)

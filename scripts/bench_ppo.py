@@ -23,13 +23,12 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import torch
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
 from policies.files import write_json
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from finetune_sb3 import RunConfig, make_env, ppo_settings  # noqa: E402
+from finetune_sb3 import RunConfig, configure_torch, make_env, ppo_settings  # noqa: E402
 
 
 def _adroit_thunk() -> gym.Env:
@@ -60,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--chunk must be >= 1024 (one rollout) and --repeats >= 1")
     if args.bpnn is not None and not args.bpnn.is_file():
         parser.error(f"--bpnn {args.bpnn}: no such checkpoint")
-    torch.set_num_threads(args.torch_threads)
+    configure_torch(args.torch_threads)
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 

@@ -65,6 +65,16 @@ class RunConfig:
     other cores)."""
 
 
+def configure_torch(threads: int) -> None:
+    """Learner-side torch settings: ``threads`` CPU threads, and no argument validation in
+    torch.distributions (SB3 builds a distribution every step; the checks cost more than
+    the 64 x 64 policy's forward pass and never fire on its own outputs)."""
+    import torch
+
+    torch.set_num_threads(threads)
+    torch.distributions.Distribution.set_default_validate_args(False)
+
+
 def ppo_settings(n_envs: int) -> dict[str, Any]:
     """PPO's settings here (SB3 defaults otherwise): 1024 steps per rollout over all envs,
     minibatches of 128, 5 epochs."""
@@ -129,9 +139,7 @@ def train(config: RunConfig) -> dict[str, Any]:
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", dataclasses.asdict(config))
-    import torch
-
-    torch.set_num_threads(config.torch_threads)
+    configure_torch(config.torch_threads)
 
     thunks = [
         make_env(config, config.train_tools, i, out / "monitor") for i in range(config.n_envs)

@@ -20,7 +20,7 @@ def test_hand_structure_is_pinned(hand_model: mujoco.MjModel) -> None:
     assert hand_model.ngeom == 36
     assert hand_model.nsensor == 6
     assert hand_model.nmocap == 1
-    assert hand_model.opt.timestep == pytest.approx(0.002)
+    assert hand_model.opt.timestep == pytest.approx(0.004)
     assert int(hand_model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
 
 

@@ -10,8 +10,9 @@
   <compiler angle="degree" autolimits="true"/>
 
   <!-- implicitfast integrates joint damping implicitly (stiff position servos on light links);
-       2 ms is stable for fingertip contacts; elliptic cones with impratio 10 limit grasp slip. -->
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
+       4 ms is stable for fingertip contacts (the suite's grasps and noisy-control runs raise
+       no warning); elliptic cones with impratio 10 limit grasp slip. -->
+  <option timestep="0.004" integrator="implicitfast" cone="elliptic" impratio="10"/>
 
   <default>
     <default class="rh_hand">
