@@ -2,9 +2,10 @@
 
     python scripts/train_bpnn.py --data data/train.npz --test data/test.npz --out results/bpnn.pt
 
-Prints the iterations to convergence and the train and test errors, saves the checkpoint and
-a loss-curve PNG beside it. Exits with status 1 when a network does not converge within
-5000 iterations (the paper's failure rule).
+Prints the iterations to convergence, the train and test errors and how the paper's rules
+(a top membership under 0.6: no style; tied tops: a wrong judgement) behave on the test and
+ood tools, saves the checkpoint and a loss-curve PNG beside it. Exits with status 1 when a
+network does not converge within 5000 iterations (the paper's failure rule).
 """
 
 from __future__ import annotations
@@ -16,8 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from hand_env.tools import tool_split
 from policies.bpnn import BPNNError, BPNNPolicy, TrainConfig, TrainResult
 from policies.dataset import DatasetError, GraspDataset
+from policies.gestures import gesture_for
 
 
 def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
@@ -34,6 +37,27 @@ def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
         "gesture_accuracy": float(np.mean(m[:, :15].argmax(axis=1) + 1 == data["gesture"][ok])),
         "fingertip_rms_mm": float(1e3 * np.sqrt(np.mean((tips - data["fingertips"][ok]) ** 2))),
         "samples": int(ok.sum()),
+    }
+
+
+def rules_report(policy: BPNNPolicy, split: str) -> dict[str, float]:
+    """The paper's robustness rules on a split's tools (features only, no plans needed):
+    how many are flagged "no style" or "ambiguous", and the gesture accuracy against the
+    knowledge base's rule, over all tools and over the unflagged ones."""
+    tools = tool_split(split)
+    features = np.array([t.features().as_array() for t in tools], dtype=np.float64)
+    verdicts = policy.verdicts(features)
+    predicted = np.array([policy.plan(f).gesture for f in features])
+    truth = np.array([gesture_for(t.features()).number for t in tools])
+    right = predicted == truth
+    ok = verdicts == "ok"
+    return {
+        "tools": len(tools),
+        "no_style": int(np.sum(verdicts == "no style")),
+        "ambiguous": int(np.sum(verdicts == "ambiguous")),
+        "gesture_accuracy": float(right.mean()),
+        "gesture_accuracy_unflagged": float(right[ok].mean()) if ok.any() else float("nan"),
+        "wrong_but_unflagged": int(np.sum(~right & ok)),
     }
 
 
@@ -109,6 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     print("train:", {k: round(v, 4) for k, v in errors(policy, train).items()})
     if test is not None:
         print("test: ", {k: round(v, 4) for k, v in errors(policy, test).items()})
+    for split in ("test", "ood"):
+        report = rules_report(policy, split)
+        print(f"0.6 rule on {split}:", {k: round(v, 3) for k, v in report.items()})
     policy.save(args.out)
     curve = args.out.with_suffix(".loss.png")
     save_curve(

@@ -190,6 +190,10 @@ def test_train_script_fails_clearly(tmp_path: Path) -> None:
         text=True,
     )
     assert result.returncode == 1 and "training failed" in result.stderr
+    # the 0.6 rule's report on the test and ood tools comes before the verdict
+    for split in ("test", "ood"):
+        line = next(s for s in result.stdout.splitlines() if s.startswith(f"0.6 rule on {split}"))
+        assert "'tools': 60" in line and "'no_style': " in line and "wrong_but_unflagged" in line
     result = subprocess.run(
         [sys.executable, script, "--data", str(tmp_path / "nope.npz"), "--out", str(out)],
         capture_output=True,
