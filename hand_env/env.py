@@ -127,14 +127,15 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     into joint angles, and they become the actuator targets: on an episode's first step a full
     solve from the relaxed posture (:meth:`~hand_env.ik.FingertipIK.solve_command`: to 1 mm, 60
     iterations per start, restarts), held while the targets stay unchanged; when they change,
-    ``ik_iterations`` warm-started iterations from the previous command per step (continued
-    while the new targets stay unchanged). The servos then move the fingers along joint-space
-    paths, so held fingertip targets behave exactly like the planner's joint targets in joint
-    mode. There is no separate grip channel: a target placed a few millimetres inside a tool's
-    surface makes the position servos squeeze (up to their force limits), which is how clamps
-    are squeezed and triggers pulled. ``targets_to_action`` / ``action_to_targets`` convert
-    between metres and actions (in joint mode they go through the IK and the forward
-    kinematics).
+    ``ik_iterations`` warm-started iterations from the previous command per step
+    (:meth:`~hand_env.ik.FingertipIK.track`: kept only when they bring the fingertips closer, so
+    noise of a fraction of a millimetre or out-of-reach targets leave the command alone). The
+    servos then move the fingers along joint-space paths, so held fingertip targets behave
+    exactly like the planner's joint targets in joint mode. There is no separate grip channel: a
+    target placed a few millimetres inside a tool's surface makes the position servos squeeze
+    (up to their force limits), which is how clamps are squeezed and triggers pulled.
+    ``targets_to_action`` / ``action_to_targets`` convert between metres and actions (in joint
+    mode they go through the IK and the forward kinematics).
 
     In both modes the wrist mount is not actuated by the policy. Values outside [-1, 1] are
     clipped; NaN, inf or a wrong shape raise ``ValueError``.
@@ -361,13 +362,13 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         """Joint targets for normalized fingertip action ``a``. The first command of an
         episode is solved in full (``FingertipIK.solve_command``, as the planner solves its
         joint targets) and held while the targets stay unchanged; later, changed targets are
-        tracked from the current command by ``config.ik_iterations`` iterations per step,
-        and a tracked command goes on iterating toward targets that then stay unchanged."""
+        tracked from the current command by ``config.ik_iterations`` iterations per step
+        (``FingertipIK.track``)."""
         goal = self._box_targets(a)  # (5, 3)
         if self._settled and np.array_equal(goal, self._last_targets):
             return self._q_cmd
         if self._started:
-            q = self._ik.step(goal, self._q_cmd, self.config.ik_iterations)
+            q = self._ik.track(goal, self._q_cmd, self.config.ik_iterations)
             settled = False
         else:
             q, settled = self._ik.solve_command(goal).qpos, True

@@ -336,6 +336,26 @@ class FingertipIK:
             q = self._iterate(q, t, passes=0)[0]
         return q
 
+    def track(self, targets: np.ndarray, qpos: np.ndarray, iterations: int = 1) -> np.ndarray:
+        """Like :meth:`step`, but an iteration is kept only when it brings the fingertips
+        closer to the targets (the root of the summed squared errors shrinks by at least
+        ``config.stall_tol``); otherwise ``qpos`` is returned as it is. A command tracking
+        out-of-reach targets therefore stays where it is instead of wandering through the
+        null space, and a target that moves by a fraction of a millimetre leaves it alone."""
+        t = self._check_targets(targets)
+        if not isinstance(iterations, int) or iterations < 1:
+            raise IKError(f"iterations = {iterations!r}: expected a positive integer")
+        q = self._check_qpos(qpos)
+        for _ in range(iterations):
+            q_next, err_sq, _ = self._iterate(q, t, passes=0)
+            err_next = t - self._tips(q_next)
+            before = float(np.sqrt(err_sq.sum()))
+            after = float(np.sqrt(np.einsum("ij,ij->", err_next, err_next)))
+            if after > before - self.config.stall_tol:
+                break
+            q = q_next
+        return q
+
     def solve(
         self,
         targets: np.ndarray,

@@ -174,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\r  {path}: {describe(data)}")
         datasets[split] = data
 
-    stage("BPNN (the paper's rule)")
+    stage("BPNN (the paper's training rule; fingertip network to E < 0.004, see TrainConfig)")
     checkpoint = out / "bpnn.pt"
     train = datasets["train"]
     ok = train["success"]
@@ -220,7 +220,10 @@ def main(argv: list[str] | None = None) -> int:
         "planner": (lambda: PlannerPolicy(teacher, joint_env), joint_env),
         "bpnn": (lambda: policy, tip_env),
         # the residual agent acts through the same wrapper it was trained in
-        "bpnn+ppo": (lambda: agents["bpnn+ppo"], BPNNResidualWrapper(tip_env, policy, 0.2)),
+        "bpnn+ppo": (
+            lambda: agents["bpnn+ppo"],
+            BPNNResidualWrapper(tip_env, policy, finetune_sb3.RunConfig().residual_scale),
+        ),
         "ppo": (lambda: agents["ppo"], tip_env),
     }
     report: dict[str, Any] = {}

@@ -49,8 +49,14 @@ class RunConfig:
     residual_scale: float = 0.2
     """residual scale in fingertip units."""
     log_std_init: float | None = None
-    """initial log standard deviation of PPO's Gaussian actions; None: -1 in residual mode
-    (exploration starts near the BPNN's plan instead of drowning it), SB3's 0 otherwise."""
+    """initial log standard deviation of PPO's Gaussian actions; None: -2.5 in residual mode,
+    SB3's 0 otherwise. The residual's exploration noise is drawn anew every step, and at
+    log std -1 it jittered the BPNN's grasps enough that training episodes succeeded in 11 %
+    while the deterministic policy held 95-100 %; the agent then learned to grasp through
+    its own noise and its deterministic policy decayed (100 % at 50k steps, 55 % at 200k)."""
+    learning_rate: float | None = None
+    """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
+    3e-4 otherwise."""
     train_tools: str = "train"
     eval_tools: str = "test"
     eval_every: int = 10_000
@@ -157,10 +163,13 @@ def train(config: RunConfig) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"seed": config.seed, "device": "cpu", "tensorboard_log": tb}
         if config.algo == "ppo":
             kwargs.update(ppo_settings(config.n_envs))
+            residual = config.mode == "residual"
             log_std = config.log_std_init
             if log_std is None:
-                log_std = -1.0 if config.mode == "residual" else 0.0
+                log_std = -2.5 if residual else 0.0
             kwargs["policy_kwargs"] = {"log_std_init": log_std}
+            rate = config.learning_rate
+            kwargs["learning_rate"] = rate if rate is not None else (1e-4 if residual else 3e-4)
         model = algo("MlpPolicy", venv, verbose=0, **kwargs)
 
     class Checkpointing(BaseCallback):
@@ -227,7 +236,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bpnn", default=None, help="BPNN checkpoint (residual mode)")
     parser.add_argument("--residual-scale", type=float, default=defaults.residual_scale)
     parser.add_argument(
-        "--log-std-init", type=float, default=None, help="default: -1 residual, 0 otherwise"
+        "--log-std-init", type=float, default=None, help="default: -2.5 residual, 0 otherwise"
+    )
+    parser.add_argument(
+        "--learning-rate", type=float, default=None, help="default: 1e-4 residual, 3e-4 otherwise"
     )
     parser.add_argument("--eval-every", type=int, default=defaults.eval_every)
     parser.add_argument("--eval-episodes", type=int, default=defaults.eval_episodes)
@@ -245,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         bpnn=args.bpnn,
         residual_scale=args.residual_scale,
         log_std_init=args.log_std_init,
+        learning_rate=args.learning_rate,
         eval_every=args.eval_every,
         eval_episodes=args.eval_episodes,
         checkpoint_every=args.checkpoint_every,

@@ -195,3 +195,18 @@ def test_held_fingertip_targets_act_like_the_planners_joint_targets() -> None:
             tip_env.data.ctrl, joint_env.data.ctrl, atol=2e-5 * np.pi
         )  # float32 rounding of the joint action only
     np.testing.assert_allclose(tip_env.data.qpos, joint_env.data.qpos, atol=1e-4)
+
+
+def test_track_moves_toward_reachable_targets_and_holds_out_of_reach_ones(ik: FingertipIK) -> None:
+    q0 = ik.lower + 0.3 * (ik.upper - ik.lower)
+    near = ik.fingertips(ik.lower + 0.35 * (ik.upper - ik.lower))
+    q1 = ik.track(near, q0, iterations=3)
+    assert np.linalg.norm(ik.fingertips(q1) - near) < np.linalg.norm(ik.fingertips(q0) - near)
+    # at the full solve of out-of-reach targets, tracking them (or a 0.05 mm nudge of them)
+    # leaves the command where it is
+    far = ik.fingertips(q0)
+    far[1] += [0.0, 0.06, 0.0]
+    held = ik.solve_command(far)
+    assert not held.converged
+    np.testing.assert_array_equal(ik.track(far, held.qpos, iterations=5), held.qpos)
+    np.testing.assert_array_equal(ik.track(far + 5e-5, held.qpos), held.qpos)
