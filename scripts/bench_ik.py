@@ -70,7 +70,7 @@ def bench_ours(model: mujoco.MjModel, targets: np.ndarray, max_iters: int) -> di
     step_times = []
     for target in targets[:200]:
         t0 = time.perf_counter()
-        q = ik.step(target, q, iterations=1)
+        q = ik.track(target, q, iterations=1)
         step_times.append(time.perf_counter() - t0)
     out["us_per_control_step"] = 1e6 * statistics.median(step_times)
     return out
