@@ -51,7 +51,7 @@ from hand_env.tools.clamp import Clamp
 from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from hand_env.tools.shapes import Box, Cylinder, Plate
-from hand_env.tools.splits import PLATE_THICKNESS
+from hand_env.tools.splits import CLAMP_SIZE_X, PLATE_THICKNESS
 from policies.gestures import Gesture, gesture_for
 
 __all__ = [
@@ -187,7 +187,8 @@ def feature_siblings(tool: ToolSpec) -> list[ToolSpec]:
     grasp as well: for a stick-style tool the other section of its envelope radius (a
     square bar for a round one, a round bar for a square one: a bar held face-on sits closer
     to the palm than a round one of the same envelope), for a plate one of the same envelope
-    radius at the other end of the thickness range, for a closed clamp (open state below
+    radius at the other end of the thickness range (and, when a shut clamp of the splits'
+    sizes can have its envelope radius, that clamp), for a closed clamp (open state below
     ``CLOSED_CLAMP_STATE``) a plate of its envelope radius and mid thickness. Open clamps and
     guns have none (their state and size are in the features). Length and density are the
     tool's (a clamp's plate: its handle length)."""
@@ -204,12 +205,38 @@ def feature_siblings(tool: ToolSpec) -> list[ToolSpec]:
         thin, thick = PLATE_THICKNESS
         other = thin if tool.thickness > (thin + thick) / 2 else thick
         width = math.sqrt(max(4 * radius * radius - other * other, other * other))
-        return [Plate(width=width, thickness=other, length=length, density=density)]
+        siblings: list[ToolSpec] = [
+            Plate(width=width, thickness=other, length=length, density=density)
+        ]
+        clamp = _closed_clamp_of_radius(radius, length, density)
+        return siblings + ([clamp] if clamp is not None else [])
     if tool.tool_type == ToolType.STICK:
         if isinstance(tool, Box):
             return [Cylinder(radius=radius, length=length, density=density)]
         return [Box(side=radius * math.sqrt(2.0), length=length, density=density)]
     return []
+
+
+def _closed_clamp_of_radius(radius: float, length: float, density: float) -> Clamp | None:
+    """A shut clamp (mid handle depth) whose envelope radius is ``radius``, found by bisection
+    on the handle width within the splits' clamp sizes; None when no such clamp exists."""
+    lo, hi = CLAMP_SIZE_X
+
+    def make(size_x: float) -> Clamp:
+        return Clamp(
+            size_x=size_x,
+            size_y=0.013,
+            open_angle=0.0,
+            handle_length=min(max(length, 0.05), 0.20),
+            density=density,
+        )
+
+    if not make(lo).features().envelope_radius <= radius <= make(hi).features().envelope_radius:
+        return None
+    for _ in range(30):  # the radius grows with the width
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if make(mid).features().envelope_radius < radius else (lo, mid)
+    return make((lo + hi) / 2)
 
 
 def _target_state_tool(tool: ToolSpec) -> ToolSpec:

@@ -56,14 +56,18 @@ def test_template_targets_press_into_the_surface() -> None:
 )
 def test_feature_siblings_share_the_features(tool: ToolSpec) -> None:
     siblings = feature_siblings(tool)
-    assert len(siblings) == 1
+    for sibling in siblings:
+        np.testing.assert_allclose(
+            sibling.features().as_array(), tool.features().as_array(), atol=2e-4
+        )  # (m: a cylinder's section is a 64-gon)
     sibling = siblings[0]
-    np.testing.assert_allclose(
-        sibling.features().as_array(), tool.features().as_array(), atol=2e-4
-    )  # (m: a cylinder's section is a 64-gon)
     if isinstance(tool, Plate):
         assert isinstance(sibling, Plate) and abs(sibling.thickness - tool.thickness) > 0.004
+        # a plate as narrow as a shut clamp has the clamp as a sibling too
+        narrow = tool.features().envelope_radius < 0.017
+        assert [type(s) for s in siblings[1:]] == ([Clamp] if narrow else [])
     else:
+        assert len(siblings) == 1
         assert isinstance(sibling, Cylinder if isinstance(tool, Box) else Box)
 
 

@@ -40,6 +40,8 @@ class SplitError(ValueError):
     """An unknown split name or a bad split size."""
 
 
+CLAMP_SIZE_X = (0.006, 0.016)
+"""(m) the clamps' handle-width range of the train and test splits."""
 PLATE_THICKNESS = (0.006, 0.016)
 """(m) the plates' thickness range in every split (the features do not measure it)."""
 
@@ -131,7 +133,7 @@ def _plate(width: float, rng: np.random.Generator) -> ToolSpec:
 
 
 _FAMILIES: tuple[_Family, ...] = (
-    _Family("clamp", (0.006, 0.016), ((0.004, 0.0055), (0.0165, 0.020)), _clamp),
+    _Family("clamp", CLAMP_SIZE_X, ((0.004, 0.0055), (0.0165, 0.020)), _clamp),
     *(
         _Family(f"stick/{v}", (0.010, 0.022), ((0.005, 0.009), (0.023, 0.028)), _stick(v))
         for v in STICK_VARIANTS
