@@ -363,13 +363,15 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         episode is solved in full (``FingertipIK.solve_command``, as the planner solves its
         joint targets) and held while the targets stay unchanged; later, changed targets are
         tracked from the current command by ``config.ik_iterations`` iterations per step
-        (``FingertipIK.track``)."""
+        (``FingertipIK.track``), and held again once tracking stops making progress."""
         goal = self._box_targets(a)  # (5, 3)
         if self._settled and np.array_equal(goal, self._last_targets):
             return self._q_cmd
         if self._started:
             q = self._ik.track(goal, self._q_cmd, self.config.ik_iterations)
-            settled = False
+            # tracking is deterministic: once it makes no progress it never will for these
+            # targets, so the command is held like a full solve's
+            settled = np.array_equal(q, self._q_cmd)
         else:
             q, settled = self._ik.solve_command(goal).qpos, True
         if commit:

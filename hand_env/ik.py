@@ -322,26 +322,16 @@ class FingertipIK:
             b[fixed] = pinned
         return q_in
 
-    def step(self, targets: np.ndarray, qpos: np.ndarray, iterations: int = 1) -> np.ndarray:
-        """``iterations`` warm-started iterations from ``qpos``: cheap enough for every control
-        step. Returns the new (21,) joint angles (rad), inside the joint limits.
-
-        One solve per iteration: joints that would cross a limit are clamped there, and the
-        next call (warm-started) pins them up front, so the chain does not stall."""
-        t = self._check_targets(targets)
-        if not isinstance(iterations, int) or iterations < 1:
-            raise IKError(f"iterations = {iterations!r}: expected a positive integer")
-        q = self._check_qpos(qpos)
-        for _ in range(iterations):
-            q = self._iterate(q, t, passes=0)[0]
-        return q
-
     def track(self, targets: np.ndarray, qpos: np.ndarray, iterations: int = 1) -> np.ndarray:
-        """Like :meth:`step`, but an iteration is kept only when it brings the fingertips
-        closer to the targets (the root of the summed squared errors shrinks by at least
-        ``config.stall_tol``); otherwise ``qpos`` is returned as it is. A command tracking
-        out-of-reach targets therefore stays where it is instead of wandering through the
-        null space, and a target that moves by a fraction of a millimetre leaves it alone."""
+        """Up to ``iterations`` warm-started iterations from ``qpos``, cheap enough for every
+        control step; returns the new (21,) joint angles (rad), inside the joint limits.
+
+        An iteration is kept only when it brings the fingertips closer to the targets (the
+        root of the summed squared errors shrinks by at least ``config.stall_tol``); else
+        ``qpos`` comes back as it is (clipped to the limits). A command tracking out-of-reach
+        targets therefore stays where it is instead of wandering through the null space, and
+        a target that moves by a fraction of a millimetre leaves it alone. Joints that would
+        cross a limit are clamped there, and the next call pins them up front."""
         t = self._check_targets(targets)
         if not isinstance(iterations, int) or iterations < 1:
             raise IKError(f"iterations = {iterations!r}: expected a positive integer")

@@ -51,7 +51,7 @@ from hand_env.tools.clamp import Clamp
 from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from hand_env.tools.shapes import Box, Cylinder, Plate
-from hand_env.tools.splits import CLAMP_SIZE_X, PLATE_THICKNESS
+from hand_env.tools.splits import CLAMP_SIZE_X, CLAMP_SIZE_Y, PLATE_THICKNESS
 from policies.gestures import Gesture, gesture_for
 
 __all__ = [
@@ -221,13 +221,14 @@ def _closed_clamp_of_radius(radius: float, length: float, density: float) -> Cla
     """A shut clamp (mid handle depth) whose envelope radius is ``radius``, found by bisection
     on the handle width within the splits' clamp sizes; None when no such clamp exists."""
     lo, hi = CLAMP_SIZE_X
+    shortest, longest = Clamp.BOUNDS["handle_length"]
 
     def make(size_x: float) -> Clamp:
         return Clamp(
             size_x=size_x,
-            size_y=0.013,
+            size_y=sum(CLAMP_SIZE_Y) / 2,
             open_angle=0.0,
-            handle_length=min(max(length, 0.05), 0.20),
+            handle_length=min(max(length, shortest), longest),
             density=density,
         )
 
@@ -368,11 +369,11 @@ class Teacher:
     def targets(self, tool: ToolSpec, params: np.ndarray | None = None) -> np.ndarray:
         """The template's (5, 3) targets for ``tool`` (default parameters unless given)."""
         gesture = gesture_for(tool.features())
-        geometry = _Geometry(self._family(tool)[1], self.env.config.clearance)
+        geometry = _Geometry(self._scored_tools(tool)[1], self.env.config.clearance)
         p = np.array(_DEFAULTS[_family(gesture)]) if params is None else params
         return template_targets(gesture, geometry, p, self.site, self.curled_tips)
 
-    def _family(self, tool: ToolSpec) -> tuple[list[ToolSpec], ToolSpec]:
+    def _scored_tools(self, tool: ToolSpec) -> tuple[list[ToolSpec], ToolSpec]:
         """The tools a plan for ``tool`` is scored on, and the one its template is laid out
         on (the nearest the palm)."""
         family = [tool, *feature_siblings(tool)] if self.config.siblings else [tool]
@@ -414,10 +415,13 @@ class Teacher:
         base_seed = c.seed if seed is None else seed
         rng = np.random.default_rng(base_seed)
         gesture = gesture_for(tool.features())
-        family, layout = self._family(tool)
+        scored_on, layout = self._scored_tools(tool)
         geometry = _Geometry(layout, self.env.config.clearance)
-        # presentation k: a member of the family (the tool first) on planning seed k
-        shown = [(family[k % len(family)], PLANNING_SEEDS + 10 * base_seed + k) for k in range(10)]
+        # presentation k: one of the scored tools (the tool first) on planning seed k
+        shown = [
+            (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
+            for k in range(c.search_seeds + c.validation_seeds)
+        ]
         default = np.array(_DEFAULTS[_family(gesture)])
         mean, std = default.copy(), _STD.copy()
         episodes = 0

@@ -20,7 +20,7 @@ import numpy as np
 from hand_env.tools import tool_split
 from policies.bpnn import BPNNError, BPNNPolicy, TrainConfig, TrainResult
 from policies.dataset import DatasetError, GraspDataset
-from policies.gestures import gesture_for
+from policies.gestures import GESTURES, gesture_for
 
 
 def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
@@ -47,7 +47,8 @@ def rules_report(policy: BPNNPolicy, split: str) -> dict[str, float]:
     tools = tool_split(split)
     features = np.array([t.features().as_array() for t in tools], dtype=np.float64)
     verdicts = policy.verdicts(features)
-    predicted = np.array([policy.plan(f).gesture for f in features])
+    grades = policy.outputs(features)[0][:, : len(GESTURES)]
+    predicted = grades.argmax(axis=1) + 1  # gesture numbers
     truth = np.array([gesture_for(t.features()).number for t in tools])
     right = predicted == truth
     ok = verdicts == "ok"

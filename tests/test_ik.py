@@ -86,13 +86,13 @@ def test_unreachable_targets_give_the_closest_pose_without_nan(ik: FingertipIK) 
     assert np.all(np.isfinite(result.qpos))
 
 
-def test_step_is_warm_started_and_reduces_the_error(ik: FingertipIK) -> None:
+def test_track_is_warm_started_and_reduces_the_error(ik: FingertipIK) -> None:
     q_goal = random_configs(ik, 1, seed=7)[0]
     targets = ik.fingertips(q_goal)
     q = ik.relaxed.copy()
     start = np.linalg.norm(ik.fingertips(q) - targets, axis=1).max()
     for _ in range(3):
-        q = ik.step(targets, q)
+        q = ik.track(targets, q)
         assert np.all(q >= ik.lower) and np.all(q <= ik.upper)
     assert np.linalg.norm(ik.fingertips(q) - targets, axis=1).max() < 0.2 * start
 
@@ -108,7 +108,7 @@ def test_errors_are_clear(ik: FingertipIK) -> None:
         ik.solve(bad)
     bad[2, 1] = np.inf
     with pytest.raises(IKError, match="not finite"):
-        ik.step(bad, ik.relaxed)
+        ik.track(bad, ik.relaxed)
     good = ik.fingertips(ik.relaxed)
     with pytest.raises(IKError, match=r"qpos has shape \(3,\)"):
         ik.solve(good, qpos=np.zeros(3))

@@ -42,6 +42,8 @@ class SplitError(ValueError):
 
 CLAMP_SIZE_X = (0.006, 0.016)
 """(m) the clamps' handle-width range of the train and test splits."""
+CLAMP_SIZE_Y = (0.008, 0.018)
+"""(m) the clamps' handle-depth range in every split."""
 PLATE_THICKNESS = (0.006, 0.016)
 """(m) the plates' thickness range in every split (the features do not measure it)."""
 
@@ -92,7 +94,7 @@ def _clamp(size_x: float, rng: np.random.Generator) -> ToolSpec:
     )
     return Clamp(
         size_x=size_x,
-        size_y=_u(rng, 0.008, 0.018),
+        size_y=_u(rng, *CLAMP_SIZE_Y),
         open_angle=open_angle,
         handle_length=_u(rng, 0.09, 0.14),
         jaw_length=_u(rng, 0.025, 0.05),
