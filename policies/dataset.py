@@ -37,10 +37,10 @@ from hand_env.tools import ToolSpec, from_dict, tool_split
 
 __all__ = ["FORMAT_VERSION", "DatasetError", "GraspDataset", "build_dataset"]
 
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 """Raised whenever the planner changes what it plans (2: feature siblings, planning seeds
-apart from evaluation seeds; 3: narrow plates get a shut-clamp sibling), so that a stale
-knowledge base is refused, not reused."""
+apart from evaluation seeds; 3: narrow plates get a shut-clamp sibling; 4: template defaults
+chosen per gesture family), so that a stale knowledge base is refused, not reused."""
 _ARRAYS = (
     "index",
     "features",

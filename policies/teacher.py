@@ -61,6 +61,7 @@ __all__ = [
     "PlannerPolicy",
     "Teacher",
     "TeacherConfig",
+    "template_defaults",
     "template_targets",
 ]
 
@@ -286,11 +287,23 @@ class _Geometry:
 
 
 _DEFAULTS = {
-    # gesture number -> (finger_angle, thumb_angle, press, thumb_x, finger_spread)
-    "wrap": (1.75, 1.2, 0.006, 0.03, 1.0),
+    # template family -> (finger_angle, thumb_angle, press, thumb_x, finger_spread)
+    "wrap": (1.75, 0.5, 0.006, 0.035, 1.0),
+    "open_clamp": (1.85, 0.15, 0.01, 0.03, 1.2),
+    "gun": (1.75, 1.2, 0.006, 0.03, 1.0),
     "pinch": (1.6, 2.4, 0.004, 0.02, 1.0),
     "hook": (1.75, 0.0, 0.008, 0.03, 1.0),
 }
+"""The defaults were chosen on the training tools, each held with the default (no search) on
+four presentations spread over the tool and its feature siblings, counting the tools held on
+all four. The wrap's thumb low on the near side (0.5 rad from distal) and further along the
+axis held 31 of 31 clamp_wrap tools (the gun's default: 16), 66 of 67 stick_large_wrap (0) and
+88 of 93 stick_medium_wrap (12); an open clamp's handles, spread apart, take the thumb lower
+still and the fingers further apart, deeper (clamp_distal: 14 of 15; the wrap's 7, the gun's
+3); on guns the higher thumb held 10 of 23 (the wrap's: 8). A default that holds most of its
+gesture's tools keeps the search away from them, so the plans vary smoothly with the features,
+which is what the network learns: with these defaults the planner held all 240 training
+tools (98.3 % before) and the BPNN's test success rose from 93.0 to 98.7 %."""
 _STD = np.array([0.35, 0.5, 0.003, 0.012, 0.15])
 _LOW = np.array([0.0, -0.8, 0.0, -0.02, 0.6])
 _HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])
@@ -299,7 +312,16 @@ _HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])
 def _family(gesture: Gesture) -> str:
     if gesture.name == "stick_hook":
         return "hook"
-    return "wrap" if set(gesture.contacts) == set(FINGERS) else "pinch"
+    if set(gesture.contacts) != set(FINGERS):
+        return "pinch"
+    if gesture.name == "clamp_distal":
+        return "open_clamp"
+    return "gun" if gesture.name.startswith("gun_") else "wrap"
+
+
+def template_defaults(gesture: Gesture) -> np.ndarray:
+    """The template's default parameters (PARAMETERS order) for a gesture."""
+    return np.array(_DEFAULTS[_family(gesture)])
 
 
 def template_targets(
@@ -370,7 +392,7 @@ class Teacher:
         """The template's (5, 3) targets for ``tool`` (default parameters unless given)."""
         gesture = gesture_for(tool.features())
         geometry = _Geometry(self._scored_tools(tool)[1], self.env.config.clearance)
-        p = np.array(_DEFAULTS[_family(gesture)]) if params is None else params
+        p = template_defaults(gesture) if params is None else params
         return template_targets(gesture, geometry, p, self.site, self.curled_tips)
 
     def _scored_tools(self, tool: ToolSpec) -> tuple[list[ToolSpec], ToolSpec]:
@@ -422,7 +444,7 @@ class Teacher:
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
             for k in range(c.search_seeds + c.validation_seeds)
         ]
-        default = np.array(_DEFAULTS[_family(gesture)])
+        default = template_defaults(gesture)
         mean, std = default.copy(), _STD.copy()
         episodes = 0
         best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
