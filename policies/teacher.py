@@ -510,9 +510,11 @@ class Teacher:
 
 
 class PlannerPolicy:
-    """The planner as a policy for evaluation: at the start of each episode it plans for the
-    env's current tool (privileged access to the ToolSpec, which only the knowledge-base
-    builder has) and then holds the plan's joint action. Use it with a joint-mode env."""
+    """The planner as a policy for evaluation: when the env's tool changes it plans for it
+    (privileged access to the ToolSpec, which only the knowledge-base builder has; the plan
+    depends on the tool alone, so further episodes of the same tool reuse it) and holds the
+    plan's joint action. Use it with a joint-mode env. ``plans`` lists every plan made, in
+    order."""
 
     def __init__(self, teacher: Teacher, env: ToolGraspEnv) -> None:
         self.teacher = teacher
@@ -520,6 +522,7 @@ class PlannerPolicy:
         self._action: np.ndarray | None = None
         self._tool: ToolSpec | None = None
         self.last_plan: Plan | None = None
+        self.plans: list[Plan] = []
 
     def predict(
         self,
@@ -528,9 +531,9 @@ class PlannerPolicy:
         episode_start: object = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        progress = float(np.asarray(observation)[..., -1].reshape(-1)[0])
-        if self._action is None or progress == 0.0 or self.env.tool is not self._tool:
+        if self._action is None or self.env.tool is not self._tool:
             self._tool = self.env.tool
             self.last_plan = self.teacher.plan(self._tool)
+            self.plans.append(self.last_plan)
             self._action = self.last_plan.action
         return self._action.copy(), None

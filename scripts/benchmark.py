@@ -5,7 +5,8 @@
 Builds what is missing (the knowledge-base datasets, the BPNN checkpoint), trains the RL agents
 with a small budget (``--full``: the 200k-step budget of the headline numbers; ``--use-saved``:
 keep agents already trained in --out), then evaluates random, scripted, planner, BPNN,
-BPNN + PPO residual and PPO from scratch (fingertip mode), and writes into --out:
+BPNN + PPO residual and PPO from scratch (fingertip mode), ``--episodes-per-tool`` (3)
+presentations of each tool, and writes into --out:
 ``benchmark.md`` (the tables), ``benchmark.json`` (every number: per policy, split and tool
 kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``),
 ``success_per_kind.png`` and ``learning_curves.png``.
@@ -47,11 +48,12 @@ def stage(text: str) -> None:
 
 
 class StoredPlans:
-    """The planner's plans from the knowledge base, replayed one episode per tool in order
-    (the plans were made by the same planner: replaying them spares planning them again)."""
+    """The planner's plans from the knowledge base, replayed ``episodes_per_tool`` episodes per
+    tool in order (the plans were made by the same planner: replaying them spares planning
+    them again)."""
 
-    def __init__(self, actions: np.ndarray) -> None:
-        self.actions, self.episode = actions, -1
+    def __init__(self, actions: np.ndarray, episodes_per_tool: int = 1) -> None:
+        self.actions, self.episodes_per_tool, self.episode = actions, episodes_per_tool, -1
 
     def predict(
         self,
@@ -62,18 +64,27 @@ class StoredPlans:
     ) -> tuple[np.ndarray, None]:
         if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
             self.episode += 1
-        return self.actions[self.episode], None
+        return self.actions[self.episode // self.episodes_per_tool], None
 
 
-def planner_on_dataset(data: GraspDataset, env: ToolGraspEnv, seed: int) -> list[EpisodeResult]:
+def _with_plan_times(results: list[EpisodeResult], seconds: np.ndarray) -> list[EpisodeResult]:
+    """Each episode's plan time set to its tool's planning time (episodes in tool order)."""
+    per_tool = len(results) // len(seconds)
+    return [
+        dataclasses.replace(r, seconds_per_plan=float(seconds[i // per_tool]))
+        for i, r in enumerate(results)
+    ]
+
+
+def planner_on_dataset(
+    data: GraspDataset, env: ToolGraspEnv, seed: int, episodes_per_tool: int = 1
+) -> list[EpisodeResult]:
     """The planner's stored plans for the test tools, run on the evaluation seeds, with the
     planning time the dataset recorded."""
     actions = ((data["joint_targets"] - env._ctrl_mid) / env._ctrl_half).astype(np.float32)
-    results = evaluate(StoredPlans(actions), env, data.tools(), seed=seed)
-    return [
-        dataclasses.replace(r, seconds_per_plan=float(s))
-        for r, s in zip(results, data["seconds"], strict=True)
-    ]
+    plans = StoredPlans(actions, episodes_per_tool)
+    results = evaluate(plans, env, data.tools(), seed=seed, episodes_per_tool=episodes_per_tool)
+    return _with_plan_times(results, data["seconds"])
 
 
 def _cell(summary: dict[str, Any], kind: str) -> str:
@@ -146,8 +157,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--train-tools", type=int, default=None, help="default: 240")
     parser.add_argument("--test-tools", type=int, default=None, help="default: 60")
     parser.add_argument("--ood-tools", type=int, default=30)
+    parser.add_argument(
+        "--episodes-per-tool",
+        type=int,
+        default=3,
+        help="evaluation presentations of each tool (seeds seed + i * k + j)",
+    )
     args = parser.parse_args(argv)
-    for flag in ("train_tools", "test_tools", "ood_tools"):
+    for flag in ("train_tools", "test_tools", "ood_tools", "episodes_per_tool"):
         value = getattr(args, flag)
         if value is not None and value < 1:
             parser.error(f"--{flag.replace('_', '-')} {value}: expected a positive number")
@@ -174,7 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\r  {path}: {describe(data)}")
         datasets[split] = data
 
-    stage("BPNN (the paper's training rule; fingertip network to E < 0.004, see TrainConfig)")
+    stage(
+        "BPNN (the paper's training rule; fingertip network to "
+        f"E < {TrainConfig().fingertip_goal}, see TrainConfig)"
+    )
     checkpoint = out / "bpnn.pt"
     train = datasets["train"]
     ok = train["success"]
@@ -232,11 +252,16 @@ def main(argv: list[str] | None = None) -> int:
         report[name] = {}
         for split, n in split_sizes.items():
             t0 = time.perf_counter()
+            k = args.episodes_per_tool
             if name == "planner" and split == "test":
-                results = planner_on_dataset(datasets["test"], joint_env, args.seed)
+                results = planner_on_dataset(datasets["test"], joint_env, args.seed, k)
             else:
                 tools = datasets["test"].tools() if split == "test" else tool_split(split, n=n)
-                results = evaluate(make(), env, tools, seed=args.seed)
+                policy_now = make()
+                results = evaluate(policy_now, env, tools, seed=args.seed, episodes_per_tool=k)
+                if isinstance(policy_now, PlannerPolicy):  # later episodes reuse the plan
+                    seconds = np.array([p.seconds for p in policy_now.plans])
+                    results = _with_plan_times(results, seconds)
             summary = summarise(results)
             report[name][split] = {k: v.as_dict() for k, v in summary.items()}
             print(
@@ -250,6 +275,7 @@ def main(argv: list[str] | None = None) -> int:
         "# ToolGrasp benchmark",
         "",
         f"RL budget: {steps} steps per agent; seed {args.seed}; "
+        f"{args.episodes_per_tool} presentations per tool; "
         f"{time.perf_counter() - t_start:.0f} s in all.",
         "",
     ]

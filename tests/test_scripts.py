@@ -98,12 +98,15 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
         "3",
         "--steps",
         "1000",
+        "--episodes-per-tool",
+        "2",
     )
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads((tmp_path / "results" / "benchmark.json").read_text())
     for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
-        for split in ("test", "ood", "paper"):
+        for split, tools in (("test", 5), ("ood", 3), ("paper", 5)):
             entry = report["policies"][policy][split]["all"]
             assert set(entry) >= {"success_rate", "ci95", "episodes"}
+            assert entry["episodes"] == 2 * tools
     for name in ("benchmark.md", "success_per_kind.png", "learning_curves.png", "bpnn.pt"):
         assert (tmp_path / "results" / name).is_file()

@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolSpec
+from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolGraspEnv, ToolSpec
 from hand_env.ik import FingertipIK
+from policies.evaluation import evaluate
 from policies.teacher import (
     PARAMETERS,
+    PlannerPolicy,
     Teacher,
     TeacherConfig,
     _hull,
@@ -128,3 +130,14 @@ def test_planner_succeeds(teacher: Teacher, tool: ToolSpec) -> None:
 )
 def test_planner_succeeds_on_every_kind(teacher: Teacher, tool: ToolSpec) -> None:
     assert teacher.plan(tool, seed=1).success
+
+
+def test_planner_policy_plans_once_per_tool(teacher: Teacher) -> None:
+    tools = [Cylinder(radius=0.012), Cylinder(radius=0.02)]
+    env = ToolGraspEnv(tools="paper")  # the teacher scores its candidates in its own env
+    policy = PlannerPolicy(teacher, env)
+    results = evaluate(policy, env, tools, seed=0, episodes_per_tool=2)
+    assert len(results) == 4
+    assert [p.fingertips.tolist() for p in policy.plans] == [
+        teacher.plan(t).fingertips.tolist() for t in tools
+    ]
