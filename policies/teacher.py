@@ -303,7 +303,8 @@ still and the fingers further apart, deeper (clamp_distal: 14 of 15; the wrap's 
 3); on guns the higher thumb held 10 of 23 (the wrap's: 8). A default that holds most of its
 gesture's tools keeps the search away from them, so the plans vary smoothly with the features,
 which is what the network learns: with these defaults the planner held all 240 training
-tools (98.3 % before) and the BPNN's test success rose from 93.0 to 98.7 %."""
+tools (98.3 % before), and the BPNN's success on unseen test presentations rose from 93.0 to
+98.7 % (with TrainConfig's fingertip goal)."""
 _STD = np.array([0.35, 0.5, 0.003, 0.012, 0.15])
 _LOW = np.array([0.0, -0.8, 0.0, -0.02, 0.6])
 _HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])

@@ -10,7 +10,10 @@ import pytest
 from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolGraspEnv, ToolSpec
 from hand_env.ik import FingertipIK
 from policies.evaluation import evaluate
+from policies.gestures import GESTURES
 from policies.teacher import (
+    _HIGH,
+    _LOW,
     PARAMETERS,
     PlannerPolicy,
     Teacher,
@@ -18,6 +21,7 @@ from policies.teacher import (
     _hull,
     _ray_distance,
     feature_siblings,
+    template_defaults,
 )
 
 
@@ -88,6 +92,16 @@ def test_round_and_square_bars_of_one_envelope_get_one_template(teacher: Teacher
     np.testing.assert_allclose(
         teacher.targets(round_bar), teacher.targets(square_bar), atol=3e-4
     )  # both laid out on the square bar, the one nearer the palm
+
+
+def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None:
+    for gesture in GESTURES:
+        default = template_defaults(gesture)
+        assert default.shape == (len(PARAMETERS),)
+        assert np.all(default >= _LOW) and np.all(default <= _HIGH), gesture.name
+    by_name = {g.name: template_defaults(g) for g in GESTURES}
+    assert not np.allclose(by_name["clamp_distal"], by_name["clamp_wrap"])  # own family
+    assert np.allclose(by_name["gun_trigger_released"], by_name["gun_two_finger_trigger"])
 
 
 def test_config_is_checked() -> None:
