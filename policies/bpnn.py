@@ -25,7 +25,12 @@ by the same rule.
 
 The paper's robustness rules are reported by :meth:`BPNNPolicy.plan`: a largest membership
 below 0.6 means the tool belongs to no style (``verdict="no style"``); several equal maxima
-(within 0.01) mean the judgement is wrong (``verdict="ambiguous"``).
+(within 0.01) mean the judgement is wrong (``verdict="ambiguous"``). Beside them, and not
+from the paper, the plan says whether the features lie inside the ranges of the training
+tools of the same style (``in_training_range``): outside, the log-sigmoid memberships
+saturate with confidence and the 0.6 rule flags few of the wrong judgements (on the ood split
+it flagged 5 of 60 tools while 38 judgements were wrong; the range check flags 39, and 7 wrong
+judgements then go unflagged by either).
 """
 
 from __future__ import annotations
@@ -56,7 +61,9 @@ __all__ = [
     "train_network",
 ]
 
-CHECKPOINT_FORMAT = ("toolgrasp-bpnn", 1)
+CHECKPOINT_FORMAT = ("toolgrasp-bpnn", 2)  # 2: per-style training ranges
+RANGE_MARGIN = 0.05
+"""Features within this fraction of a training range beyond its ends count as inside it."""
 NO_STYLE_THRESHOLD = 0.6
 TIE_TOLERANCE = 0.01
 N_MEMBERSHIP = len(GESTURES) + 1  # 15 gestures + the open/closed state
@@ -210,6 +217,9 @@ class BPNNPlan:
         fingertips: (5, 3) fingertip targets (m, wrist frame), thumb first.
         verdict: ``ok``, ``no style`` (largest membership < 0.6) or ``ambiguous`` (several
             equal maxima).
+        in_training_range: the open state and envelope radius lie inside the ranges of the
+            training tools of the same style (``RANGE_MARGIN`` of slack); when False the
+            network extrapolates, and its verdict is less to be trusted.
     """
 
     gesture: int
@@ -217,6 +227,7 @@ class BPNNPlan:
     open_state: float
     fingertips: np.ndarray
     verdict: str
+    in_training_range: bool = True
 
     @property
     def is_open(self) -> bool:
@@ -262,7 +273,10 @@ class BPNNPolicy:
         input_high: np.ndarray,
         workspace: np.ndarray | None = None,
         training: dict[str, Any] | None = None,
+        style_ranges: np.ndarray | None = None,
     ) -> None:
+        """``style_ranges``: (3, 2, 3) per style (type 1-3), the low and high training
+        features; default: ``input_low`` and ``input_high`` for every style."""
         self.membership = membership.double().eval()
         self.fingertip = fingertip.double().eval()
         self.input_low = np.asarray(input_low, dtype=np.float64)
@@ -271,6 +285,11 @@ class BPNNPolicy:
         self._box_lo = self.workspace[:, 0].reshape(-1)
         self._box_half = (self.workspace[:, 1] - self.workspace[:, 0]).reshape(-1) / 2
         self.training = training or {}
+        if style_ranges is None:
+            style_ranges = np.stack([np.stack([self.input_low, self.input_high])] * 3)
+        self.style_ranges = np.asarray(style_ranges, dtype=np.float64)
+        if self.style_ranges.shape != (3, 2, 3):
+            raise BPNNError(f"style_ranges of shape {self.style_ranges.shape}: expected (3, 2, 3)")
         self._weights = self._numpy_weights()
 
     # -- data preparation -------------------------------------------------------------------
@@ -287,6 +306,30 @@ class BPNNPolicy:
     def units_to_tips(self, units: np.ndarray) -> np.ndarray:
         flat = self._box_lo + (np.asarray(units) + 1.0) * self._box_half
         return flat.reshape(-1, len(FINGERS), 3)
+
+    @staticmethod
+    def style_ranges_of(features: np.ndarray) -> np.ndarray:
+        """(3, 2, 3) the low and high features of each style among (n, 3) features; a style
+        without samples gets an empty range (low > high), so every tool of it is outside."""
+        f = np.asarray(features, dtype=np.float64)
+        out = np.empty((3, 2, 3))
+        for s in range(3):
+            rows = f[np.round(f[:, 0]) == s + 1]
+            if len(rows):
+                out[s] = rows.min(axis=0), rows.max(axis=0)
+            else:
+                out[s, 0], out[s, 1] = np.inf, -np.inf
+        return out
+
+    def in_training_range(self, features: np.ndarray) -> np.ndarray:
+        """(n,) bool: each tool's features inside its style's training ranges (see
+        :class:`BPNNPlan`)."""
+        f = np.asarray(features, dtype=np.float64).reshape(-1, 3)
+        style = np.clip(np.round(f[:, 0]).astype(int), 1, 3) - 1
+        low, high = self.style_ranges[style, 0], self.style_ranges[style, 1]
+        slack = RANGE_MARGIN * np.maximum(high - low, 0.0) + 1e-9
+        inside = (f >= low - slack) & (f <= high + slack)
+        return np.asarray(np.all(inside, axis=1) & (np.round(f[:, 0]) == style + 1))
 
     @staticmethod
     def membership_targets(gestures: np.ndarray, open_states: np.ndarray) -> np.ndarray:
@@ -321,7 +364,14 @@ class BPNNPolicy:
         torch.manual_seed(config.seed)
         membership = BPNN(3, config.hidden, N_MEMBERSHIP).double()
         fingertip = BPNN(3, config.hidden, N_FINGERTIP).double()
-        policy = cls(membership, fingertip, features.min(axis=0), features.max(axis=0), workspace)
+        policy = cls(
+            membership,
+            fingertip,
+            features.min(axis=0),
+            features.max(axis=0),
+            workspace,
+            style_ranges=cls.style_ranges_of(features),
+        )
         x = torch.from_numpy(policy.scale_inputs(features))
         y_m = torch.from_numpy(policy.membership_targets(gestures, features[:, 1]))
         y_f = torch.from_numpy(policy.tips_to_units(fingertips))
@@ -388,6 +438,7 @@ class BPNNPolicy:
             open_state=float(m[15]),
             fingertips=self.units_to_tips(units)[0],
             verdict=verdict,
+            in_training_range=bool(self.in_training_range(f)[0]),
         )
 
     def verdicts(self, features: np.ndarray) -> np.ndarray:
@@ -430,6 +481,7 @@ class BPNNPolicy:
             "input_low": torch.from_numpy(self.input_low),
             "input_high": torch.from_numpy(self.input_high),
             "workspace": torch.from_numpy(np.asarray(self.workspace, dtype=np.float64)),
+            "style_ranges": torch.from_numpy(self.style_ranges),
             "inputs": ["tool_type", "open_state", "envelope_radius"],
             "membership_outputs": [g.name for g in GESTURES] + ["open_state"],
             "fingertip_outputs": [f"{f}_{a}" for f in FINGERS for a in "xyz"],
@@ -458,8 +510,13 @@ class BPNNPolicy:
         if payload.get("version") != CHECKPOINT_FORMAT[1]:
             raise BPNNError(
                 f"{path} has checkpoint version {payload.get('version')!r}; this ToolGrasp "
-                f"reads version {CHECKPOINT_FORMAT[1]}"
+                f"reads version {CHECKPOINT_FORMAT[1]} (train it again with "
+                "scripts/train_bpnn.py)"
             )
+        needed = ("hidden", "membership", "fingertip", "input_low", "input_high", "workspace")
+        missing = [k for k in (*needed, "style_ranges") if k not in payload]
+        if missing:
+            raise BPNNError(f"{path} lacks {missing}: an incomplete BPNN checkpoint")
         if payload.get("membership_outputs") != [g.name for g in GESTURES] + ["open_state"]:
             raise BPNNError(f"{path} was trained for other gesture classes than this ToolGrasp's")
         hidden = int(payload["hidden"])
@@ -477,4 +534,5 @@ class BPNNPolicy:
             payload["input_high"].numpy(),
             payload["workspace"].numpy(),
             dict(payload.get("training", {})),
+            payload["style_ranges"].numpy(),
         )

@@ -43,7 +43,9 @@ def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
 def rules_report(policy: BPNNPolicy, split: str) -> dict[str, float]:
     """The paper's robustness rules on a split's tools (features only, no plans needed):
     how many are flagged "no style" or "ambiguous", and the gesture accuracy against the
-    knowledge base's rule, over all tools and over the unflagged ones."""
+    knowledge base's rule, over all tools and over the unflagged ones; beside them, how many
+    lie outside their style's training ranges, and how many wrong judgements neither check
+    flags."""
     tools = tool_split(split)
     features = np.array([t.features().as_array() for t in tools], dtype=np.float64)
     verdicts = policy.verdicts(features)
@@ -52,6 +54,7 @@ def rules_report(policy: BPNNPolicy, split: str) -> dict[str, float]:
     truth = np.array([gesture_for(t.features()).number for t in tools])
     right = predicted == truth
     ok = verdicts == "ok"
+    inside = policy.in_training_range(features)
     return {
         "tools": len(tools),
         "no_style": int(np.sum(verdicts == "no style")),
@@ -59,6 +62,8 @@ def rules_report(policy: BPNNPolicy, split: str) -> dict[str, float]:
         "gesture_accuracy": float(right.mean()),
         "gesture_accuracy_unflagged": float(right[ok].mean()) if ok.any() else float("nan"),
         "wrong_but_unflagged": int(np.sum(~right & ok)),
+        "outside_training_range": int(np.sum(~inside)),
+        "wrong_unflagged_and_inside": int(np.sum(~right & ok & inside)),
     }
 
 

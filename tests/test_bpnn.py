@@ -80,9 +80,20 @@ def test_adam_option_is_judged_by_the_same_rule() -> None:
         TrainConfig(optimizer="sgd")
 
 
+def test_plan_says_when_the_features_leave_the_training_ranges(policy: BPNNPolicy) -> None:
+    # trained on stick-style tools of radius 10-22 mm only
+    assert policy.plan(np.array([2.0, 0.0, 0.021])).in_training_range
+    assert policy.plan(np.array([2.0, 0.0, 0.0225])).in_training_range  # within the margin
+    assert not policy.plan(np.array([2.0, 0.0, 0.03])).in_training_range  # a larger bar
+    assert not policy.plan(np.array([2.0, 0.0, 0.005])).in_training_range
+    assert not policy.plan(np.array([3.0, 0.0, 0.015])).in_training_range  # no gun trained
+    inside = policy.in_training_range(np.array([[2.0, 0.0, 0.015], [1.0, 0.0, 0.015]]))
+    assert inside.tolist() == [True, False]
+
+
 def test_plan_and_the_robustness_rules(policy: BPNNPolicy) -> None:
     plan = policy.plan(np.array([2.0, 0.0, 0.012]))
-    assert plan.gesture == 7 and plan.verdict == "ok"
+    assert plan.gesture == 7 and plan.verdict == "ok" and plan.in_training_range
     assert plan.fingertips.shape == (5, 3) and plan.memberships.shape == (15,)
     # force the rules: all memberships low, then two equal maxima
     with torch.no_grad():
@@ -135,6 +146,7 @@ def test_checkpoint_round_trip_and_bad_files(policy: BPNNPolicy, tmp_path: Path)
     loaded = BPNNPolicy.load(path)
     f = np.array([2.0, 0.0, 0.015])
     np.testing.assert_allclose(loaded.plan(f).fingertips, policy.plan(f).fingertips)
+    np.testing.assert_array_equal(loaded.style_ranges, policy.style_ranges)
     with pytest.raises(BPNNError, match="no BPNN checkpoint"):
         BPNNPolicy.load(tmp_path / "missing.pt")
     (tmp_path / "junk.pt").write_bytes(b"\x00" * 100)
@@ -146,6 +158,10 @@ def test_checkpoint_round_trip_and_bad_files(policy: BPNNPolicy, tmp_path: Path)
     torch.save({"format": "something-else"}, tmp_path / "other.pt")
     with pytest.raises(BPNNError, match="not a ToolGrasp BPNN checkpoint"):
         BPNNPolicy.load(tmp_path / "other.pt")
+    del payload["style_ranges"]
+    torch.save(payload, tmp_path / "partial.pt")
+    with pytest.raises(BPNNError, match="lacks \\['style_ranges'\\]"):
+        BPNNPolicy.load(tmp_path / "partial.pt")
     payload["version"] = 99
     torch.save(payload, tmp_path / "future.pt")
     with pytest.raises(BPNNError, match="checkpoint version 99"):
