@@ -94,14 +94,10 @@ class IKConfig:
             raise IKError(f"IKConfig.posture_gain = {self.posture_gain!r}: expected < 1")
         if not (np.isfinite(self.stall_tol) and self.stall_tol >= 0):
             raise IKError(f"IKConfig.stall_tol = {self.stall_tol!r}: expected a distance >= 0 (m)")
-        for name in ("limit_passes", "restarts", "stall_iterations"):
+        for name, least in (("limit_passes", 0), ("restarts", 0), ("stall_iterations", 1)):
             value = getattr(self, name)
-            if (
-                not isinstance(value, int)
-                or value < 0
-                or (name == "stall_iterations" and value == 0)
-            ):
-                raise IKError(f"IKConfig.{name} = {value!r}: expected an integer >= 0")
+            if not isinstance(value, int) or value < least:
+                raise IKError(f"IKConfig.{name} = {value!r}: expected an integer >= {least}")
 
 
 @dataclass(frozen=True)
@@ -336,14 +332,16 @@ class FingertipIK:
         if not isinstance(iterations, int) or iterations < 1:
             raise IKError(f"iterations = {iterations!r}: expected a positive integer")
         q = self._check_qpos(qpos)
+        err = t - self._tips(q)  # the kinematics at q stay in self._data for the Jacobian
         for _ in range(iterations):
-            q_next, err_sq, _ = self._iterate(q, t, passes=0)
-            err_next = t - self._tips(q_next)
+            err_sq = np.einsum("ij,ij->i", err, err)
+            q_next = self._update(q, err, err_sq, self._jacobian(), passes=0)
+            err_next = t - self._tips(q_next)  # the next iteration's error, if kept
             before = float(np.sqrt(err_sq.sum()))
             after = float(np.sqrt(np.einsum("ij,ij->", err_next, err_next)))
             if after > before - self.config.stall_tol:
                 break
-            q = q_next
+            q, err = q_next, err_next
         return q
 
     def solve(

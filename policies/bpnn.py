@@ -271,12 +271,12 @@ class BPNNPolicy:
         fingertip: BPNN,
         input_low: np.ndarray,
         input_high: np.ndarray,
+        style_ranges: np.ndarray,
         workspace: np.ndarray | None = None,
         training: dict[str, Any] | None = None,
-        style_ranges: np.ndarray | None = None,
     ) -> None:
         """``style_ranges``: (3, 2, 3) per style (type 1-3), the low and high training
-        features; default: ``input_low`` and ``input_high`` for every style."""
+        features (:meth:`style_ranges_of`)."""
         self.membership = membership.double().eval()
         self.fingertip = fingertip.double().eval()
         self.input_low = np.asarray(input_low, dtype=np.float64)
@@ -285,8 +285,6 @@ class BPNNPolicy:
         self._box_lo = self.workspace[:, 0].reshape(-1)
         self._box_half = (self.workspace[:, 1] - self.workspace[:, 0]).reshape(-1) / 2
         self.training = training or {}
-        if style_ranges is None:
-            style_ranges = np.stack([np.stack([self.input_low, self.input_high])] * 3)
         self.style_ranges = np.asarray(style_ranges, dtype=np.float64)
         if self.style_ranges.shape != (3, 2, 3):
             raise BPNNError(f"style_ranges of shape {self.style_ranges.shape}: expected (3, 2, 3)")
@@ -325,11 +323,11 @@ class BPNNPolicy:
         """(n,) bool: each tool's features inside its style's training ranges (see
         :class:`BPNNPlan`)."""
         f = np.asarray(features, dtype=np.float64).reshape(-1, 3)
+        # the type column is checked too, so a type that is not 1, 2 or 3 comes out outside
         style = np.clip(np.round(f[:, 0]).astype(int), 1, 3) - 1
         low, high = self.style_ranges[style, 0], self.style_ranges[style, 1]
         slack = RANGE_MARGIN * np.maximum(high - low, 0.0) + 1e-9
-        inside = (f >= low - slack) & (f <= high + slack)
-        return np.asarray(np.all(inside, axis=1) & (np.round(f[:, 0]) == style + 1))
+        return np.asarray(np.all((f >= low - slack) & (f <= high + slack), axis=1))
 
     @staticmethod
     def membership_targets(gestures: np.ndarray, open_states: np.ndarray) -> np.ndarray:
@@ -369,8 +367,8 @@ class BPNNPolicy:
             fingertip,
             features.min(axis=0),
             features.max(axis=0),
+            cls.style_ranges_of(features),
             workspace,
-            style_ranges=cls.style_ranges_of(features),
         )
         x = torch.from_numpy(policy.scale_inputs(features))
         y_m = torch.from_numpy(policy.membership_targets(gestures, features[:, 1]))
@@ -513,8 +511,16 @@ class BPNNPolicy:
                 f"reads version {CHECKPOINT_FORMAT[1]} (train it again with "
                 "scripts/train_bpnn.py)"
             )
-        needed = ("hidden", "membership", "fingertip", "input_low", "input_high", "workspace")
-        missing = [k for k in (*needed, "style_ranges") if k not in payload]
+        needed = [
+            "hidden",
+            "membership",
+            "fingertip",
+            "input_low",
+            "input_high",
+            "style_ranges",
+            "workspace",
+        ]
+        missing = [k for k in needed if k not in payload]
         if missing:
             raise BPNNError(f"{path} lacks {missing}: an incomplete BPNN checkpoint")
         if payload.get("membership_outputs") != [g.name for g in GESTURES] + ["open_state"]:
@@ -532,7 +538,7 @@ class BPNNPolicy:
             fingertip,
             payload["input_low"].numpy(),
             payload["input_high"].numpy(),
+            payload["style_ranges"].numpy(),
             payload["workspace"].numpy(),
             dict(payload.get("training", {})),
-            payload["style_ranges"].numpy(),
         )

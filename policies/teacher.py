@@ -317,7 +317,7 @@ def _family(gesture: Gesture) -> str:
         return "pinch"
     if gesture.name == "clamp_distal":
         return "open_clamp"
-    return "gun" if gesture.name.startswith("gun_") else "wrap"
+    return "gun" if gesture.style == ToolType.GUN else "wrap"
 
 
 def template_defaults(gesture: Gesture) -> np.ndarray:
@@ -476,7 +476,7 @@ class Teacher:
             validated = None
             for item in scored:
                 if not item[1]:
-                    break  # sorted by score: successes come first
+                    break  # successes are sorted first
                 passed = True
                 for k in range(c.validation_seeds):
                     _, ok = self.score(*shown[c.search_seeds + k], action=item[5])

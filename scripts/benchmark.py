@@ -247,18 +247,20 @@ def main(argv: list[str] | None = None) -> int:
         "ppo": (lambda: agents["ppo"], tip_env),
     }
     report: dict[str, Any] = {}
+    per_tool = args.episodes_per_tool
     for name in POLICIES:
         make, env = makers[name]
         report[name] = {}
         for split, n in split_sizes.items():
             t0 = time.perf_counter()
-            k = args.episodes_per_tool
             if name == "planner" and split == "test":
-                results = planner_on_dataset(datasets["test"], joint_env, args.seed, k)
+                results = planner_on_dataset(datasets["test"], joint_env, args.seed, per_tool)
             else:
                 tools = datasets["test"].tools() if split == "test" else tool_split(split, n=n)
                 policy_now = make()
-                results = evaluate(policy_now, env, tools, seed=args.seed, episodes_per_tool=k)
+                results = evaluate(
+                    policy_now, env, tools, seed=args.seed, episodes_per_tool=per_tool
+                )
                 if isinstance(policy_now, PlannerPolicy):  # later episodes reuse the plan
                     seconds = np.array([p.seconds for p in policy_now.plans])
                     results = _with_plan_times(results, seconds)

@@ -118,6 +118,10 @@ def test_errors_are_clear(ik: FingertipIK) -> None:
         ik.solve(good, max_iters=0)
     with pytest.raises(IKError, match="IKConfig.damping = -1"):
         IKConfig(damping=-1)
+    with pytest.raises(IKError, match="IKConfig.stall_iterations = 0: expected an integer >= 1"):
+        IKConfig(stall_iterations=0)
+    with pytest.raises(IKError, match="IKConfig.restarts = -1: expected an integer >= 0"):
+        IKConfig(restarts=-1)
 
 
 def test_workspace_boxes_hold_the_fingertips(ik: FingertipIK) -> None:
