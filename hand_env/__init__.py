@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from hand_env.diagnostics import PhysicsWarning
 from hand_env.env import ToolGraspEnv
 from hand_env.registration import register_envs
 from hand_env.tools import (
@@ -23,6 +24,7 @@ __all__ = [
     "Clamp",
     "Cylinder",
     "Gun",
+    "PhysicsWarning",
     "Plate",
     "Stick",
     "ToolFeatures",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -11,6 +12,11 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from hand_env.diagnostics import (
+    PhysicsWarning,
+    install_mujoco_warning_handler,
+    recent_mujoco_messages,
+)
 from hand_env.hand import FINGERS, load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.readouts import Readouts, quat_angle_between
@@ -25,7 +31,7 @@ from hand_env.task import (
     default_target_state,
     is_operable,
 )
-from hand_env.tools.base import ToolSpec, ToolType, compiled_tool
+from hand_env.tools.base import ENVELOPE_RADIUS_MAX, ToolSpec, ToolType, compiled_tool
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.splits import SPLITS, tool_split
 
@@ -36,7 +42,6 @@ _N_JOINTS = 21
 _QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
 _FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the wrist
 _TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
-_ENVELOPE_BOUND = 0.1  # (m)
 _QVEL_BOUND = 100.0  # (rad/s) far above what the damped finger servos reach; clipped
 _TOUCH_BOUND = 200.0  # (N) ten times a fingertip's force; clipped
 
@@ -197,7 +202,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
       site).
     - ``truncated``: the phase schedule ended (90 steps by default; registration also sets
       ``max_episode_steps`` to it), or a MuJoCo warning or a non-finite state occurred
-      (``info["physics_warning"]`` then names it; the next ``reset`` starts cleanly).
+      (``info["physics_warning"]`` then names it, a :class:`~hand_env.diagnostics.PhysicsWarning`
+      is raised once, naming the tool; the next ``reset`` starts cleanly). MuJoCo's own
+      messages go to the ``hand_env.mujoco`` logger, not to ``MUJOCO_LOG.TXT``.
 
     ## Info
     ``phase`` (str), ``is_success`` (bool), ``tool_features`` (float32 [type, open state,
@@ -246,6 +253,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.config = TaskConfig(**kwargs)
         self.render_mode = render_mode
+        install_mujoco_warning_handler()  # MuJoCo's warnings reach info and PhysicsWarning
         self._tools = self._resolve_tools(self.config.tools, "tools")
         for tool in self._tools:
             # compile each tool of the pool once now (its small model, its envelope), so that
@@ -353,7 +361,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             "phase_progress",
         ):
             lo[s[name]], hi[s[name]] = 0.0, 1.0
-        lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, _ENVELOPE_BOUND
+        lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, ENVELOPE_RADIUS_MAX
         lo[s["qvel"]], hi[s["qvel"]] = -_QVEL_BOUND, _QVEL_BOUND
         lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
         return lo, hi
@@ -628,7 +636,17 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             return ""
         self._warnings = count
         names = [mujoco.mjtWarning(i).name for i, n in enumerate(self._warning_counts) if n > 0]
-        return "MuJoCo warning: " + ", ".join(names)
+        texts = recent_mujoco_messages()
+        message = "MuJoCo warning: " + ", ".join(names)
+        if texts:
+            message += f" ({texts[-1]})"
+        warnings.warn(
+            f"{message} at t = {self._step * self.dt:.2f} s of an episode with {self.tool!r}; "
+            "the episode is truncated (info['physics_warning'])",
+            PhysicsWarning,
+            stacklevel=3,
+        )
+        return message
 
     def _operation_done(self, phase: Phase, state: float) -> bool:
         if not self._operable:

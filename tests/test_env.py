@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import pickle
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -11,7 +12,8 @@ import numpy as np
 import pytest
 
 import hand_env
-from hand_env import Clamp, Cylinder, Gun, Stick, ToolGraspEnv
+from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv
+from hand_env.diagnostics import install_mujoco_warning_handler
 from hand_env.registration import ENV_ID, MAX_EPISODE_STEPS
 from hand_env.task import TaskConfigError
 from policies.scripted import ScriptedClosePolicy, closed_hand_action
@@ -244,14 +246,22 @@ def test_dropping_terminates_with_a_penalty() -> None:
     assert not info["is_success"]
 
 
-def test_physics_warning_truncates_without_raising() -> None:
+def test_physics_warning_truncates_warns_once_and_writes_no_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
     env = make(tools="paper")
     env.reset(seed=0)
     env.data.qvel[:] = 1e12  # an exploding state
     mujoco.mj_forward(env.model, env.data)
-    *_, terminated, truncated, info = env.step(np.zeros(21))
+    with pytest.warns(PhysicsWarning) as caught:
+        *_, terminated, truncated, info = env.step(np.zeros(21))
+    assert len(caught) == 1
     assert truncated and not terminated
     assert "BADQ" in info["physics_warning"]
+    assert "Nan, Inf or huge value" in info["physics_warning"]  # MuJoCo's own text
+    assert repr(env.tool) in str(caught[0].message)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     obs, _ = env.reset(seed=1)
     assert np.all(np.isfinite(obs))
     *_, info = env.step(np.zeros(21))
@@ -353,3 +363,25 @@ def test_named_readouts_match_the_simulator() -> None:
     assert contacts.sum() == touching  # every hand-tool contact, counted once (floor excluded)
     pos, quat = read.tool_pose_in_palm()
     assert np.linalg.norm(quat) == pytest.approx(1.0)
+
+
+def test_a_warning_handler_of_the_users_own_is_left_alone() -> None:
+    ours = mujoco.get_mju_user_warning()
+    seen: list[str] = []
+
+    def users_handler(message: str) -> None:
+        seen.append(message)
+
+    mujoco.set_mju_user_warning(users_handler)
+    try:
+        assert not install_mujoco_warning_handler()
+        env = make(tools="paper")  # building an env does not take the handler over either
+        env.reset(seed=0)
+        env.data.qvel[:] = 1e12
+        mujoco.mj_forward(env.model, env.data)
+        with pytest.warns(PhysicsWarning):
+            *_, info = env.step(np.zeros(21))
+        assert "BADQ" in info["physics_warning"]
+        assert any("Nan, Inf or huge value" in m for m in seen)
+    finally:
+        mujoco.set_mju_user_warning(ours)

@@ -160,3 +160,16 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
             assert entry["episodes"] == 2 * tools
     for name in ("benchmark.md", "success_per_kind.png", "learning_curves.png", "bpnn.pt"):
         assert (tmp_path / "results" / name).is_file()
+
+
+def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
+    out = tmp_path / "soak.json"
+    result = run(
+        str(ROOT / "scripts" / "soak.py"), "--steps", "300", "--workers", "1", "--json", str(out)
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads(out.read_text())
+    assert report["total"]["steps"] >= 300 and report["total"]["episodes"] >= 4
+    assert report["total"]["crashes"] == report["total"]["warnings"] == 0
+    assert "| split train |" in result.stdout
+    assert not (ROOT / "MUJOCO_LOG.TXT").exists()

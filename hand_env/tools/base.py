@@ -33,6 +33,9 @@ __all__ = [
     "ToolSpecError",
     "ToolType",
     "compiled_tool",
+    "ENVELOPE_RADIUS_MAX",
+    "PHYSICS_TIMESTEP",
+    "spring_armature",
     "grip_section",
     "palm_side_extent",
 ]
@@ -47,6 +50,30 @@ TOOL_CONAFFINITY = 3
 TOOL_FRICTION = (0.8, 0.01, 0.0001)  # (sliding, torsional (m), rolling (m))
 TOOL_RGBA = (0.85, 0.55, 0.2, 1.0)
 METAL_RGBA = (0.6, 0.62, 0.66, 1.0)
+
+PHYSICS_TIMESTEP = 0.004  # (s) the world's physics step (``assets/hand/hand.xml``)
+"""The physics step that tools' sprung parts are sized for (a test pins it to the hand's
+``opt.timestep``)."""
+SPRING_OMEGA_DT_MAX = 4.0 / 3.0
+"""Largest natural frequency x physics step of a tool's sprung part: two thirds of 2, the
+limit above which MuJoCo's explicit spring force diverges (joint stiffness is integrated
+explicitly by every MuJoCo integrator; damping is implicit in ``implicitfast``)."""
+ENVELOPE_RADIUS_MAX = 0.1  # (m)
+"""Upper end of the documented envelope-radius range (0, 0.1] m; every tool the bounds admit
+lies inside it."""
+
+
+def spring_armature(stiffness: float, minimum: float) -> float:
+    """Armature (kg on a slide, kg m^2 on a hinge) that keeps a sprung tool part stable.
+
+    A part of effective inertia ``a`` on a spring of ``stiffness`` k oscillates at
+    omega = sqrt(k / a); stepped at ``PHYSICS_TIMESTEP`` h, the explicit spring stays stable
+    while omega h < 2. This returns max(minimum, k (h / SPRING_OMEGA_DT_MAX)^2), so omega h
+    never exceeds ``SPRING_OMEGA_DT_MAX``. The armature is the reflected inertia of the part's
+    mechanism (a trigger's switch, a button's contact spring); below the ``minimum``, stiff
+    enough parts keep their own.
+    """
+    return max(minimum, stiffness * (PHYSICS_TIMESTEP / SPRING_OMEGA_DT_MAX) ** 2)
 
 
 class ToolSpecError(ValueError):
@@ -99,6 +126,8 @@ class ToolSpec:
     density: float = 700.0  # (kg/m^3)
 
     BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {"density": (100.0, 9000.0)}
+    CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {}
+    """The allowed values of every non-numeric field (a stick's ``variant``)."""
     tool_type: ClassVar[ToolType]
     kind: ClassVar[str]
     """Short name of the tool family ("clamp", "stick", "gun", "cylinder", "box", "plate")."""

@@ -8,12 +8,13 @@ from typing import Any, ClassVar
 
 import mujoco
 
-from hand_env.tools.base import METAL_RGBA, ToolSpec, ToolType
+from hand_env.tools.base import METAL_RGBA, ToolSpec, ToolType, spring_armature
 
 __all__ = ["TRIGGER_BLADE_HALF_DEPTH", "TRIGGER_GAP", "Gun"]
 
 TRIGGER_GAP = 0.035  # (m) grip front face to the released blade's centre
 TRIGGER_BLADE_HALF_DEPTH = 0.004  # (m) half the blade's thickness along the pull
+TRIGGER_ARMATURE = 0.01  # (kg) the trigger mechanism's reflected mass, at least
 
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 _CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
@@ -30,7 +31,9 @@ class Gun(ToolSpec):
     in front of the grip, 25 mm below its top (``trigger_position``), on a slide joint along
     -y: 0 released .. 1
     pulled through ``trigger_travel``, pushed back by a spring that needs ``trigger_force``
-    to hold it fully pulled.
+    to hold it fully pulled. The slide's armature (the mechanism's reflected mass, at least
+    10 g) grows with the spring's stiffness so that the trigger simulates stably at the 4 ms
+    physics step over the whole of ``BOUNDS`` (:func:`~hand_env.tools.base.spring_armature`).
 
     Attributes:
         grip_depth: front-to-back size of the grip (m).
@@ -130,7 +133,9 @@ class Gun(ToolSpec):
             stiffness=stiffness,
             springref=0.0,
             damping=0.5,
-            armature=0.01,
+            # stiff triggers (up to 20 N over 3 mm: 6.7 kN/m) get the reflected mass that
+            # keeps the spring stable at 4 ms; every trigger up to 1.1 kN/m keeps 10 g
+            armature=spring_armature(stiffness, TRIGGER_ARMATURE),
         )
         self._geom(
             trigger,

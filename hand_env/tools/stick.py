@@ -58,6 +58,7 @@ class Stick(ToolSpec):
         "shaft_length": (0.02, 0.20),
         "head_density": (100.0, 9000.0),
     }
+    CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"variant": STICK_VARIANTS}
     tool_type: ClassVar[ToolType] = ToolType.STICK
     kind: ClassVar[str] = "stick"
 

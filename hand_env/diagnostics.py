@@ -1,0 +1,60 @@
+"""Where MuJoCo's runtime warnings go: a Python warning category and a logger, not a file.
+
+MuJoCo's default warning handler prints to stdout and appends to ``MUJOCO_LOG.TXT`` in the
+working directory. :func:`install_mujoco_warning_handler` (called when a
+:class:`~hand_env.env.ToolGraspEnv` is built) replaces it, unless the process already has a
+handler of its own, with one that keeps the latest messages for the env to report and passes
+each to the ``hand_env.mujoco`` logger. The env then raises a :class:`PhysicsWarning` naming the
+episode's tool, once per episode in which MuJoCo warned (the episode is truncated there, as
+``info["physics_warning"]`` says).
+
+The handler never raises: MuJoCo calls it from inside ``mj_step``, where a Python exception
+(a ``warnings`` filter set to ``error``, say) could not unwind through the C code.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+from collections import deque
+
+import mujoco
+
+__all__ = [
+    "PhysicsWarning",
+    "install_mujoco_warning_handler",
+    "recent_mujoco_messages",
+]
+
+LOGGER = logging.getLogger("hand_env.mujoco")
+_MESSAGES: deque[str] = deque(maxlen=8)
+
+
+class PhysicsWarning(RuntimeWarning):
+    """MuJoCo warned during a ToolGrasp episode (an unstable state, a full contact buffer)."""
+
+
+def _on_mujoco_warning(message: str) -> None:
+    text = message.strip()
+    _MESSAGES.append(text)
+    with contextlib.suppress(Exception):  # a broken log handler must not unwind through mj_step
+        LOGGER.warning("MuJoCo: %s", text)
+
+
+def install_mujoco_warning_handler() -> bool:
+    """Route MuJoCo's warnings to :data:`LOGGER` and the env (no ``MUJOCO_LOG.TXT``).
+
+    Returns True when ours is installed (now or before), False when the process had already
+    installed a handler of its own, which is then left alone."""
+    current = mujoco.get_mju_user_warning()
+    if current is None:
+        mujoco.set_mju_user_warning(_on_mujoco_warning)
+        return True
+    return current is _on_mujoco_warning
+
+
+def recent_mujoco_messages() -> list[str]:
+    """MuJoCo's warning texts since the last call (oldest first; at most the last 8)."""
+    out = list(_MESSAGES)
+    _MESSAGES.clear()
+    return out

@@ -1,0 +1,198 @@
+"""Soak ToolGrasp-v0: many random-action steps, or episodes over the whole tool space, counting
+crashes, non-finite states and MuJoCo warnings.
+
+    python scripts/soak.py --steps 1000000 --workers 2          # random actions, train split
+    python scripts/soak.py --corners                            # every corner of every class
+    python scripts/soak.py --space 1000                         # 1000 random tools per class
+
+``--steps``: each worker steps its own env with uniform random actions (joint mode), resetting
+at each episode end, until the workers together have taken the steps. ``--corners`` and
+``--space`` run two episodes per tool, one under the close-all policy and one under random
+actions (:mod:`hand_env.tools.space` lists the corners and draws the tools). Every run prints
+one row per tool class and ends with the totals; ``--json`` writes them too. Exit status 1
+when anything went wrong.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hand_env import PhysicsWarning, ToolGraspEnv
+from hand_env.tools import KINDS, SPLITS, ToolSpec
+from hand_env.tools.space import bound_corners, sample_tool
+from policies.files import write_json
+from policies.scripted import closed_hand_action
+
+_COUNTS = ("episodes", "steps", "crashes", "non_finite", "warnings")
+
+
+def _empty() -> dict[str, int]:
+    return dict.fromkeys(_COUNTS, 0)
+
+
+def _episode(
+    env: ToolGraspEnv, rng: np.random.Generator, tool: ToolSpec | None, close_all: bool
+) -> tuple[dict[str, int], str]:
+    """One episode; returns its counts and a description of the first problem ("" if none)."""
+    counts = _empty()
+    counts["episodes"] = 1
+    fist = closed_hand_action(env.joint_names)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PhysicsWarning)  # counted from info instead
+            env.reset(
+                seed=int(rng.integers(2**31)), options=None if tool is None else {"tool": tool}
+            )
+            while True:
+                action = fist if close_all else rng.uniform(-1.0, 1.0, 21).astype(np.float32)
+                obs, reward, terminated, truncated, info = env.step(action)
+                counts["steps"] += 1
+                finite = (
+                    np.all(np.isfinite(obs))
+                    and math.isfinite(reward)
+                    and np.all(np.isfinite(env.data.qpos))
+                    and np.all(np.isfinite(env.data.qvel))
+                )
+                if not finite:
+                    counts["non_finite"] += 1
+                    return counts, f"non-finite state at step {counts['steps']}"
+                if info["physics_warning"]:
+                    counts["warnings"] += 1
+                    return counts, info["physics_warning"]
+                if terminated or truncated:
+                    return counts, ""
+    except Exception as err:  # a crash is what this script counts
+        counts["crashes"] += 1
+        return counts, f"{type(err).__name__}: {err}"
+
+
+def _soak_steps(job: tuple[str, int, int]) -> dict[str, Any]:
+    split, steps, seed = job
+    env = ToolGraspEnv(tools=split)
+    rng = np.random.default_rng(seed)
+    totals, problems = _empty(), []
+    while totals["steps"] < steps:
+        counts, problem = _episode(env, rng, None, close_all=False)
+        for key in _COUNTS:
+            totals[key] += counts[key]
+        if problem:
+            problems.append(f"{env.tool!r}: {problem}")
+    return {"counts": totals, "problems": problems}
+
+
+def _soak_tools(job: tuple[str, list[ToolSpec], int]) -> dict[str, Any]:
+    kind, tools, seed = job
+    env = ToolGraspEnv(tools=tools[:1])
+    rng = np.random.default_rng(seed)
+    totals, problems = _empty(), []
+    for tool in tools:
+        for close_all in (True, False):
+            counts, problem = _episode(env, rng, tool, close_all)
+            for key in _COUNTS:
+                totals[key] += counts[key]
+            if problem:
+                policy = "close-all" if close_all else "random"
+                problems.append(f"{tool!r} ({policy}): {problem}")
+    return {"kind": kind, "tools": len(tools), "counts": totals, "problems": problems}
+
+
+def _print_table(rows: list[dict[str, Any]]) -> dict[str, int]:
+    print("| tools | tool count | episodes | steps | crashes | non-finite | warnings |")
+    print("|---|---|---|---|---|---|---|")
+    total = _empty()
+    for row in rows:
+        c = row["counts"]
+        for key in _COUNTS:
+            total[key] += c[key]
+        print(
+            f"| {row['kind']} | {row.get('tools', '-')} | {c['episodes']} | {c['steps']} | "
+            f"{c['crashes']} | {c['non_finite']} | {c['warnings']} |"
+        )
+    print(
+        f"| all | {sum(r.get('tools', 0) for r in rows) or '-'} | {total['episodes']} | "
+        f"{total['steps']} | {total['crashes']} | {total['non_finite']} | {total['warnings']} |"
+    )
+    return total
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    what = parser.add_mutually_exclusive_group()
+    what.add_argument("--steps", type=int, help="random-action steps in all (default 100000)")
+    what.add_argument("--corners", action="store_true", help="every corner of every class")
+    what.add_argument("--space", type=int, metavar="N", help="N random tools per class")
+    parser.add_argument("--tools", default="train", choices=SPLITS, help="split for --steps")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, help="write the counts and problems here")
+    args = parser.parse_args(argv)
+    for name in ("steps", "space", "workers"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name} {value}: expected a positive number")
+
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        if args.corners or args.space:
+            jobs = []
+            for i, (kind, cls) in enumerate(KINDS.items()):
+                if args.corners:
+                    tools = list(bound_corners(cls))
+                else:
+                    rng = np.random.default_rng([args.seed, i])
+                    tools = [sample_tool(cls, rng) for _ in range(args.space)]
+                # split each class in pieces so that both workers stay busy
+                for j, piece in enumerate(np.array_split(np.arange(len(tools)), args.workers)):
+                    jobs.append((kind, [tools[k] for k in piece], args.seed * 1000 + 10 * i + j))
+            parts = list(pool.map(_soak_tools, jobs))
+            merged: dict[str, dict[str, Any]] = {}
+            for part in parts:
+                row = merged.setdefault(
+                    part["kind"],
+                    {"kind": part["kind"], "tools": 0, "counts": _empty(), "problems": []},
+                )
+                row["tools"] += part["tools"]
+                for key in _COUNTS:
+                    row["counts"][key] += part["counts"][key]
+                row["problems"] += part["problems"]
+            rows = list(merged.values())
+            label = "every corner of the bounds" if args.corners else f"{args.space} random tools"
+            label += " per class, one close-all and one random-action episode each"
+        else:
+            steps = args.steps or 100_000
+            share = [len(p) for p in np.array_split(np.arange(steps), args.workers)]
+            parts = list(
+                pool.map(_soak_steps, [(args.tools, n, args.seed + w) for w, n in enumerate(share)])
+            )
+            counts = _empty()
+            for part in parts:
+                for key in _COUNTS:
+                    counts[key] += part["counts"][key]
+            problems = [p for part in parts for p in part["problems"]]
+            rows = [{"kind": f"split {args.tools}", "counts": counts, "problems": problems}]
+            label = f"{steps} random-action steps on the {args.tools} split"
+    wall = time.perf_counter() - start
+    print(f"soak: {label}; {args.workers} workers, {wall:.0f} s\n")
+    total = _print_table(rows)
+    problems = [p for row in rows for p in row["problems"]]
+    for problem in problems[:20]:
+        print(f"- {problem}")
+    if len(problems) > 20:
+        print(f"- ... and {len(problems) - 20} more")
+    if args.json:
+        write_json(args.json, {"label": label, "wall_s": wall, "total": total, "rows": rows})
+    bad = total["crashes"] + total["non_finite"] + total["warnings"]
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
