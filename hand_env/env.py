@@ -1,4 +1,5 @@
-"""ToolGraspEnv: the Gymnasium environment (glue between the world, the readouts and the task)."""
+"""ToolGraspEnv: the Gymnasium environment (glue between the world, the readouts, the task and
+the controller)."""
 
 from __future__ import annotations
 
@@ -12,89 +13,25 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from hand_env.controllers import ActionCodec, Controller, FingertipController, JointController
 from hand_env.diagnostics import (
     PhysicsWarning,
     install_mujoco_warning_handler,
     recent_mujoco_messages,
 )
-from hand_env.hand import FINGERS, load_hand_model
+from hand_env.hand import load_hand_model
 from hand_env.ik import FingertipIK
-from hand_env.readouts import Readouts, quat_angle_between
-from hand_env.scene import CAMERA, ToolWorld, WorldCache
-from hand_env.task import (
-    PERTURB_DIRECTIONS,
-    Phase,
-    RewardTerms,
-    Schedule,
-    TaskConfig,
-    TaskConfigError,
-    default_target_state,
-    is_operable,
-)
-from hand_env.tools.base import ENVELOPE_RADIUS_MAX, ToolSpec, ToolType, compiled_tool
-from hand_env.tools.clamp import CLAMP_MAX_OPEN
+from hand_env.observation import OBSERVATION_STRUCTURE, ObservationBuilder
+from hand_env.readouts import Readouts
+from hand_env.rendering import WorldRenderer
+from hand_env.scene import ToolWorld, WorldCache
+from hand_env.tasks import TASKS, StepOutcome, TaskConfig, TaskConfigError
+from hand_env.tools.base import ToolSpec, compiled_tool
 from hand_env.tools.splits import SPLITS, tool_split
 
-__all__ = ["OBSERVATION_STRUCTURE", "ToolGraspEnv", "features_from_observation"]
+__all__ = ["ToolGraspEnv"]
 
 _RESET_OPTIONS = ("tool", "target_state")
-_N_JOINTS = 21
-_QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
-_FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the wrist
-_TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
-_QVEL_BOUND = 100.0  # (rad/s) far above what the damped finger servos reach; clipped
-_TOUCH_BOUND = 200.0  # (N) ten times a fingertip's force; clipped
-
-
-def _observation_layout() -> dict[str, int]:
-    """Observation slices in order; the first six come straight from MuJoCo sensors."""
-    return {
-        "qpos": _N_JOINTS,
-        "qvel": _N_JOINTS,
-        "fingertips": 3 * len(FINGERS),
-        "tool_pos": 3,
-        "tool_quat": 4,
-        "touch": len(FINGERS) + 1,
-        "tool_state": 1,
-        "target_state": 1,
-        "tool_type": 3,
-        "open_state": 1,
-        "envelope_radius": 1,
-        "phase": len(Phase),
-        "phase_progress": 1,
-    }
-
-
-_SENSED = ("qpos", "qvel", "fingertips", "tool_pos", "tool_quat", "touch")
-
-
-def _slices(layout: dict[str, int]) -> dict[str, slice]:
-    out, start = {}, 0
-    for name, size in layout.items():
-        out[name] = slice(start, start + size)
-        start += size
-    return out
-
-
-OBSERVATION_STRUCTURE: dict[str, slice] = _slices(_observation_layout())
-"""Slices of ToolGrasp-v0's observation by name (the same as each env's
-``observation_structure``)."""
-
-
-def features_from_observation(observation: np.ndarray) -> np.ndarray:
-    """(n, 3) or (3,) [tool type 1-3, open state, envelope radius] read from observations."""
-    obs = np.asarray(observation, dtype=np.float64)
-    s = OBSERVATION_STRUCTURE
-    if obs.shape[-1] != s["phase_progress"].stop:
-        raise ValueError(
-            f"observation of shape {obs.shape}: expected (..., {s['phase_progress'].stop}) "
-            "ToolGrasp-v0 observations"
-        )
-    tool_type = obs[..., s["tool_type"]].argmax(axis=-1) + 1.0
-    return np.stack(
-        [tool_type, obs[..., s["open_state"]][..., 0], obs[..., s["envelope_radius"]][..., 0]],
-        axis=-1,
-    )
 
 
 class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -129,7 +66,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the fingertip
     over every joint-range corner and 4096 random in-limit configurations, widened by 5 mm).
     Every control step the differential-IK controller (:mod:`hand_env.ik`) turns the targets
-    into joint angles, and they become the actuator targets: on an episode's first step a full
+    into joint angles, and they become the actuator targets
+    (:class:`~hand_env.controllers.FingertipController`): on an episode's first step a full
     solve from the relaxed posture (:meth:`~hand_env.ik.FingertipIK.solve_command`: to 1 mm, 60
     iterations per start, restarts), held while the targets stay unchanged; when they change,
     ``ik_iterations`` warm-started iterations from the previous command per step
@@ -220,9 +158,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
-    :class:`hand_env.task.TaskConfig` as a keyword: ``tools`` (split name or list of
-    ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or ``"fingertip"``),
-    ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (10),
+    :class:`hand_env.tasks.TaskConfig` as a keyword: ``task`` (``"hold"``), ``tools`` (split
+    name or list of ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or
+    ``"fingertip"``), ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (10),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
     ``operate_time`` (1.0 s), ``reward_type`` (``"dense"``), ``contact_reward_weight``
     (0.2), ``stability_reward_weight`` (0.5), ``operation_reward_weight`` (0.5),
@@ -251,10 +189,10 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode = {render_mode!r}: expected None or one of "
                 f"{self.metadata['render_modes']}"
             )
-        self.config = TaskConfig(**kwargs)
+        self.config = c = TaskConfig(**kwargs)
         self.render_mode = render_mode
         install_mujoco_warning_handler()  # MuJoCo's warnings reach info and PhysicsWarning
-        self._tools = self._resolve_tools(self.config.tools, "tools")
+        self._tools = _resolve_tools(c.tools)
         for tool in self._tools:
             # compile each tool of the pool once now (its small model, its envelope), so that
             # a reset only copies numbers into a world: about 1 ms per tool, here
@@ -263,140 +201,47 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._split_cache: dict[str, list[ToolSpec]] = {}
         self._worlds = WorldCache()
         self._readouts: dict[str, Readouts] = {}
-        self._renderers: dict[str, mujoco.Renderer] = {}
-        self._viewer: Any = None
-        self._viewer_model: mujoco.MjModel | None = None
+        self._renderer = WorldRenderer(c.width, c.height)
         self._world = self._worlds.get(self._tools[0])
         self._read = self._readouts_for(self._world)
 
-        timestep = float(self._world.model.opt.timestep)
-        self.frame_skip = self.config.frame_skip
-        self.dt = self.frame_skip * timestep  # (s) control period
+        self.frame_skip = c.frame_skip
+        self.dt = c.frame_skip * float(self._world.model.opt.timestep)  # (s) control period
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
-        self.schedule = Schedule.from_config(self.config, self.dt)
-        # per control step: its phase, its pulse (-1 none), the phase fraction done after it
-        steps = range(self.schedule.length)
-        self._phases = [self.schedule.phase(t) for t in steps]
-        self._pulses = [self.schedule.pulse_index(t) for t in steps]
-        self._progress = [self.schedule.progress(t) for t in steps]
+        self.task = TASKS[c.task](c, self.dt)
+        self.schedule = self.task.schedule
 
         hand = self._world.hand
         self.joint_names: tuple[str, ...] = hand.joint_names
-        self._ctrl_lo, self._ctrl_hi = hand.ctrl_range.T.copy()
-        self._ctrl_mid = (self._ctrl_lo + self._ctrl_hi) / 2
-        self._ctrl_half = (self._ctrl_hi - self._ctrl_lo) / 2
         self._actuators = hand.actuator_ids
         self._open_posture = hand.open_posture
-
-        layout = _observation_layout()
-        self.observation_structure: dict[str, slice] = dict(OBSERVATION_STRUCTURE)
-        start = sum(layout.values())
-        self._obs = np.zeros(start)
-        self._obs_clipped = np.zeros(start)
-        self._n_sensed = sum(layout[name] for name in _SENSED)
-        self._i_tool_state = self.observation_structure["tool_state"].start
-        self._i_progress = self.observation_structure["phase_progress"].start
-        self._phase_slice = self.observation_structure["phase"]
-        self._sensor_index = self._read.observation_index
-        lo, hi = self._observation_bounds(hand.joint_range)
-        self.observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32))
-        self._obs_lo, self._obs_hi = lo, hi
+        self.codec = ActionCodec.for_hand()
+        self.fingertip_workspace = self.codec.workspace  # (5, 2, 3) (m, wrist frame)
         # the IK runs on the hand alone: the fingers' kinematics are the same in every world
         self._ik = FingertipIK(load_hand_model())
-        self._q_cmd = np.zeros(_N_JOINTS)  # fingertip mode: the IK's current solution (rad)
-        self._last_targets = np.full((len(FINGERS), 3), np.nan)
-        self._started = False
-        self._settled = False
-        self.fingertip_workspace = self._ik.workspace()  # (5, 2, 3) (m, wrist frame)
-        self._box_lo = self.fingertip_workspace[:, 0].reshape(-1)
-        self._box_half = (self.fingertip_workspace[:, 1] - self.fingertip_workspace[:, 0]).reshape(
-            -1
-        ) / 2
-        self._fingertip_mode = self.config.action_mode == "fingertip"
-        self._action_dim = 3 * len(FINGERS) if self._fingertip_mode else _N_JOINTS
-        self.action_space = spaces.Box(-1.0, 1.0, (self._action_dim,), dtype=np.float32)
-
+        self.controller: Controller = (
+            FingertipController(self.codec, self._ik, self._open_posture, c.ik_iterations)
+            if c.action_mode == "fingertip"
+            else JointController(self.codec)
+        )
+        dim = self.controller.action_dim
+        self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
+        self._action_buffer = np.zeros(dim)
+        self._obs = ObservationBuilder(hand.joint_range)
+        self.observation_structure: dict[str, slice] = dict(OBSERVATION_STRUCTURE)
+        self.observation_space = spaces.Box(
+            self._obs.low.astype(np.float32), self._obs.high.astype(np.float32)
+        )
         self._step = 0
         self._needs_reset = True
         self._target_state = 0.0
-        self._ref_pose: list[float] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # at release
-        self._action_buffer = np.zeros(self._action_dim)
-        self._held = True
-        self._dropped = False
         self._warnings = 0
-
-    # -- construction helpers ---------------------------------------------------------------
-
-    def _resolve_tools(self, tools: object, what: str) -> list[ToolSpec]:
-        if isinstance(tools, str):
-            if tools not in SPLITS:
-                raise TaskConfigError(f"{what} = {tools!r}: expected a split name {SPLITS}")
-            return tool_split(tools)
-        if isinstance(tools, ToolSpec):
-            return [tools]
-        if isinstance(tools, Sequence) and tools and all(isinstance(t, ToolSpec) for t in tools):
-            return list(tools)
-        raise TaskConfigError(
-            f"{what} = {tools!r}: expected a split name {SPLITS}, a ToolSpec or a non-empty "
-            "list of ToolSpec"
-        )
-
-    def _observation_bounds(self, joint_range: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s = self.observation_structure
-        lo = np.zeros(self._obs.shape)
-        hi = np.zeros(self._obs.shape)
-        lo[s["qpos"]], hi[s["qpos"]] = (
-            joint_range[:, 0] - _QPOS_MARGIN,
-            joint_range[:, 1] + _QPOS_MARGIN,
-        )
-        lo[s["fingertips"]], hi[s["fingertips"]] = -_FINGERTIP_BOUND, _FINGERTIP_BOUND
-        lo[s["tool_pos"]], hi[s["tool_pos"]] = -_TOOL_POS_BOUND, _TOOL_POS_BOUND
-        lo[s["tool_quat"]], hi[s["tool_quat"]] = -1.0, 1.0
-        for name in (
-            "tool_type",
-            "open_state",
-            "tool_state",
-            "target_state",
-            "phase",
-            "phase_progress",
-        ):
-            lo[s[name]], hi[s[name]] = 0.0, 1.0
-        lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, ENVELOPE_RADIUS_MAX
-        lo[s["qvel"]], hi[s["qvel"]] = -_QVEL_BOUND, _QVEL_BOUND
-        lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
-        return lo, hi
-
-    def _fingertip_command(self, a: np.ndarray, commit: bool) -> np.ndarray:
-        """Joint targets for normalized fingertip action ``a``. The first command of an
-        episode is solved in full (``FingertipIK.solve_command``, as the planner solves its
-        joint targets) and held while the targets stay unchanged; later, changed targets are
-        tracked from the current command by ``config.ik_iterations`` iterations per step
-        (``FingertipIK.track``), and held again once tracking stops making progress."""
-        goal = self._box_targets(a)  # (5, 3)
-        if self._settled and np.array_equal(goal, self._last_targets):
-            return self._q_cmd
-        if self._started:
-            q = self._ik.track(goal, self._q_cmd, self.config.ik_iterations)
-            # tracking is deterministic: once it makes no progress it never will for these
-            # targets, so the command is held like a full solve's
-            settled = np.array_equal(q, self._q_cmd)
-        else:
-            q, settled = self._ik.solve_command(goal).qpos, True
-        if commit:
-            self._started = True
-            self._last_targets = goal
-            self._q_cmd = q
-            self._settled = settled
-        return q
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:
         read = self._readouts.get(world.topology)
         if read is None or read.world is not world:
-            read = Readouts(world)
-            self._readouts[world.topology] = read
+            read = self._readouts[world.topology] = Readouts(world)
         return read
-
-    # -- the MuJoCo objects -----------------------------------------------------------------
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -415,7 +260,52 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         """(5, 3) fingertip positions (m) in the wrist frame, thumb first."""
         return self._read.fingertip_positions().copy()
 
-    # -- reset ------------------------------------------------------------------------------
+    # -- actions ----------------------------------------------------------------------------
+
+    def _check_action(self, action: np.ndarray) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._action_buffer.shape:
+            raise ValueError(
+                f"action has shape {a.shape}: expected {self._action_buffer.shape} normalized "
+                f"{self.controller.what} in [-1, 1] (action_mode={self.config.action_mode!r})"
+            )
+        # a finite sum rules out NaN and inf cheaply; only then look element by element
+        if not math.isfinite(float(a.sum())) and not bool(np.all(np.isfinite(a))):
+            bad = np.flatnonzero(~np.isfinite(a)).tolist()
+            raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
+        return np.clip(a, -1.0, 1.0, out=self._action_buffer)
+
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        """The actuator targets (rad, in ``joint_names`` order) that ``action`` would command
+        now (in fingertip mode: the IK step from the last solution; nothing is changed)."""
+        return self.controller.command(self._check_action(action), commit=False).copy()
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        """(5, 3) fingertip targets (m, wrist frame) that ``action`` commands: the workspace
+        box point in fingertip mode, the forward kinematics of the joint targets in joint
+        mode."""
+        a = self._check_action(action).copy()
+        if isinstance(self.controller, FingertipController):
+            return self.codec.units_to_targets(a)
+        return self._ik.fingertips(self.codec.action_to_joints(a))
+
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
+        """The action (float32) commanding fingertip ``targets`` ((5, 3), m, wrist frame).
+
+        Fingertip mode: the targets' normalized box coordinates (a target outside its
+        finger's box gives values outside [-1, 1], which ``step`` clips to the box). Joint
+        mode: the normalized joint angles of the IK solution from the relaxed posture."""
+        t = np.asarray(targets, dtype=np.float64)
+        if t.shape != (5, 3) or not np.all(np.isfinite(t)):
+            raise ValueError(
+                f"targets of shape {t.shape}: expected finite (5, 3) fingertip positions (m, "
+                "wrist frame), thumb first"
+            )
+        if isinstance(self.controller, FingertipController):
+            return self.codec.targets_to_units(t).astype(np.float32)
+        return self.codec.joints_to_action(self._ik.solve_command(t).qpos)
+
+    # -- reset and step ---------------------------------------------------------------------
 
     def _pick_tool(self, options: dict[str, Any]) -> ToolSpec:
         choice = options.get("tool")
@@ -446,143 +336,46 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"unknown reset option(s) {unknown}: expected any of {list(_RESET_OPTIONS)}"
             )
         tool = self._pick_tool(options)
-        target = options.get("target_state", default_target_state(tool))
-        if (
+        target = options.get("target_state")
+        if target is not None and (
             isinstance(target, bool)
             or not isinstance(target, (int, float, np.floating))
             or not 0.0 <= float(target) <= 1.0
         ):
             raise ValueError(f"options['target_state'] = {target!r}: expected a number in [0, 1]")
-        self._target_state = float(target)
+        requested = None if target is None else float(target)
+        self._target_state = self.task.target_state(tool, requested, self.np_random)
 
-        self._world = self._worlds.get(tool)
-        self._read = self._readouts_for(self._world)
-        self._read.refresh()
-        self._q_cmd = self._open_posture.copy()
-        self._last_targets[:] = np.nan
-        self._started = False
-        self._settled = False
-        self._sensor_index = self._read.observation_index
-        m, d = self._world.model, self._world.data
+        self._world = world = self._worlds.get(tool)
+        self._read = read = self._readouts_for(world)
+        read.refresh()
+        self.controller.reset()
+        m, d = world.model, world.data
         mujoco.mj_resetData(m, d)
-        d.qpos[self._world.hand.qpos_adr] = self._open_posture
+        d.qpos[world.hand.qpos_adr] = self._open_posture
         d.ctrl[self._actuators] = self._open_posture
-        c = self.config
-        offset = self.np_random.uniform(-c.position_noise, c.position_noise, 3)
-        axis = self.np_random.normal(size=3)
-        norm = float(np.linalg.norm(axis))
-        axis *= self.np_random.uniform(0.0, c.rotation_noise) / max(norm, 1e-12)
-        self._world.present_tool(c.clearance, offset, axis)
-        mujoco.mj_forward(m, d)
-
+        outcome = self.task.initialize_episode(world, read, self._target_state, self.np_random)
         self._step = 0
         self._needs_reset = False
-        self._held = True
-        self._dropped = False
-        self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
         self._warning_counts = d.warning.number  # a live view of mjData.warning[].number
         self._warnings = int(self._warning_counts.sum())
         self._features = tool.features()
         self._features_array = self._features.as_array()
-        self._tool_weight = self._world.tool_mass * float(np.linalg.norm(m.opt.gravity))
-        self._operable = is_operable(tool)
-        self._set_episode_constants()
-        state = self._read.tool_state()
-        obs = self._observation(Phase.CLOSE, 0.0, state)
-        info = self._info(
-            Phase.CLOSE,
-            0.0,
-            0.0,
-            self._read.contacts_per_finger(),
-            RewardTerms(),
-            False,
-            self._operation_done(Phase.CLOSE, state),
-            "",
-            state,
-        )
+        self._obs.set_episode_constants(self._features, self._target_state)
+        state = read.tool_state()
+        obs = self._obs.build(d.sensordata, read.observation_index, state, outcome.phase, 0.0)
+        info = self._info(outcome, read.contacts_per_finger(), "", state)
         if self.render_mode == "human":
             self.render()
         return obs, info
-
-    # -- step -------------------------------------------------------------------------------
-
-    def _check_action(self, action: np.ndarray) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (self._action_dim,):
-            what = "fingertip targets" if self._fingertip_mode else "joint targets"
-            raise ValueError(
-                f"action has shape {a.shape}: expected ({self._action_dim},) normalized {what} "
-                f"in [-1, 1] (action_mode={self.config.action_mode!r})"
-            )
-        # a finite sum rules out NaN and inf cheaply; only then look element by element
-        if not math.isfinite(float(a.sum())) and not bool(np.all(np.isfinite(a))):
-            bad = np.flatnonzero(~np.isfinite(a)).tolist()
-            raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
-        return np.clip(a, -1.0, 1.0, out=self._action_buffer)
-
-    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
-        """The actuator targets (rad, in ``joint_names`` order) that ``action`` would command
-        now (in fingertip mode: the IK step from the last solution; nothing is changed)."""
-        a = self._check_action(action)
-        if self._fingertip_mode:
-            return self._fingertip_command(a, commit=False).copy()
-        return self._ctrl_mid + a * self._ctrl_half
-
-    def _box_targets(self, a: np.ndarray) -> np.ndarray:
-        """(5, 3) fingertip targets (m, wrist frame) of normalized fingertip action ``a``."""
-        return (self._box_lo + (a + 1.0) * self._box_half).reshape(len(FINGERS), 3)
-
-    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
-        """(5, 3) fingertip targets (m, wrist frame) that ``action`` commands: the workspace
-        box point in fingertip mode, the forward kinematics of the joint targets in joint
-        mode."""
-        a = self._check_action(action).copy()
-        if self._fingertip_mode:
-            return self._box_targets(a)
-        return self._ik.fingertips(self._ctrl_mid + a * self._ctrl_half)
-
-    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
-        """The action (float32) commanding fingertip ``targets`` ((5, 3), m, wrist frame).
-
-        Fingertip mode: the targets' normalized box coordinates (a target outside its
-        finger's box gives values outside [-1, 1], which ``step`` clips to the box). Joint
-        mode: the normalized joint angles of the IK solution from the relaxed posture."""
-        t = np.asarray(targets, dtype=np.float64)
-        if t.shape != (len(FINGERS), 3) or not np.all(np.isfinite(t)):
-            raise ValueError(
-                f"targets of shape {t.shape}: expected finite (5, 3) fingertip positions (m, "
-                "wrist frame), thumb first"
-            )
-        if self._fingertip_mode:
-            return ((t.reshape(-1) - self._box_lo) / self._box_half - 1.0).astype(np.float32)
-        q = self._ik.solve_command(t).qpos
-        return ((q - self._ctrl_mid) / self._ctrl_half).astype(np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (the episode has ended or not begun)")
         a = self._check_action(action)
-        world, d, sched = self._world, self._world.data, self.schedule
-        t = self._step
-        phase = self._phases[t]
-        if self._fingertip_mode:
-            d.ctrl[self._actuators] = self._fingertip_command(a, commit=True)
-        else:
-            np.multiply(a, self._ctrl_half, out=a)
-            d.ctrl[self._actuators] = a + self._ctrl_mid  # as action_to_ctrl, without copies
-        if t == sched.release_start:
-            # the moment of release: the reference pose, then the support lets go
-            self._ref_pose = self._read.tool_pose_list()
-            d.eq_active[world.support_eq] = 0
-        pulse = self._pulses[t]
-        xfrc = d.xfrc_applied[world.tool_body]
-        if pulse >= 0:
-            rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)
-            force = rot @ PERTURB_DIRECTIONS[pulse]
-            xfrc[:3] = force * (self._tool_weight * self.config.perturb_scale)
-        elif t == sched.operate_start:
-            xfrc[:] = 0.0
-
+        world, read, d, t = self._world, self._read, self._world.data, self._step
+        d.ctrl[self._actuators] = self.controller.command(a, commit=True)
+        self.task.before_step(world, read, t)
         # mj_step2 + (frame_skip - 1) x mj_step + mj_step1 does exactly the work of frame_skip
         # mj_steps (bit-identical states), and leaves the position/velocity stage, sensors
         # included, computed for the state the step ends in.
@@ -593,39 +386,19 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._step = t + 1
 
         warning = self._physics_warning()
-        contacts = self._read.contacts_per_finger()
-        state = self._read.tool_state()
-        obs = self._observation(phase, self._progress[t], state)
-        pose = self._read.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
-        displacement = rotation = 0.0
-        dropped = False
-        if phase != Phase.CLOSE:
-            ref = self._ref_pose
-            displacement = math.dist(pose[:3], ref[:3])
-            rotation = quat_angle_between(pose[3:], ref[3:])
-            if phase in (Phase.RELEASE, Phase.PERTURB) and (
-                displacement > self.config.position_tolerance
-                or rotation > self.config.rotation_tolerance
-            ):
-                self._held = False
-            dropped = math.hypot(*pose[:3]) > self.config.drop_distance
-            self._dropped = self._dropped or dropped
-
-        operated = self._operation_done(phase, state)
-        success = (
-            self._step >= sched.operate_start and self._held and not self._dropped and operated
+        contacts = read.contacts_per_finger()
+        state = read.tool_state()
+        obs = self._obs.build(
+            d.sensordata, read.observation_index, state, self.task.phases[t], self.task.progress[t]
         )
-        terms = self._reward_terms(phase, contacts, displacement, rotation, success, dropped, state)
-        terminated = dropped
-        truncated = bool(warning) or self._step >= sched.length
-        if terminated or truncated:
+        outcome = self.task.after_step(world, read, t, contacts, state)
+        truncated = bool(warning) or self._step >= self.task.length
+        if outcome.terminated or truncated:
             self._needs_reset = True
-        info = self._info(
-            phase, displacement, rotation, contacts, terms, success, operated, warning, state
-        )
+        info = self._info(outcome, contacts, warning, state)
         if self.render_mode == "human":
             self.render()
-        return obs, terms.total, terminated, truncated, info
+        return obs, outcome.terms.total, outcome.terminated, truncated, info
 
     def _physics_warning(self) -> str:
         """A new MuJoCo warning since the last check, or "". MuJoCo's own checks of qpos,
@@ -637,9 +410,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._warnings = count
         names = [mujoco.mjtWarning(i).name for i, n in enumerate(self._warning_counts) if n > 0]
         texts = recent_mujoco_messages()
-        message = "MuJoCo warning: " + ", ".join(names)
-        if texts:
-            message += f" ({texts[-1]})"
+        message = "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
         warnings.warn(
             f"{message} at t = {self._step * self.dt:.2f} s of an episode with {self.tool!r}; "
             "the episode is truncated (info['physics_warning'])",
@@ -648,91 +419,21 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         return message
 
-    def _operation_done(self, phase: Phase, state: float) -> bool:
-        if not self._operable:
-            return True
-        if phase != Phase.OPERATE:
-            return False
-        error = abs(state - self._target_state)
-        if self.tool.tool_type == ToolType.CLAMP:
-            return error * CLAMP_MAX_OPEN <= self.config.clamp_tolerance
-        return error <= self.config.trigger_tolerance
-
-    def _reward_terms(
-        self,
-        phase: Phase,
-        contacts: np.ndarray,
-        displacement: float,
-        rotation: float,
-        success: bool,
-        dropped: bool,
-        state: float,
-    ) -> RewardTerms:
-        c = self.config
-        terms = RewardTerms()
-        terms.success = c.success_reward_weight if success else 0.0
-        if c.reward_type == "sparse":
-            return terms
-        terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
-        if phase != Phase.CLOSE:
-            keep = max(0.0, 1.0 - displacement / c.position_tolerance) * max(
-                0.0, 1.0 - rotation / c.rotation_tolerance
-            )
-            terms.stability = c.stability_reward_weight * keep
-        if phase == Phase.OPERATE and self._operable:
-            error = abs(state - self._target_state)
-            terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
-        if dropped:
-            terms.drop = -c.drop_penalty_weight
-        return terms
-
-    def _observation(self, phase: Phase, progress: float, state: float) -> np.ndarray:
-        """A fresh float32 observation (never a view of an internal buffer)."""
-        o = self._obs
-        np.take(self._world.data.sensordata, self._sensor_index, out=o[: self._n_sensed])
-        o[self._i_tool_state] = state
-        o[self._phase_slice] = 0.0
-        o[self._phase_slice.start + int(phase)] = 1.0
-        o[self._i_progress] = min(1.0, progress)
-        np.clip(o, self._obs_lo, self._obs_hi, out=self._obs_clipped)
-        return self._obs_clipped.astype(np.float32)
-
-    def _set_episode_constants(self) -> None:
-        """Observation entries that stay fixed through an episode."""
-        s, o = self.observation_structure, self._obs
-        o[s["tool_type"]] = 0.0
-        o[s["tool_type"].start + int(self._features.tool_type) - 1] = 1.0
-        o[s["open_state"]] = self._features.open_state
-        o[s["envelope_radius"]] = self._features.envelope_radius
-        o[s["target_state"]] = self._target_state
-
     def _info(
-        self,
-        phase: Phase,
-        displacement: float,
-        rotation: float,
-        contacts: np.ndarray,
-        terms: RewardTerms,
-        success: bool,
-        operated: bool,
-        warning: str,
-        state: float,
+        self, outcome: StepOutcome, contacts: np.ndarray, warning: str, state: float
     ) -> dict[str, Any]:
         info: dict[str, Any] = {
-            "phase": phase.label,
-            "is_success": bool(success),
+            "phase": outcome.phase.label,
+            "is_success": bool(outcome.success),
             "tool_features": self._features_array.copy(),
             "tool_kind": self.tool.topology,
-            "displacement": displacement,
-            "rotation": rotation,
             "contacts": contacts,
             "tool_state": state,
             "target_state": self._target_state,
-            "held": self._held,
-            "operated": operated,
             "physics_warning": warning,
         }
-        info.update(terms.as_info())
+        info.update(outcome.info)
+        info.update(outcome.terms.as_info())
         return info
 
     # -- rendering --------------------------------------------------------------------------
@@ -742,42 +443,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             gym.logger.warn("render() called without a render_mode; pass render_mode= to make()")
             return None
         if self.render_mode == "human":
-            self._render_human()
+            self._renderer.show(self._world)
             return None
-        world = self._world
-        renderer = self._renderers.get(world.topology)
-        if renderer is None or renderer.model is not world.model:
-            try:
-                renderer = mujoco.Renderer(world.model, self.config.height, self.config.width)
-            except Exception as err:  # mujoco.FatalError and GL errors
-                raise RuntimeError(
-                    f"could not create an OpenGL context for rendering ({err}); on a machine "
-                    "without a display set MUJOCO_GL=egl (or osmesa) before importing mujoco"
-                ) from err
-            self._renderers[world.topology] = renderer
-        renderer.update_scene(world.data, camera=CAMERA)
-        return renderer.render()
-
-    def _render_human(self) -> None:
-        import mujoco.viewer
-
-        world = self._world
-        if self._viewer is not None and self._viewer_model is not world.model:
-            self._viewer.close()
-            self._viewer = None
-        if self._viewer is None:
-            self._viewer = mujoco.viewer.launch_passive(world.model, world.data)
-            self._viewer_model = world.model
-        self._viewer.sync()
-        return None
+        return self._renderer.rgb(self._world)
 
     def close(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers.clear()
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        self._renderer.close()
 
     # -- pickling: the configuration and the random state; the worlds are rebuilt ----------
 
@@ -793,3 +464,19 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.__init__(render_mode=state["render_mode"], **state["kwargs"])  # type: ignore[misc]
         if state["rng_state"] is not None:
             self.np_random.bit_generator.state = state["rng_state"]
+
+
+def _resolve_tools(tools: object) -> list[ToolSpec]:
+    """The tool pool of ``TaskConfig.tools``."""
+    if isinstance(tools, str):
+        if tools not in SPLITS:
+            raise TaskConfigError(f"tools = {tools!r}: expected a split name {SPLITS}")
+        return tool_split(tools)
+    if isinstance(tools, ToolSpec):
+        return [tools]
+    if isinstance(tools, Sequence) and tools and all(isinstance(t, ToolSpec) for t in tools):
+        return list(tools)
+    raise TaskConfigError(
+        f"tools = {tools!r}: expected a split name {SPLITS}, a ToolSpec or a non-empty "
+        "list of ToolSpec"
+    )

@@ -4,19 +4,28 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "register_envs"]
+__all__ = ["ENV_ID", "ENV_IDS", "HOLD_ENV_ID", "MAX_EPISODE_STEPS", "register_envs"]
 
 ENV_ID = "ToolGrasp-v0"
+HOLD_ENV_ID = "ToolGraspHold-v0"
 MAX_EPISODE_STEPS = 90
 """Control steps of the default schedule: close 25 + release 10 + perturb 30 + operate 25."""
 
+ENV_IDS: dict[str, dict[str, str]] = {
+    ENV_ID: {},  # the default task
+    HOLD_ENV_ID: {"task": "hold"},
+}
+"""Each registered id and the keywords it fixes."""
+
 
 def register_envs() -> None:
-    """Register ``ToolGrasp-v0`` (idempotent)."""
-    if ENV_ID in gym.registry:
-        return
-    gym.register(
-        id=ENV_ID,
-        entry_point="hand_env.env:ToolGraspEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+    """Register every id of :data:`ENV_IDS` (idempotent)."""
+    for env_id, kwargs in ENV_IDS.items():
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point="hand_env.env:ToolGraspEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(kwargs),
+        )

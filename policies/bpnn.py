@@ -46,9 +46,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from hand_env.env import features_from_observation
-from hand_env.hand import FINGERS, load_hand_model
-from hand_env.ik import FingertipIK
+from hand_env.controllers import ActionCodec
+from hand_env.hand import FINGERS
+from hand_env.observation import features_from_observation
 from policies.gestures import GESTURES, OPEN_THRESHOLD
 
 __all__ = [
@@ -248,16 +248,6 @@ class _Weights:
     hidden: int
 
 
-_WORKSPACE: dict[str, np.ndarray] = {}
-
-
-def default_workspace() -> np.ndarray:
-    """(5, 2, 3) the env's fingertip workspace boxes (the same computation the env does)."""
-    if "box" not in _WORKSPACE:
-        _WORKSPACE["box"] = FingertipIK(load_hand_model()).workspace()
-    return _WORKSPACE["box"]
-
-
 class BPNNPolicy:
     """The two networks with their input scaling and output layout.
 
@@ -273,18 +263,16 @@ class BPNNPolicy:
         input_low: np.ndarray,
         input_high: np.ndarray,
         style_ranges: np.ndarray,
-        workspace: np.ndarray | None = None,
         training: dict[str, Any] | None = None,
     ) -> None:
         """``style_ranges``: (3, 2, 3) per style (type 1-3), the low and high training
-        features (:meth:`style_ranges_of`)."""
+        features (:meth:`style_ranges_of`). Fingertip outputs are in the units of the hand's
+        :class:`~hand_env.controllers.ActionCodec` (the env's fingertip action)."""
         self.membership = membership.double().eval()
         self.fingertip = fingertip.double().eval()
         self.input_low = np.asarray(input_low, dtype=np.float64)
         self.input_high = np.asarray(input_high, dtype=np.float64)
-        self.workspace = default_workspace() if workspace is None else np.asarray(workspace)
-        self._box_lo = self.workspace[:, 0].reshape(-1)
-        self._box_half = (self.workspace[:, 1] - self.workspace[:, 0]).reshape(-1) / 2
+        self.codec = ActionCodec.for_hand()
         self.training = training or {}
         self.style_ranges = np.asarray(style_ranges, dtype=np.float64)
         if self.style_ranges.shape != (3, 2, 3):
@@ -299,12 +287,12 @@ class BPNNPolicy:
 
     def tips_to_units(self, fingertips: np.ndarray) -> np.ndarray:
         """(n, 5, 3) metres -> (n, 15) workspace-box units (the env's fingertip action)."""
-        flat = np.asarray(fingertips, dtype=np.float64).reshape(-1, N_FINGERTIP)
-        return (flat - self._box_lo) / self._box_half - 1.0
+        tips = np.asarray(fingertips, dtype=np.float64).reshape(-1, len(FINGERS), 3)
+        return self.codec.targets_to_units(tips)
 
     def units_to_tips(self, units: np.ndarray) -> np.ndarray:
-        flat = self._box_lo + (np.asarray(units) + 1.0) * self._box_half
-        return flat.reshape(-1, len(FINGERS), 3)
+        """(n, 15) workspace-box units -> (n, 5, 3) metres (wrist frame)."""
+        return self.codec.units_to_targets(np.asarray(units).reshape(-1, N_FINGERTIP))
 
     @staticmethod
     def style_ranges_of(features: np.ndarray) -> np.ndarray:
@@ -347,7 +335,6 @@ class BPNNPolicy:
         gestures: np.ndarray,
         fingertips: np.ndarray,
         config: TrainConfig | None = None,
-        workspace: np.ndarray | None = None,
     ) -> tuple[BPNNPolicy, TrainResult, TrainResult]:
         """Train both networks on (n, 3) features, (n,) gesture numbers and (n, 5, 3)
         fingertips (m, wrist frame). Returns the policy and each network's result."""
@@ -369,7 +356,6 @@ class BPNNPolicy:
             features.min(axis=0),
             features.max(axis=0),
             cls.style_ranges_of(features),
-            workspace,
         )
         x = torch.from_numpy(policy.scale_inputs(features))
         y_m = torch.from_numpy(policy.membership_targets(gestures, features[:, 1]))
@@ -479,7 +465,7 @@ class BPNNPolicy:
             "fingertip": self.fingertip.state_dict(),
             "input_low": torch.from_numpy(self.input_low),
             "input_high": torch.from_numpy(self.input_high),
-            "workspace": torch.from_numpy(np.asarray(self.workspace, dtype=np.float64)),
+            "workspace": torch.from_numpy(np.asarray(self.codec.workspace, dtype=np.float64)),
             "style_ranges": torch.from_numpy(self.style_ranges),
             "inputs": ["tool_type", "open_state", "envelope_radius"],
             "membership_outputs": [g.name for g in GESTURES] + ["open_state"],
@@ -538,12 +524,15 @@ class BPNNPolicy:
             fingertip.load_state_dict(payload["fingertip"])
         except (RuntimeError, KeyError) as err:
             raise BPNNError(f"{path} holds weights of another shape: {err}") from err
+        try:
+            ActionCodec.for_hand().check_workspace(payload["workspace"].numpy(), str(path))
+        except ValueError as err:
+            raise BPNNError(str(err)) from err
         return cls(
             membership,
             fingertip,
             payload["input_low"].numpy(),
             payload["input_high"].numpy(),
             payload["style_ranges"].numpy(),
-            payload["workspace"].numpy(),
             dict(payload.get("training", {})),
         )

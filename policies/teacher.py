@@ -404,8 +404,7 @@ class Teacher:
 
     def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = self.ik.solve_command(targets).qpos
-        lo, hi = self.ik.lower, self.ik.upper
-        return q, (2.0 * (q - lo) / (hi - lo) - 1.0).astype(np.float32)
+        return q, self.env.codec.joints_to_action(q)
 
     def score(self, tool: ToolSpec, seed: int, action: np.ndarray) -> tuple[float, bool]:
         """Run one episode holding ``action``; (score, success)."""

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_env.env import OBSERVATION_STRUCTURE
+from hand_env.observation import OBSERVATION_STRUCTURE
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.files import write_json
 

@@ -95,7 +95,7 @@ def planner_on_dataset(
 ) -> list[EpisodeResult]:
     """The planner's stored plans for the test tools, run on the evaluation seeds, with the
     planning time the dataset recorded."""
-    actions = ((data["joint_targets"] - env._ctrl_mid) / env._ctrl_half).astype(np.float32)
+    actions = env.codec.joints_to_action(data["joint_targets"])
     plans = StoredPlans(actions, episodes_per_tool)
     results = evaluate(plans, env, data.tools(), seed=seed, episodes_per_tool=episodes_per_tool)
     return _with_plan_times(results, data["seconds"])

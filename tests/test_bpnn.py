@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from hand_env import ToolGraspEnv
-from hand_env.env import OBSERVATION_STRUCTURE
+from hand_env.observation import OBSERVATION_STRUCTURE
 from policies.bpnn import BPNN, BPNNError, BPNNPolicy, TrainConfig, train_network
 from policies.dataset import FORMAT_VERSION, GraspDataset
 
@@ -166,6 +166,12 @@ def test_checkpoint_round_trip_and_bad_files(policy: BPNNPolicy, tmp_path: Path)
     torch.save(payload, tmp_path / "future.pt")
     with pytest.raises(BPNNError, match="checkpoint version 99"):
         BPNNPolicy.load(tmp_path / "future.pt")
+    # a network trained for another fingertip workspace would command other positions here
+    foreign = torch.load(path, weights_only=True)
+    foreign["workspace"] = foreign["workspace"] * 1.1
+    torch.save(foreign, tmp_path / "foreign.pt")
+    with pytest.raises(BPNNError, match="fingertip workspace .* differs from the env's"):
+        BPNNPolicy.load(tmp_path / "foreign.pt")
 
 
 def test_train_script_fails_clearly(tmp_path: Path) -> None:

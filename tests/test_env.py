@@ -14,8 +14,8 @@ import pytest
 import hand_env
 from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv
 from hand_env.diagnostics import install_mujoco_warning_handler
-from hand_env.registration import ENV_ID, MAX_EPISODE_STEPS
-from hand_env.task import TaskConfigError
+from hand_env.registration import ENV_ID, HOLD_ENV_ID, MAX_EPISODE_STEPS
+from hand_env.tasks import HoldTask, TaskConfigError
 from policies.scripted import ScriptedClosePolicy, closed_hand_action
 
 
@@ -40,6 +40,10 @@ def test_registration() -> None:
     env.close()
     prefixed = gym.make(f"hand_env:{ENV_ID}", tools="paper")
     assert isinstance(prefixed.unwrapped, ToolGraspEnv)
+    hold = gym.make(HOLD_ENV_ID, tools="paper")
+    assert hold.unwrapped.config.task == "hold" and isinstance(hold.unwrapped.task, HoldTask)
+    with pytest.raises(TaskConfigError, match=r"task = 'juggle': expected one of \('hold',"):
+        gym.make(ENV_ID, task="juggle")
 
 
 def test_gymnasium_env_checker() -> None:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from hand_env import Cylinder, ToolGraspEnv
+from hand_env.controllers import FingertipController
 from policies.bpnn import BPNNPolicy
 from policies.residual import BPNNResidualWrapper
 from tests.test_bpnn import synthetic
@@ -45,7 +46,8 @@ def test_residual_moves_the_targets_by_its_scale(bpnn: BPNNPolicy) -> None:
     base = info["bpnn_action"]
     wrapped.step(np.ones(15, dtype=np.float32))
     expected = env.action_to_targets(np.clip(base + 0.1, -1, 1))
-    np.testing.assert_allclose(env._last_targets.reshape(5, 3), expected, atol=1e-6)
+    assert isinstance(env.controller, FingertipController)
+    np.testing.assert_allclose(env.controller.targets, expected, atol=1e-6)
 
 
 def test_wrapper_contract(bpnn: BPNNPolicy) -> None:

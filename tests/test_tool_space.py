@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
 from hand_env import PhysicsWarning, ToolGraspEnv
-from hand_env.tools import KINDS, Gun, ToolSpec, ToolSpecError, ToolType
+from hand_env.tools import KINDS, Gun, ToolSpec, ToolSpecError, ToolType, tool_split
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX, PHYSICS_TIMESTEP, compiled_tool
 from hand_env.tools.space import bound_corners, sample_tool
 from policies.scripted import closed_hand_action
@@ -153,14 +153,15 @@ def test_the_tools_are_sized_for_the_worlds_physics_step() -> None:
 def test_soft_triggers_keep_their_mass_and_stiff_ones_get_enough() -> None:
     from hand_env.tools.base import SPRING_OMEGA_DT_MAX
 
-    for tool in (Gun(), *bound_corners(Gun)):
+    split_guns = [t for s in ("train", "test", "ood") for t in tool_split(s) if isinstance(t, Gun)]
+    for tool in (Gun(), *split_guns, *bound_corners(Gun)):
         model = compiled_tool(tool)
         slide = model.joint("tool/trigger_slide")
         stiffness = float(slide.stiffness[0])
         armature = float(model.dof_armature[slide.dofadr[0]])
         omega_dt = math.sqrt(stiffness / armature) * PHYSICS_TIMESTEP
         assert omega_dt <= SPRING_OMEGA_DT_MAX + 1e-9
-        if stiffness <= 1000.0:  # every trigger of the splits (2-5 N over 5-12 mm)
+        if tool in split_guns:  # the splits' triggers (2-5 N over 5-12 mm) keep their 10 g
             assert armature == 0.01
 
 

@@ -23,6 +23,8 @@ from typing import Any, ClassVar
 import mujoco
 import numpy as np
 
+from hand_env.tools.geometry import GRIP_PREFIX, cross_section_points, smallest_enclosing_circle
+
 __all__ = [
     "GRIP_PREFIX",
     "TOOL_BODY",
@@ -42,9 +44,6 @@ __all__ = [
 
 TOOL_BODY = "tool"
 """Name of a tool's root body (it carries the free joint)."""
-GRIP_PREFIX = "tool/grip"
-"""Geoms whose name starts with this form the grasped part (its cross-section is the
-envelope)."""
 TOOL_CONTYPE = 2
 TOOL_CONAFFINITY = 3
 TOOL_FRICTION = (0.8, 0.01, 0.0001)  # (sliding, torsional (m), rolling (m))
@@ -268,8 +267,6 @@ def _scratch_data(topology: str, model: mujoco.MjModel) -> mujoco.MjData:
 def grip_section(spec: ToolSpec) -> np.ndarray:
     """(k, 2) boundary points (y, z) of the grasped part's cross-section in the grasp plane,
     from the compiled geometry at the tool's initial state (cached per spec)."""
-    from hand_env.tools.geometry import cross_section_points
-
     model = compiled_tool(spec)
     data = _scratch_data(spec.topology, model)
     state = spec.state_qpos()
@@ -288,6 +285,4 @@ def palm_side_extent(spec: ToolSpec) -> float:
 
 @lru_cache(maxsize=4096)
 def _envelope_radius(spec: ToolSpec) -> float:
-    from hand_env.tools.geometry import smallest_enclosing_circle
-
     return smallest_enclosing_circle(grip_section(spec))[1]

@@ -14,9 +14,16 @@ import itertools
 import mujoco
 import numpy as np
 
-from hand_env.tools.base import GRIP_PREFIX
+__all__ = [
+    "GRIP_PREFIX",
+    "cross_section_points",
+    "envelope_radius",
+    "smallest_enclosing_circle",
+]
 
-__all__ = ["cross_section_points", "envelope_radius", "smallest_enclosing_circle"]
+GRIP_PREFIX = "tool/grip"
+"""Geoms whose name starts with this form the grasped part (its cross-section is the
+envelope)."""
 
 _SIDE_LINES = 64
 _EDGES = [

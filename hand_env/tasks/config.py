@@ -1,53 +1,22 @@
-"""The ToolGrasp episode: phases, perturbation pulses, success and reward terms.
-
-The episode runs through four phases, each a whole number of control steps:
-
-1. ``close`` (``close_time``): the tool hangs on its support; the policy shapes the fingers.
-2. ``release`` (``release_time``): the support lets go; gravity acts.
-3. ``perturb`` (six pulses of ``pulse_time``): a force as large as the tool's weight (times
-   ``perturb_scale``) pushes the tool's centre of mass along +x, -x, +y, -y, +z, -z of the
-   palm frame in turn.
-4. ``operate`` (``operate_time``): clamps must be squeezed to the target opening, triggers
-   pulled to the target travel; other tools are just held.
-
-The pose the tool has relative to the palm at the moment of release is the reference: through
-release and perturb the tool must stay within ``position_tolerance`` and
-``rotation_tolerance`` of it. A tool farther than ``drop_distance`` from the palm's grasp site
-has dropped, which ends the episode.
-"""
+"""TaskConfig: every keyword of a ToolGrasp env, validated on construction."""
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
-import numpy as np
-
 from hand_env.tools.base import ToolSpec
 
-__all__ = ["Phase", "RewardTerms", "TaskConfig", "TaskConfigError", "PERTURB_DIRECTIONS"]
+__all__ = ["ACTION_MODES", "TASK_NAMES", "TaskConfig", "TaskConfigError"]
 
-PERTURB_DIRECTIONS = np.array(
-    [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float
-)
-"""Unit directions of the six pulses, in the palm frame, in the order they are applied."""
+ACTION_MODES = ("joint", "fingertip")
+TASK_NAMES = ("hold",)
+"""The ``task=`` names (:data:`hand_env.tasks.TASKS` maps each to its task object)."""
 
 
 class TaskConfigError(ValueError):
     """A ToolGrasp configuration value outside its allowed range."""
-
-
-class Phase(enum.IntEnum):
-    CLOSE = 0
-    RELEASE = 1
-    PERTURB = 2
-    OPERATE = 3
-
-    @property
-    def label(self) -> str:
-        return self.name.lower()
 
 
 @dataclass(frozen=True)
@@ -55,6 +24,8 @@ class TaskConfig:
     """Everything that defines a ToolGrasp episode; every field is an env keyword.
 
     Attributes:
+        task: which episode's rules apply (:data:`TASK_NAMES`); ``hold``: grasp, hold through
+            release and six pulses, operate clamps and guns to their default targets.
         tools: a split name (``train``, ``test``, ``ood``, ``paper``) or a sequence of
             ToolSpec; each reset draws one uniformly (unless ``options["tool"]`` says).
         action_mode: ``joint``: normalized absolute joint position targets; ``fingertip``:
@@ -85,6 +56,7 @@ class TaskConfig:
         width, height: rgb_array image size (px).
     """
 
+    task: str = "hold"
     tools: str | Sequence[ToolSpec] = "train"
     action_mode: str = "joint"
     ik_iterations: int = 1
@@ -135,6 +107,8 @@ class TaskConfig:
     )
 
     def __post_init__(self) -> None:
+        if self.task not in TASK_NAMES:
+            raise TaskConfigError(f"task = {self.task!r}: expected one of {TASK_NAMES}")
         if self.action_mode not in ACTION_MODES:
             raise TaskConfigError(
                 f"action_mode = {self.action_mode!r}: expected one of {ACTION_MODES}"
@@ -163,102 +137,3 @@ class TaskConfig:
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
-
-
-ACTION_MODES = ("joint", "fingertip")
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """Phase boundaries in control steps."""
-
-    close: int
-    release: int
-    pulse: int
-    operate: int
-
-    @classmethod
-    def from_config(cls, config: TaskConfig, dt: float) -> Schedule:
-        def steps(seconds: float) -> int:
-            return max(1, round(seconds / dt))
-
-        return cls(
-            steps(config.close_time),
-            steps(config.release_time),
-            steps(config.pulse_time),
-            steps(config.operate_time),
-        )
-
-    @property
-    def release_start(self) -> int:
-        return self.close
-
-    @property
-    def perturb_start(self) -> int:
-        return self.close + self.release
-
-    @property
-    def operate_start(self) -> int:
-        return self.perturb_start + 6 * self.pulse
-
-    @property
-    def length(self) -> int:
-        """Control steps in a full episode."""
-        return self.operate_start + self.operate
-
-    def phase(self, step: int) -> Phase:
-        """Phase of control step ``step`` (0-based)."""
-        if step < self.release_start:
-            return Phase.CLOSE
-        if step < self.perturb_start:
-            return Phase.RELEASE
-        if step < self.operate_start:
-            return Phase.PERTURB
-        return Phase.OPERATE
-
-    def progress(self, step: int) -> float:
-        """Fraction of its phase done once control step ``step`` has run."""
-        phase = self.phase(step)
-        starts = (0, self.release_start, self.perturb_start, self.operate_start)
-        lengths = (self.close, self.release, 6 * self.pulse, self.operate)
-        return (step + 1 - starts[phase]) / lengths[phase]
-
-    def pulse_index(self, step: int) -> int:
-        """Which of the six pulses acts during ``step`` (-1 outside the perturb phase)."""
-        if not self.perturb_start <= step < self.operate_start:
-            return -1
-        return (step - self.perturb_start) // self.pulse
-
-
-@dataclass
-class RewardTerms:
-    """One step's reward terms; ``total`` is their sum."""
-
-    contact: float = 0.0
-    stability: float = 0.0
-    operation: float = 0.0
-    success: float = 0.0
-    drop: float = 0.0
-
-    @property
-    def total(self) -> float:
-        return self.contact + self.stability + self.operation + self.success + self.drop
-
-    def as_info(self) -> dict[str, float]:
-        return {
-            "reward_contact": self.contact,
-            "reward_stability": self.stability,
-            "reward_operation": self.operation,
-            "reward_success": self.success,
-            "reward_drop": self.drop,
-        }
-
-
-def default_target_state(tool: ToolSpec) -> float:
-    """The operation's default target: clamps squeezed shut (0), triggers pulled fully (1)."""
-    return 1.0 if tool.kind == "gun" else 0.0
-
-
-def is_operable(tool: ToolSpec) -> bool:
-    """Clamps and guns have an operation; everything else is only held."""
-    return tool.kind in ("clamp", "gun")

@@ -1,0 +1,33 @@
+"""ToolGrasp's task objects: the rules of each kind of episode, apart from the env's glue.
+
+``TASKS`` maps each ``task=`` name to its class; :mod:`hand_env.tasks.schedule` holds the phase
+schedule, :mod:`hand_env.tasks.config` the env's keywords.
+"""
+
+from __future__ import annotations
+
+from hand_env.tasks.base import RewardTerms, StepOutcome, Task
+from hand_env.tasks.config import ACTION_MODES, TASK_NAMES, TaskConfig, TaskConfigError
+from hand_env.tasks.hold import HoldTask, default_target_state, is_operable
+from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, Schedule
+
+__all__ = [
+    "ACTION_MODES",
+    "PERTURB_DIRECTIONS",
+    "TASKS",
+    "TASK_NAMES",
+    "HoldTask",
+    "Phase",
+    "RewardTerms",
+    "Schedule",
+    "StepOutcome",
+    "Task",
+    "TaskConfig",
+    "TaskConfigError",
+    "default_target_state",
+    "is_operable",
+]
+
+TASKS: dict[str, type[Task]] = {task.name: task for task in (HoldTask,)}
+if tuple(TASKS) != TASK_NAMES:
+    raise RuntimeError(f"task classes {tuple(TASKS)} do not match TASK_NAMES {TASK_NAMES}")

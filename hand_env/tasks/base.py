@@ -1,0 +1,108 @@
+"""What every ToolGrasp task object provides, dm_control-style, and one step's outcome.
+
+A task owns the episode's rules: how an episode starts (``initialize_episode``), what acts on
+the tool before each control step's physics (``before_step``: the support, pulses, loads) and
+what is judged after it (``after_step``: tolerances, gates, success, reward terms, episode
+end). The env glues a task to the world, the readouts and the controller; it never judges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hand_env.readouts import Readouts
+from hand_env.scene import ToolWorld
+from hand_env.tasks.config import TaskConfig
+from hand_env.tasks.schedule import Phase, Schedule
+from hand_env.tools.base import ToolSpec
+
+__all__ = ["RewardTerms", "StepOutcome", "Task"]
+
+
+@dataclass
+class RewardTerms:
+    """One step's reward terms; ``total`` is their sum."""
+
+    contact: float = 0.0
+    stability: float = 0.0
+    operation: float = 0.0
+    success: float = 0.0
+    drop: float = 0.0
+
+    @property
+    def total(self) -> float:
+        return self.contact + self.stability + self.operation + self.success + self.drop
+
+    def as_info(self) -> dict[str, float]:
+        return {
+            "reward_contact": self.contact,
+            "reward_stability": self.stability,
+            "reward_operation": self.operation,
+            "reward_success": self.success,
+            "reward_drop": self.drop,
+        }
+
+
+@dataclass
+class StepOutcome:
+    """What a task judged about one control step (or the start of an episode)."""
+
+    phase: Phase
+    success: bool = False
+    terminated: bool = False
+    terms: RewardTerms = field(default_factory=RewardTerms)
+    info: dict[str, Any] = field(default_factory=dict)
+    """The task's own ``info`` entries (the env adds the readouts and the reward terms)."""
+
+
+class Task:
+    """The rules of one kind of ToolGrasp episode.
+
+    Args:
+        config: the env's configuration.
+        dt: the control period (s).
+    """
+
+    name: str = ""
+    """The ``task=`` name this task is registered under."""
+
+    def __init__(self, config: TaskConfig, dt: float) -> None:
+        self.config = config
+        self.dt = dt
+        self.schedule = Schedule.from_config(config, dt)
+        steps = range(self.schedule.length)
+        # per control step: its phase and the fraction of the phase done after it
+        self.phases = [self.schedule.phase(t) for t in steps]
+        self.progress = [self.schedule.progress(t) for t in steps]
+
+    @property
+    def length(self) -> int:
+        """Control steps in a full episode."""
+        return self.schedule.length
+
+    def target_state(
+        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
+    ) -> float:
+        """The episode's commanded tool state: ``requested`` when given (checked), else the
+        task's choice for ``tool``."""
+        raise NotImplementedError
+
+    def initialize_episode(
+        self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
+    ) -> StepOutcome:
+        """Set the world up for a new episode (the hand is already in its starting posture);
+        returns the judgement of the starting state."""
+        raise NotImplementedError
+
+    def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
+        """Act on the world before control step ``step``'s physics (0-based)."""
+        raise NotImplementedError
+
+    def after_step(
+        self, world: ToolWorld, readouts: Readouts, step: int, contacts: np.ndarray, state: float
+    ) -> StepOutcome:
+        """Judge control step ``step`` once its physics has run."""
+        raise NotImplementedError

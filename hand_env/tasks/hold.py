@@ -1,0 +1,177 @@
+"""The hold task (``task="hold"``, ``ToolGraspHold-v0``): grasp, hold through release and six
+pulses, then operate clamps and guns to their default targets.
+
+The pose the tool has relative to the palm at the moment of release is the reference: through
+release and perturb the tool must stay within ``position_tolerance`` and
+``rotation_tolerance`` of it. A tool farther than ``drop_distance`` from the palm's grasp site
+has dropped, which ends the episode. In the operate phase a clamp must be at its target opening
+(within ``clamp_tolerance``) and a trigger at its target travel (within
+``trigger_tolerance``); the default targets are a clamp squeezed shut and a trigger pulled
+fully.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from hand_env.readouts import Readouts, quat_angle_between
+from hand_env.scene import ToolWorld
+from hand_env.tasks.base import RewardTerms, StepOutcome, Task
+from hand_env.tasks.config import TaskConfig
+from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase
+from hand_env.tools.base import ToolSpec, ToolType
+from hand_env.tools.clamp import CLAMP_MAX_OPEN
+
+__all__ = ["HoldTask", "default_target_state", "is_operable"]
+
+
+def default_target_state(tool: ToolSpec) -> float:
+    """The operation's default target: clamps squeezed shut (0), triggers pulled fully (1)."""
+    return 1.0 if tool.kind == "gun" else 0.0
+
+
+def is_operable(tool: ToolSpec) -> bool:
+    """Clamps and guns have an operation; everything else is only held."""
+    return tool.kind in ("clamp", "gun")
+
+
+class HoldTask(Task):
+    """Grasp, hold through release and pulses, operate (see the module docstring)."""
+
+    name = "hold"
+
+    def __init__(self, config: TaskConfig, dt: float) -> None:
+        super().__init__(config, dt)
+        steps = range(self.schedule.length)
+        self.pulses = [self.schedule.pulse_index(t) for t in steps]  # -1: no pulse
+        self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # palm frame, at release
+        self._held = True
+        self._dropped = False
+        self._operable = False
+        self._is_clamp = False
+        self._target = 0.0
+        self._pulse_force = 0.0  # (N)
+
+    def target_state(
+        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
+    ) -> float:
+        return default_target_state(tool) if requested is None else requested
+
+    def initialize_episode(
+        self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
+    ) -> StepOutcome:
+        c = self.config
+        offset = rng.uniform(-c.position_noise, c.position_noise, 3)
+        axis = rng.normal(size=3)
+        norm = float(np.linalg.norm(axis))
+        axis *= rng.uniform(0.0, c.rotation_noise) / max(norm, 1e-12)
+        world.present_tool(c.clearance, offset, axis)
+        mujoco.mj_forward(world.model, world.data)
+
+        tool = world.tool
+        self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        self._held = True
+        self._dropped = False
+        self._operable = is_operable(tool)
+        self._is_clamp = tool.tool_type == ToolType.CLAMP
+        self._target = target_state
+        weight = world.tool_mass * float(np.linalg.norm(world.model.opt.gravity))  # (N)
+        self._pulse_force = weight * c.perturb_scale
+        state = readouts.tool_state()
+        return StepOutcome(
+            Phase.CLOSE, info=self._info(0.0, 0.0, self._operation_done(Phase.CLOSE, state))
+        )
+
+    def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
+        d, sched = world.data, self.schedule
+        if step == sched.release_start:
+            # the moment of release: the reference pose, then the support lets go
+            self._ref_pose = readouts.tool_pose_list()
+            d.eq_active[world.support_eq] = 0
+        pulse = self.pulses[step]
+        xfrc = d.xfrc_applied[world.tool_body]
+        if pulse >= 0:
+            rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)
+            xfrc[:3] = (rot @ PERTURB_DIRECTIONS[pulse]) * self._pulse_force
+        elif step == sched.operate_start:
+            xfrc[:] = 0.0
+
+    def after_step(
+        self, world: ToolWorld, readouts: Readouts, step: int, contacts: np.ndarray, state: float
+    ) -> StepOutcome:
+        c = self.config
+        phase = self.phases[step]
+        pose = readouts.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
+        displacement = rotation = 0.0
+        dropped = False
+        if phase != Phase.CLOSE:
+            ref = self._ref_pose
+            displacement = math.dist(pose[:3], ref[:3])
+            rotation = quat_angle_between(pose[3:], ref[3:])
+            if phase in (Phase.RELEASE, Phase.PERTURB) and (
+                displacement > c.position_tolerance or rotation > c.rotation_tolerance
+            ):
+                self._held = False
+            dropped = math.hypot(*pose[:3]) > c.drop_distance
+            self._dropped = self._dropped or dropped
+
+        operated = self._operation_done(phase, state)
+        success = (
+            step + 1 >= self.schedule.operate_start
+            and self._held
+            and not self._dropped
+            and operated
+        )
+        terms = self._reward_terms(phase, contacts, displacement, rotation, success, dropped, state)
+        return StepOutcome(
+            phase, success, dropped, terms, self._info(displacement, rotation, operated)
+        )
+
+    def _info(self, displacement: float, rotation: float, operated: bool) -> dict[str, object]:
+        return {
+            "displacement": displacement,
+            "rotation": rotation,
+            "held": self._held,
+            "operated": operated,
+        }
+
+    def _operation_done(self, phase: Phase, state: float) -> bool:
+        if not self._operable:
+            return True
+        if phase != Phase.OPERATE:
+            return False
+        error = abs(state - self._target)
+        if self._is_clamp:
+            return error * CLAMP_MAX_OPEN <= self.config.clamp_tolerance
+        return error <= self.config.trigger_tolerance
+
+    def _reward_terms(
+        self,
+        phase: Phase,
+        contacts: np.ndarray,
+        displacement: float,
+        rotation: float,
+        success: bool,
+        dropped: bool,
+        state: float,
+    ) -> RewardTerms:
+        c = self.config
+        terms = RewardTerms()
+        terms.success = c.success_reward_weight if success else 0.0
+        if c.reward_type == "sparse":
+            return terms
+        terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
+        if phase != Phase.CLOSE:
+            keep = max(0.0, 1.0 - displacement / c.position_tolerance) * max(
+                0.0, 1.0 - rotation / c.rotation_tolerance
+            )
+            terms.stability = c.stability_reward_weight * keep
+        if phase == Phase.OPERATE and self._operable:
+            error = abs(state - self._target)
+            terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
+        if dropped:
+            terms.drop = -c.drop_penalty_weight
+        return terms
