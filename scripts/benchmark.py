@@ -20,7 +20,6 @@ import dataclasses
 import os
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +32,7 @@ from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
 from policies.evaluation import EpisodeResult, evaluate, summarise  # noqa: E402
 from policies.files import save_figure, write_json, write_text  # noqa: E402
+from policies.progress import Progress
 from policies.random_policy import RandomPolicy  # noqa: E402
 from policies.residual import BPNNResidualWrapper  # noqa: E402
 from policies.scripted import ScriptedClosePolicy  # noqa: E402
@@ -70,15 +70,6 @@ class StoredPlans:
         if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
             self.episode += 1
         return self.actions[self.episode // self.episodes_per_tool], None
-
-
-def _progress_printer(split: str) -> Callable[[int, int], None]:
-    """A dataset-build progress callback printing ``split: done/total plans`` in place."""
-
-    def show(done: int, total: int) -> None:
-        print(f"\r  {split}: {done}/{total} plans", end="", flush=True)
-
-    return show
 
 
 def _with_plan_times(results: list[EpisodeResult], seconds: np.ndarray) -> list[EpisodeResult]:
@@ -202,9 +193,9 @@ def main(argv: list[str] | None = None) -> int:
             path,
             workers=args.workers,
             seed=args.seed,
-            progress=_progress_printer(split),
+            progress=Progress(f"{split}: plans"),
         )
-        print(f"\r  {path}: {describe(data)}")
+        print(f"  {path}: {describe(data)}")
         datasets[split] = data
 
     stage(

@@ -13,10 +13,9 @@ import os
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
 from hand_env.tools import SPLITS
 from policies.dataset import DatasetError, build_dataset, describe
+from policies.progress import Progress
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,13 +33,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.out.suffix != ".npz":
         parser.error(f"--out {args.out}: expected a path ending in .npz")
 
-    bar = tqdm(total=0, unit="plan", desc=f"planning {args.split}")
-
-    def progress(done: int, total: int) -> None:
-        bar.total = total
-        bar.n = done
-        bar.refresh()
-
     try:
         data = build_dataset(
             args.split,
@@ -48,21 +40,18 @@ def main(argv: list[str] | None = None) -> int:
             args.out,
             workers=args.workers,
             seed=args.seed,
-            progress=progress,
+            progress=Progress(f"planning {args.split}: plans"),
         )
     except DatasetError as err:
-        bar.close()
         print(f"error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        bar.close()
         print(
             f"\ninterrupted: the samples planned so far are saved in {args.out}; run the "
             "same command again to resume",
             file=sys.stderr,
         )
         return 130
-    bar.close()
     print(f"{args.out}: {describe(data)}")
     return 0
 

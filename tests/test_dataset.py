@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -78,8 +77,12 @@ def test_script_rejects_bad_arguments(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_parallel_build(tmp_path: Path) -> None:
-    out = tmp_path / "par.npz"
-    data = build_dataset("paper", 4, out, workers=2)
-    assert sorted(data["index"].tolist()) == [0, 1, 2, 3]
-    assert json.loads(json.dumps(data.meta))["split"] == "paper"
+def test_a_parallel_build_equals_a_serial_one(tmp_path: Path) -> None:
+    parallel = build_dataset("paper", 4, tmp_path / "par.npz", workers=2)
+    serial = build_dataset("paper", 4, tmp_path / "ser.npz", workers=1)
+    assert parallel["index"].tolist() == [0, 1, 2, 3]
+    for name in serial.arrays:
+        if name != "seconds":  # wall times differ from run to run
+            np.testing.assert_array_equal(parallel[name], serial[name], err_msg=name)
+    stored = GraspDataset.load(tmp_path / "par.npz").meta
+    assert stored == {"format_version": FORMAT_VERSION, "split": "paper", "n": 4, "seed": 0}

@@ -17,8 +17,18 @@ def python_blocks() -> list[str]:
     return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.DOTALL)
 
 
-def test_the_readme_has_its_examples() -> None:
-    assert len(python_blocks()) >= 2
+def test_ci_installs_and_tests_as_the_readme_says() -> None:
+    """.ci/run must install the project exactly as the README's test command does, and run
+    that command's pytest (CI would otherwise pass where a user's fresh machine fails)."""
+    blocks = re.findall(r"```bash\n(.*?)```", README.read_text(), flags=re.DOTALL)
+    test_command = next(b for b in blocks if "pytest" in b and "benchmark.py" not in b)
+    steps = [step.strip() for step in test_command.strip().split("&&")]
+    installs = [step for step in steps if step.startswith("pip install")]
+    assert installs == ["pip install torch==2.13.0", 'pip install -e ".[dev]"']
+    ci = (README.parent / ".ci" / "run").read_text().splitlines()
+    ci_installs = [line.replace(" -q", "") for line in ci if line.startswith("pip install")]
+    assert ci_installs == installs
+    assert steps[-1] in ci
 
 
 @pytest.mark.parametrize("index", range(len(python_blocks())))

@@ -1,0 +1,70 @@
+"""Progress output that fits where it goes: a live bar on a terminal, sparse lines in a log.
+
+On a terminal, :class:`Progress` draws one line that it updates in place. Piped to a file (CI,
+nohup, a cluster job), where ``\\r`` would pile hundreds of updates onto one line, it prints a
+whole line only when the work has advanced by ``every_fraction`` of the total or
+``every_seconds`` have passed since the last line, and always at the end.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TextIO
+
+__all__ = ["Progress"]
+
+
+class Progress:
+    """A ``(done, total)`` progress callback for one stage of work.
+
+    Args:
+        label: what is counted, e.g. ``"train: plans"``.
+        stream: where to write (default ``sys.stdout``); a terminal gets the live line.
+        every_fraction: in a log, a line each time this fraction of the total is done.
+        every_seconds: in a log, a line at least this often (s) while work advances.
+    """
+
+    def __init__(
+        self,
+        label: str,
+        stream: TextIO | None = None,
+        every_fraction: float = 0.1,
+        every_seconds: float = 30.0,
+    ) -> None:
+        if not 0.0 < every_fraction <= 1.0 or every_seconds <= 0.0:
+            raise ValueError(
+                f"every_fraction = {every_fraction!r}, every_seconds = {every_seconds!r}: "
+                "expected a fraction in (0, 1] and a positive number of seconds"
+            )
+        self.label = label
+        self.stream = sys.stdout if stream is None else stream
+        self.live = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.every_fraction = every_fraction
+        self.every_seconds = every_seconds
+        self._start = time.monotonic()
+        self._last_time = self._start
+        self._last_done = -1
+        self._finished = False
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        finished = total > 0 and done >= total
+        if self.live:
+            end = "\n" if finished else ""
+            self.stream.write(f"\r  {self.label} {done}/{total}{self._elapsed(done, now)}{end}")
+            self.stream.flush()
+        else:
+            step = max(1, round(self.every_fraction * total))
+            crossed = self._last_done < 0 or done // step > self._last_done // step
+            late = now - self._last_time >= self.every_seconds and done != self._last_done
+            if (crossed or late or finished) and not self._finished:
+                self.stream.write(f"  {self.label} {done}/{total}{self._elapsed(done, now)}\n")
+                self.stream.flush()
+                self._last_time = now
+        self._last_done = done
+        self._finished = self._finished or finished
+
+    def _elapsed(self, done: int, now: float) -> str:
+        elapsed = now - self._start
+        return f" ({elapsed:.0f} s)" if done else ""

@@ -1,0 +1,50 @@
+"""Progress output: sparse whole lines in a log, one live line on a terminal."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from policies.progress import Progress
+
+
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_a_log_gets_a_line_every_tenth_and_at_the_end() -> None:
+    log = io.StringIO()
+    progress = Progress("train: plans", stream=log)
+    for done in range(241):
+        progress(done, 240)
+    progress(240, 240)  # a repeated final call adds nothing
+    lines = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue()
+    assert len(lines) == 11  # 0, 24, 48, ... 240
+    assert lines[0] == "  train: plans 0/240" and lines[-1].startswith("  train: plans 240/240")
+
+
+def test_a_log_gets_a_line_when_time_passes(monkeypatch: pytest.MonkeyPatch) -> None:
+    clock = iter([0.0, 0.0, 1.0, 31.0, 32.0])
+    monkeypatch.setattr("policies.progress.time.monotonic", lambda: next(clock))
+    log = io.StringIO()
+    progress = Progress("x", stream=log, every_fraction=1.0, every_seconds=30.0)
+    for done in (0, 1, 2, 3):  # at 0, 1, 31 and 32 s
+        progress(done, 1000)
+    assert [line.split()[1] for line in log.getvalue().splitlines()] == ["0/1000", "2/1000"]
+
+
+def test_a_terminal_gets_one_line_updated_in_place() -> None:
+    term = Terminal()
+    progress = Progress("test: plans", stream=term)
+    for done in range(61):
+        progress(done, 60)
+    text = term.getvalue()
+    assert text.count("\r") == 61 and text.count("\n") == 1 and text.endswith("\n")
+
+
+def test_bad_settings_are_refused() -> None:
+    with pytest.raises(ValueError, match="every_fraction = 0"):
+        Progress("x", every_fraction=0)
