@@ -345,8 +345,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"options['target_state'] = {target!r}: expected a number in [0, 1]")
         requested = None if target is None else float(target)
         self._target_state = self.task.target_state(tool, requested, self.np_random)
+        presented = self.task.presented_tool(tool, self._target_state)
 
-        self._world = world = self._worlds.get(tool)
+        self._world = world = self._worlds.get(presented)
         self._read = read = self._readouts_for(world)
         read.refresh()
         self.controller.reset()
@@ -359,7 +360,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._needs_reset = False
         self._warning_counts = d.warning.number  # a live view of mjData.warning[].number
         self._warnings = int(self._warning_counts.sum())
-        self._features = tool.features()
+        self._features = self.task.features(presented, self._target_state)
         self._features_array = self._features.as_array()
         self._obs.set_episode_constants(self._features, self._target_state)
         state = read.tool_state()

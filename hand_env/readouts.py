@@ -20,6 +20,7 @@ from hand_env.scene import ToolWorld
 from hand_env.tools.base import ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.gun import Gun
+from hand_env.tools.stick import Stick
 
 __all__ = ["N_CONTACT_GROUPS", "Readouts", "quat_angle_between"]
 
@@ -56,6 +57,9 @@ class Readouts:
             + [np.arange(self.touch_slice.start, self.touch_slice.stop)]
         )
         """sensordata indices of the env observation's sensed slices, in order."""
+        self.part_names: tuple[str, ...] = tuple(world.tool.part_geoms())
+        """The tool's gated parts, the rows of :meth:`part_contacts`."""
+        self.parts = adr.get("part", slice(0, 0))
         self.state_scale = 0.0
         self.refresh()
 
@@ -66,6 +70,8 @@ class Readouts:
             self.state_scale = 1.0 / CLAMP_MAX_OPEN
         elif isinstance(tool, Gun):
             self.state_scale = 1.0 / tool.trigger_travel
+        elif isinstance(tool, Stick) and tool.variant == "flashlight":
+            self.state_scale = 1.0 / tool.switch_travel
         else:
             self.state_scale = 0.0
 
@@ -104,8 +110,13 @@ class Readouts:
         palm."""
         return self.data.sensordata[self.contact].astype(np.int64)
 
+    def part_contacts(self) -> np.ndarray:
+        """(parts, 6) number of contacts between each gated part of the tool
+        (:attr:`part_names`) and each finger (thumb first), then the palm."""
+        return self.data.sensordata[self.parts].reshape(-1, N_CONTACT_GROUPS).astype(np.int64)
+
     def tool_state(self) -> float:
-        """The tool's state now: 0 closed/released .. 1 open/pulled (0 without a joint),
+        """The tool's state now: 0 closed/released .. 1 open/pulled/pressed (0 without a joint),
         clipped to [0, 1]: a trigger pressed into its stop, or jaws pressed shut, overshoots
         the soft joint limit a little but is at the end of its travel."""
         if self.state_adr < 0:

@@ -119,7 +119,7 @@ def _world_spec(tool: ToolSpec) -> mujoco.MjSpec:
     data[10] = 1.0  # torquescale
     weld.data = data
     weld.solref = [0.01, 1.0]
-    _add_sensors(spec)
+    _add_sensors(spec, tool)
     return spec
 
 
@@ -127,13 +127,15 @@ FINGER_BASE_BODY = {f: f"rh_{f}_proximal" for f in FINGERS} | {"thumb": "rh_thum
 SENSOR_PREFIX = "toolgrasp/"
 
 
-def _add_sensors(spec: mujoco.MjSpec) -> None:
+def _add_sensors(spec: mujoco.MjSpec, tool: ToolSpec) -> None:
     """The readouts the env observes, computed by MuJoCo in the position and velocity stages.
 
     Sensor order (names ``toolgrasp/...``): joint angles (21), joint velocities (21),
     fingertip positions in the wrist frame (5 x 3), tool position (3) and orientation (4) in
     the palm frame, contacts between the tool and each finger's subtree and the palm (6),
-    and, when the tool has one, the position of its internal joint.
+    contacts between each of the tool's named parts (:meth:`ToolSpec.part_geoms`) and each
+    finger and the palm (6 per part), and, when the tool has one, the position of its
+    internal joint.
     """
     joints = [f"rh_{f}_{j}" for f in FINGERS for j in FINGER_JOINTS[f]]
     add = spec.add_sensor
@@ -189,7 +191,33 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
         refname=TOOL_BODY,
         intprm=found,
     )
-    state_joints = [j for j in ("tool/hinge", "tool/trigger_slide") if spec.joint(j) is not None]
+    for part, geoms in tool.part_geoms().items():
+        # one geom per part today; a part of several geoms would need one sensor per geom
+        (geom,) = geoms
+        for finger in FINGERS:
+            add(
+                name=f"{SENSOR_PREFIX}part/{part}/{finger}",
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_XBODY,
+                objname=FINGER_BASE_BODY[finger],
+                reftype=mujoco.mjtObj.mjOBJ_GEOM,
+                refname=geom,
+                intprm=found,
+            )
+        add(
+            name=f"{SENSOR_PREFIX}part/{part}/palm",
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=WRIST_BODY,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname=geom,
+            intprm=found,
+        )
+    state_joints = [
+        j
+        for j in ("tool/hinge", "tool/trigger_slide", "tool/switch_slide")
+        if spec.joint(j) is not None
+    ]
     for joint in state_joints:
         add(
             name=f"{SENSOR_PREFIX}tool_state",

@@ -8,7 +8,8 @@ crashes, non-finite states and MuJoCo warnings.
 ``--steps``: each worker steps its own env with uniform random actions (joint mode), resetting
 at each episode end, until the workers together have taken the steps. ``--corners`` and
 ``--space`` run two episodes per tool, one under the close-all policy and one under random
-actions (:mod:`hand_env.tools.space` lists the corners and draws the tools). Every run prints
+actions, in the ``--task`` (default ``use``: commanded states and use loads);
+:mod:`hand_env.tools.space` lists the corners and draws the tools. Every run prints
 one row per tool class and ends with the totals; ``--json`` writes them too. Exit status 1
 when anything went wrong.
 """
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from hand_env import PhysicsWarning, ToolGraspEnv
+from hand_env.tasks import TASK_NAMES
 from hand_env.tools import KINDS, SPLITS, ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
 from policies.files import write_json
@@ -75,9 +77,9 @@ def _episode(
         return counts, f"{type(err).__name__}: {err}"
 
 
-def _soak_steps(job: tuple[str, int, int]) -> dict[str, Any]:
-    split, steps, seed = job
-    env = ToolGraspEnv(tools=split)
+def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
+    task, split, steps, seed = job
+    env = ToolGraspEnv(tools=split, task=task)
     rng = np.random.default_rng(seed)
     totals, problems = _empty(), []
     while totals["steps"] < steps:
@@ -89,9 +91,9 @@ def _soak_steps(job: tuple[str, int, int]) -> dict[str, Any]:
     return {"counts": totals, "problems": problems}
 
 
-def _soak_tools(job: tuple[str, list[ToolSpec], int]) -> dict[str, Any]:
-    kind, tools, seed = job
-    env = ToolGraspEnv(tools=tools[:1])
+def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
+    task, kind, tools, seed = job
+    env = ToolGraspEnv(tools=tools[:1], task=task)
     rng = np.random.default_rng(seed)
     totals, problems = _empty(), []
     for tool in tools:
@@ -131,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     what.add_argument("--corners", action="store_true", help="every corner of every class")
     what.add_argument("--space", type=int, metavar="N", help="N random tools per class")
     parser.add_argument("--tools", default="train", choices=SPLITS, help="split for --steps")
+    parser.add_argument("--task", default="use", choices=TASK_NAMES, help="the episode's rules")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the counts and problems here")
@@ -152,7 +155,8 @@ def main(argv: list[str] | None = None) -> int:
                     tools = [sample_tool(cls, rng) for _ in range(args.space)]
                 # split each class in pieces so that both workers stay busy
                 for j, piece in enumerate(np.array_split(np.arange(len(tools)), args.workers)):
-                    jobs.append((kind, [tools[k] for k in piece], args.seed * 1000 + 10 * i + j))
+                    seed = args.seed * 1000 + 10 * i + j
+                    jobs.append((args.task, kind, [tools[k] for k in piece], seed))
             parts = list(pool.map(_soak_tools, jobs))
             merged: dict[str, dict[str, Any]] = {}
             for part in parts:
@@ -171,7 +175,10 @@ def main(argv: list[str] | None = None) -> int:
             steps = args.steps or 100_000
             share = [len(p) for p in np.array_split(np.arange(steps), args.workers)]
             parts = list(
-                pool.map(_soak_steps, [(args.tools, n, args.seed + w) for w, n in enumerate(share)])
+                pool.map(
+                    _soak_steps,
+                    [(args.task, args.tools, n, args.seed + w) for w, n in enumerate(share)],
+                )
             )
             counts = _empty()
             for part in parts:
@@ -181,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
             rows = [{"kind": f"split {args.tools}", "counts": counts, "problems": problems}]
             label = f"{steps} random-action steps on the {args.tools} split"
     wall = time.perf_counter() - start
-    print(f"soak: {label}; {args.workers} workers, {wall:.0f} s\n")
+    print(f"soak: {label}; {args.task} task, {args.workers} workers, {wall:.0f} s\n")
     total = _print_table(rows)
     problems = [p for row in rows for p in row["problems"]]
     for problem in problems[:20]:

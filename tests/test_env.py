@@ -148,8 +148,9 @@ def test_reward_is_the_sum_of_its_terms() -> None:
     for _ in range(MAX_EPISODE_STEPS):
         _, reward, terminated, truncated, info = env.step(policy_action)
         terms = [v for k, v in info.items() if k.startswith("reward_")]
-        assert len(terms) == 5
+        assert len(terms) == 6
         assert reward == pytest.approx(sum(terms))
+        assert info["reward_gate"] == 0.0  # the hold task has no contact gates
         seen.update(k for k, v in info.items() if k.startswith("reward_") and v != 0)
         if terminated or truncated:
             break

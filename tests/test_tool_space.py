@@ -51,9 +51,9 @@ def tools(draw: st.DrawFn, cls: type[ToolSpec]) -> ToolSpec:
 
 
 @cache
-def _env() -> ToolGraspEnv:
-    # one env for every tool: a reset with options["tool"] loads it into its topology's world
-    return ToolGraspEnv(tools="paper")
+def _env(task: str = "hold") -> ToolGraspEnv:
+    # one env per task for every tool: a reset with options["tool"] loads it into its world
+    return ToolGraspEnv(tools="paper", task=task)
 
 
 def check_features(tool: ToolSpec) -> None:
@@ -65,13 +65,14 @@ def check_features(tool: ToolSpec) -> None:
 
 
 def unstable_episodes(tool: ToolSpec, seed: int) -> list[str]:
-    """Runs one episode under the close-all policy and one under random actions; returns what
-    went wrong in each (empty when both ran clean)."""
-    env = _env()
-    close_all = closed_hand_action(env.joint_names)
+    """Runs one episode under the close-all policy (hold task) and one under random actions
+    (use task: commanded states and use loads); returns what went wrong in each (empty when
+    both ran clean)."""
+    close_all = closed_hand_action(_env().joint_names)
     rng = np.random.default_rng(seed)
     problems = []
-    for policy in ("close-all", "random"):
+    for policy, task in (("close-all", "hold"), ("random", "use")):
+        env = _env(task)
         with warnings.catch_warnings():
             warnings.simplefilter("error", PhysicsWarning)  # a PhysicsWarning fails the check
             try:
@@ -90,7 +91,7 @@ def unstable_episodes(tool: ToolSpec, seed: int) -> list[str]:
                         problems.append(f"{policy}: non-finite state at step {env._step}")
                         break
             except PhysicsWarning as warning:
-                problems.append(f"{policy}: {warning}")
+                problems.append(f"{policy} ({task} task): {warning}")
     return problems
 
 

@@ -10,12 +10,14 @@ from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.config import ACTION_MODES, TASK_NAMES, TaskConfig, TaskConfigError
 from hand_env.tasks.hold import HoldTask, default_target_state, is_operable
 from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, Schedule
+from hand_env.tasks.use import TRIGGER_TARGETS, UseTask, commanded_states, use_condition
 
 __all__ = [
     "ACTION_MODES",
     "PERTURB_DIRECTIONS",
     "TASKS",
     "TASK_NAMES",
+    "TRIGGER_TARGETS",
     "HoldTask",
     "Phase",
     "RewardTerms",
@@ -24,10 +26,13 @@ __all__ = [
     "Task",
     "TaskConfig",
     "TaskConfigError",
+    "UseTask",
+    "commanded_states",
     "default_target_state",
     "is_operable",
+    "use_condition",
 ]
 
-TASKS: dict[str, type[Task]] = {task.name: task for task in (HoldTask,)}
+TASKS: dict[str, type[Task]] = {task.name: task for task in (HoldTask, UseTask)}
 if tuple(TASKS) != TASK_NAMES:
     raise RuntimeError(f"task classes {tuple(TASKS)} do not match TASK_NAMES {TASK_NAMES}")

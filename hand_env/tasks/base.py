@@ -17,7 +17,7 @@ from hand_env.readouts import Readouts
 from hand_env.scene import ToolWorld
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.schedule import Phase, Schedule
-from hand_env.tools.base import ToolSpec
+from hand_env.tools.base import ToolFeatures, ToolSpec
 
 __all__ = ["RewardTerms", "StepOutcome", "Task"]
 
@@ -29,18 +29,20 @@ class RewardTerms:
     contact: float = 0.0
     stability: float = 0.0
     operation: float = 0.0
+    gate: float = 0.0
     success: float = 0.0
     drop: float = 0.0
 
     @property
     def total(self) -> float:
-        return self.contact + self.stability + self.operation + self.success + self.drop
+        return self.contact + self.stability + self.operation + self.gate + self.success + self.drop
 
     def as_info(self) -> dict[str, float]:
         return {
             "reward_contact": self.contact,
             "reward_stability": self.stability,
             "reward_operation": self.operation,
+            "reward_gate": self.gate,
             "reward_success": self.success,
             "reward_drop": self.drop,
         }
@@ -89,6 +91,16 @@ class Task:
         """The episode's commanded tool state: ``requested`` when given (checked), else the
         task's choice for ``tool``."""
         raise NotImplementedError
+
+    def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
+        """The tool as the episode starts (a use task opens a clamp to its commanded
+        opening); the world loads this one."""
+        return tool
+
+    def features(self, presented: ToolSpec, target_state: float) -> ToolFeatures:
+        """The episode's BPNN features (observed as ``tool_type``, ``open_state``,
+        ``envelope_radius``)."""
+        return presented.features()
 
     def initialize_episode(
         self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator

@@ -11,7 +11,7 @@ from hand_env.tools.base import ToolSpec
 __all__ = ["ACTION_MODES", "TASK_NAMES", "TaskConfig", "TaskConfigError"]
 
 ACTION_MODES = ("joint", "fingertip")
-TASK_NAMES = ("hold",)
+TASK_NAMES = ("hold", "use")
 """The ``task=`` names (:data:`hand_env.tasks.TASKS` maps each to its task object)."""
 
 
@@ -25,7 +25,10 @@ class TaskConfig:
 
     Attributes:
         task: which episode's rules apply (:data:`TASK_NAMES`); ``hold``: grasp, hold through
-            release and six pulses, operate clamps and guns to their default targets.
+            release and six pulses, operate clamps and guns to their default targets;
+            ``use``: the tool's use commands the state (a clamp's opening, a trigger's travel,
+            a flashlight's switch) and loads (a screwdriver's twist, a hammer's strike), held
+            with contact gates from the end of the close phase on (:mod:`hand_env.tasks.use`).
         tools: a split name (``train``, ``test``, ``ood``, ``paper``) or a sequence of
             ToolSpec; each reset draws one uniformly (unless ``options["tool"]`` says).
         action_mode: ``joint``: normalized absolute joint position targets; ``fingertip``:
@@ -48,6 +51,11 @@ class TaskConfig:
         drop_distance: (m) distance from the grasp site at which the tool has dropped.
         clamp_tolerance: (rad) a clamp is operated when its opening is this close to target.
         trigger_tolerance: trigger state (0..1) error accepted as operated.
+        switch_tolerance: use task: switch state (0 released .. 1 pressed) error accepted.
+        gate_reward_weight: use task: per step after close, times the fraction of the tool's
+            contact gates that hold.
+        twist_torque: use task: (N m) the screwdriver's twist about its shaft, each way.
+        strike_impulse: use task: (N s) the hammer's strike on its head.
         perturb_scale: pulse force in multiples of the tool's weight.
         position_noise: (m) half-width of the uniform random offset of the presented tool,
             per axis of the palm frame.
@@ -76,6 +84,10 @@ class TaskConfig:
     drop_distance: float = 0.06  # (m)
     clamp_tolerance: float = math.radians(3.0)  # (rad)
     trigger_tolerance: float = 0.2
+    switch_tolerance: float = 0.25
+    gate_reward_weight: float = 0.3
+    twist_torque: float = 0.2  # (N m)
+    strike_impulse: float = 0.5  # (N s)
     perturb_scale: float = 1.0
     position_noise: float = 0.003  # (m)
     rotation_noise: float = math.radians(5.0)  # (rad)
@@ -93,6 +105,7 @@ class TaskConfig:
         "drop_distance",
         "clamp_tolerance",
         "trigger_tolerance",
+        "switch_tolerance",
     )
     _NON_NEGATIVE = (
         "contact_reward_weight",
@@ -100,6 +113,9 @@ class TaskConfig:
         "operation_reward_weight",
         "success_reward_weight",
         "drop_penalty_weight",
+        "gate_reward_weight",
+        "twist_torque",
+        "strike_impulse",
         "perturb_scale",
         "position_noise",
         "rotation_noise",

@@ -99,25 +99,32 @@ class HoldTask(Task):
         elif step == sched.operate_start:
             xfrc[:] = 0.0
 
+    POSE_CHECKED: tuple[Phase, ...] = (Phase.RELEASE, Phase.PERTURB)
+    """The phases through which the tool must keep its pose at release."""
+
+    def _track_pose(self, readouts: Readouts, phase: Phase) -> tuple[float, float, bool]:
+        """Displacement (m) and rotation (rad) from the pose at release, and whether the tool
+        dropped this step; clears ``_held`` when a checked phase leaves the tolerance."""
+        if phase == Phase.CLOSE:
+            return 0.0, 0.0, False
+        c = self.config
+        pose = readouts.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
+        ref = self._ref_pose
+        displacement = math.dist(pose[:3], ref[:3])
+        rotation = quat_angle_between(pose[3:], ref[3:])
+        if phase in self.POSE_CHECKED and (
+            displacement > c.position_tolerance or rotation > c.rotation_tolerance
+        ):
+            self._held = False
+        dropped = math.hypot(*pose[:3]) > c.drop_distance
+        self._dropped = self._dropped or dropped
+        return displacement, rotation, dropped
+
     def after_step(
         self, world: ToolWorld, readouts: Readouts, step: int, contacts: np.ndarray, state: float
     ) -> StepOutcome:
-        c = self.config
         phase = self.phases[step]
-        pose = readouts.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
-        displacement = rotation = 0.0
-        dropped = False
-        if phase != Phase.CLOSE:
-            ref = self._ref_pose
-            displacement = math.dist(pose[:3], ref[:3])
-            rotation = quat_angle_between(pose[3:], ref[3:])
-            if phase in (Phase.RELEASE, Phase.PERTURB) and (
-                displacement > c.position_tolerance or rotation > c.rotation_tolerance
-            ):
-                self._held = False
-            dropped = math.hypot(*pose[:3]) > c.drop_distance
-            self._dropped = self._dropped or dropped
-
+        displacement, rotation, dropped = self._track_pose(readouts, phase)
         operated = self._operation_done(phase, state)
         success = (
             step + 1 >= self.schedule.operate_start

@@ -185,6 +185,11 @@ class ToolSpec:
         """0 closed/released .. 1 open/pulled."""
         return 0.0
 
+    def part_geoms(self) -> dict[str, tuple[str, ...]]:
+        """The tool's named parts that a task's contact gates look at, each with its geoms
+        (a clamp's handles, a trigger, a switch, a lens, a hammer's head, a shaft)."""
+        return {}
+
     def features(self) -> ToolFeatures:
         """The BPNN's inputs, the envelope radius measured on the generated geometry."""
         return ToolFeatures(self.tool_type, self.open_state(), _envelope_radius(self))

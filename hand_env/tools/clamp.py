@@ -71,6 +71,9 @@ class Clamp(ToolSpec):
     def state_qpos(self) -> float:
         return self.open_angle
 
+    def part_geoms(self) -> dict[str, tuple[str, ...]]:
+        return {"fixed_handle": ("tool/grip_fixed",), "moving_handle": ("tool/grip_moving",)}
+
     def build(self, body: Any) -> None:
         half_l, hx, hy = self.handle_length / 2, self.size_x / 2, self.size_y / 2
         jaw_t = 0.8 * hx  # jaw half-thickness (m)

@@ -75,6 +75,9 @@ class Gun(ToolSpec):
     def state_qpos(self) -> float:
         return self.trigger * self.trigger_travel
 
+    def part_geoms(self) -> dict[str, tuple[str, ...]]:
+        return {"trigger": ("tool/trigger_blade",)}
+
     def trigger_position(self) -> tuple[float, float, float]:
         """Centre (m, tool frame) of the released trigger blade: 25 mm below the top of the
         grip, 35 mm in front of it (where the curled index finger pulls it, like the trigger of a

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -12,16 +13,24 @@ from hand_env.tools.base import (
     ToolSpec,
     ToolSpecError,
     ToolType,
+    spring_armature,
     x_axis_fromto,
 )
 
-__all__ = ["STICK_VARIANTS", "Stick"]
+__all__ = ["STICK_VARIANTS", "SWITCH_ANGLE", "Stick"]
 
 STICK_VARIANTS = ("handle", "flashlight", "screwdriver", "hammer")
 
 _CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
 _CAP = mujoco.mjtGeom.mjGEOM_CAPSULE
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
+
+SWITCH_ANGLE = math.radians(30.0)
+"""(rad) where a flashlight's switch sits around the tube: this far from +z (away from the palm)
+toward +y (distal), under the pad of a thumb wrapped over the tube."""
+SWITCH_FROM_END = 0.012  # (m) the switch's centre to the radial end of the tube, at least
+SWITCH_RADIAL = 0.045  # (m) the switch's x in the tool frame, at most (where the thumb lies)
+SWITCH_ARMATURE = 0.005  # (kg) the switch mechanism's reflected mass, at least
 
 
 @dataclass(frozen=True)
@@ -33,7 +42,10 @@ class Stick(ToolSpec):
     handle sits on the radial (+x) side:
 
     - ``handle``: the handle alone (a broom stick, a tool handle);
-    - ``flashlight``: a tube with a wider head (1.25 x radius, a fifth of the length);
+    - ``flashlight``: a tube with a wider head (1.25 x radius, a fifth of the length: the lens
+      end) and a sprung push switch on the tube, under the thumb (``SWITCH_ANGLE`` from +z
+      toward +y, at x = min(0.045, length / 2 - 0.012)): a button on a slide into the tube,
+      ``switch_travel`` deep, whose spring needs ``switch_force`` to hold it pressed;
     - ``screwdriver``: a handle with a steel shaft of ``shaft_length`` (radius 0.25 x handle);
     - ``hammer``: a long handle with a steel head across it (along y) at the far end.
 
@@ -43,6 +55,9 @@ class Stick(ToolSpec):
         length: length of the handle (m); for a hammer, the whole handle.
         shaft_length: screwdriver shaft (m), ignored by the other variants.
         head_density: density of metal heads and shafts (kg/m^3).
+        switch_travel: flashlight switch stroke (m); push switches travel 1-3 mm.
+        switch_force: flashlight switch spring force when fully pressed (N); 2-5 N for the
+            tactile and clicky switches of hand-held lights.
     """
 
     variant: str = "handle"
@@ -50,6 +65,8 @@ class Stick(ToolSpec):
     length: float = 0.14  # (m)
     shaft_length: float = 0.10  # (m)
     head_density: float = 7800.0  # (kg/m^3)
+    switch_travel: float = 0.002  # (m)
+    switch_force: float = 3.0  # (N)
     density: float = 700.0  # (kg/m^3)
 
     BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
@@ -57,6 +74,8 @@ class Stick(ToolSpec):
         "length": (0.05, 0.40),
         "shaft_length": (0.02, 0.20),
         "head_density": (100.0, 9000.0),
+        "switch_travel": (0.001, 0.004),
+        "switch_force": (0.5, 10.0),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"variant": STICK_VARIANTS}
     tool_type: ClassVar[ToolType] = ToolType.STICK
@@ -73,6 +92,24 @@ class Stick(ToolSpec):
     @property
     def topology(self) -> str:
         return f"stick/{self.variant}"
+
+    def state_qpos(self) -> float | None:
+        return 0.0 if self.variant == "flashlight" else None  # the switch starts released
+
+    def part_geoms(self) -> dict[str, tuple[str, ...]]:
+        if self.variant == "flashlight":
+            return {"switch": ("tool/switch",), "lens": ("tool/head",)}
+        if self.variant == "screwdriver":
+            return {"shaft": ("tool/shaft",)}
+        if self.variant == "hammer":
+            return {"head": ("tool/head",)}
+        return {}
+
+    def switch_position(self) -> tuple[float, float, float]:
+        """Centre (m, tool frame) of the released switch button's top face."""
+        x = min(SWITCH_RADIAL, self.length / 2 - SWITCH_FROM_END)
+        top = self.radius + self.switch_travel + 0.001  # proud of the tube by travel + 1 mm
+        return (x, top * math.sin(SWITCH_ANGLE), top * math.cos(SWITCH_ANGLE))
 
     def build(self, body: Any) -> None:
         r, half = self.radius, self.length / 2
@@ -91,6 +128,7 @@ class Stick(ToolSpec):
                 fromto=x_axis_fromto(x1, x1 + head_len),
                 rgba=METAL_RGBA,
             )
+            self._add_switch(body)
         elif self.variant == "screwdriver":
             self._geom(
                 body,
@@ -112,3 +150,32 @@ class Stick(ToolSpec):
                 density=self.head_density,
                 rgba=METAL_RGBA,
             )
+
+    def _add_switch(self, body: Any) -> None:
+        """The push switch: a button body on a slide along -n (into the tube), n the outward
+        normal at ``SWITCH_ANGLE``; collisions with the tube are filtered (parent and child)."""
+        normal = (0.0, math.sin(SWITCH_ANGLE), math.cos(SWITCH_ANGLE))
+        half_height = 0.002  # (m)
+        top = self.switch_position()
+        centre = [top[0], *(t - half_height * n for t, n in zip(top[1:], normal[1:], strict=True))]
+        tilt = (math.cos(-SWITCH_ANGLE / 2), math.sin(-SWITCH_ANGLE / 2), 0.0, 0.0)  # about x
+        button = body.add_body(name="tool/switch_button", pos=centre, quat=list(tilt))
+        stiffness = self.switch_force / self.switch_travel  # (N/m)
+        button.add_joint(
+            name="tool/switch_slide",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[0.0, 0.0, -1.0],  # the button's frame: z along the outward normal
+            range=[0.0, self.switch_travel],
+            stiffness=stiffness,
+            springref=0.0,
+            damping=0.2,
+            armature=spring_armature(stiffness, SWITCH_ARMATURE),
+        )
+        self._geom(
+            button,
+            "tool/switch",
+            _BOX,
+            (0.005, 0.004, half_height),
+            density=1200.0,  # a rubber-capped button
+            rgba=(0.15, 0.15, 0.15, 1.0),
+        )

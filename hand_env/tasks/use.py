@@ -1,0 +1,279 @@
+"""The use task (``task="use"``): the tool's use commands its state and loads, and decides
+which fingers may touch which part.
+
+Each episode commands a use condition, sampled at reset (seeded; ``options["target_state"]``
+fixes the state) and observed as ``target_state`` (and, as the BPNN's second input, as
+``open_state``):
+
+| tool | command (target state) | the tool starts | what acts in the operate phase |
+|---|---|---|---|
+| clamp | an opening drawn uniformly from shut (0) to its widest (1 = 30 deg) | at that opening | |
+| gun | the trigger at 0 (carry), 0.5 or 1 | released | |
+| flashlight | the switch off (0) or on (1) | released | |
+| screwdriver | | | a twist of ``twist_torque`` about the shaft, one way then the other |
+| hammer | | | a strike of ``strike_impulse`` on the head, in one control step |
+| others | | | (held, as in the hold task) |
+
+From the end of the close phase on (release, the six pulses, the operate phase), at every
+step: the tool keeps its pose at release within ``position_tolerance`` and
+``rotation_tolerance``; its state stays at the target (a clamp within ``clamp_tolerance``,
+a trigger within ``trigger_tolerance``, a switch within ``switch_tolerance``); and every
+contact gate of the tool holds:
+
+- ``opposition`` (clamps): the thumb or the palm on one handle, at least two of the other
+  fingers on the other;
+- ``index_on_trigger`` (guns with a target above 0): the index finger touches the trigger, the
+  only contact through which a trigger counts as pulled;
+- ``thumb_on_switch`` (flashlights switched on): the thumb touches the switch;
+- ``lens_free``, ``head_free``, ``shaft_free`` (flashlight, hammer, screwdriver): no finger and
+  no palm on the lens end, the hammer's head, the screwdriver's shaft and tip.
+
+``is_success`` is true on each step of the operate phase while all of that has held at every
+step so far. Sizes of the loads (the docs give the sources): ``twist_torque`` 0.03 N m and
+``strike_impulse`` 0.12 N s are what this hand's grasp can resist (its finger actuators'
+torque limits of 0.3-1.2 N m allow grip forces of a few newtons), far below a human hand's
+(screw-driving torques of 0.5-5 N m, hammer blows of 1-3 N s taken up mostly by the arm).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hand_env.readouts import Readouts
+from hand_env.scene import ToolWorld
+from hand_env.tasks.base import RewardTerms, StepOutcome
+from hand_env.tasks.config import TaskConfig
+from hand_env.tasks.hold import HoldTask
+from hand_env.tasks.schedule import Phase
+from hand_env.tools.base import ToolFeatures, ToolSpec
+from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
+from hand_env.tools.gun import Gun
+from hand_env.tools.stick import Stick
+
+__all__ = ["TRIGGER_TARGETS", "UseTask", "commanded_states", "use_condition"]
+
+TRIGGER_TARGETS = (0.0, 0.5, 1.0)
+"""A gun's commanded trigger states: carry, half, full."""
+SWITCH_TARGETS = (0.0, 1.0)
+"""A flashlight's commanded switch states: off, on."""
+_THUMB, _INDEX, _PALM = 0, 1, 5  # columns of Readouts.part_contacts
+
+
+def commanded_states(tool: ToolSpec) -> str:
+    """What ``target_state`` commands for ``tool``: ``"opening"`` (clamps, any value in
+    [0, 1]), ``"trigger"`` (guns, any value in [0, 1]), ``"switch"`` (flashlights, 0 or 1) or
+    ``""`` (no commanded state)."""
+    if isinstance(tool, Clamp):
+        return "opening"
+    if isinstance(tool, Gun):
+        return "trigger"
+    if isinstance(tool, Stick) and tool.variant == "flashlight":
+        return "switch"
+    return ""
+
+
+def use_condition(tool: ToolSpec, target_state: float) -> str:
+    """The benchmark's use condition of an episode: ``clamp shut`` / ``half`` / ``open``
+    (thirds of the opening), ``trigger carry`` / ``half`` / ``full``, ``switch off`` / ``on``,
+    ``twist``, ``strike``, or ``hold`` (everything else)."""
+    states = commanded_states(tool)
+    if states == "opening":
+        return "clamp " + (
+            "shut" if target_state < 1 / 3 else "half" if target_state < 2 / 3 else "open"
+        )
+    if states == "trigger":
+        label = "carry" if target_state < 0.25 else "half" if target_state < 0.75 else "full"
+        return "trigger " + label
+    if states == "switch":
+        return "switch " + ("on" if target_state >= 0.5 else "off")
+    if isinstance(tool, Stick) and tool.variant == "screwdriver":
+        return "twist"
+    if isinstance(tool, Stick) and tool.variant == "hammer":
+        return "strike"
+    return "hold"
+
+
+class UseTask(HoldTask):
+    """Commanded states, use loads and contact gates (see the module docstring)."""
+
+    name = "use"
+    POSE_CHECKED = (Phase.RELEASE, Phase.PERTURB, Phase.OPERATE)
+
+    def __init__(self, config: TaskConfig, dt: float) -> None:
+        super().__init__(config, dt)
+        self._states = ""
+        self._condition = "hold"
+        self._gates: dict[str, bool] = {}
+        self._state_held = True
+        self._gates_held = True
+        self._load = "hold"
+
+    # -- the command ----------------------------------------------------------------------
+
+    def target_state(
+        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
+    ) -> float:
+        states = commanded_states(tool)
+        if requested is not None:
+            if not states:
+                raise ValueError(
+                    f"options['target_state'] = {requested!r}: {type(tool).__name__} "
+                    f"({tool.topology}) has no commanded state in the use task; only clamps "
+                    "(opening), guns (trigger) and flashlights (switch) have one"
+                )
+            if states == "switch" and requested not in SWITCH_TARGETS:
+                raise ValueError(
+                    f"options['target_state'] = {requested!r}: a flashlight's switch is "
+                    "commanded off (0) or on (1)"
+                )
+            return requested
+        if states == "opening":
+            return float(rng.uniform(0.0, 1.0))
+        if states == "trigger":
+            return TRIGGER_TARGETS[int(rng.integers(len(TRIGGER_TARGETS)))]
+        if states == "switch":
+            return SWITCH_TARGETS[int(rng.integers(len(SWITCH_TARGETS)))]
+        return 0.0
+
+    def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
+        if isinstance(tool, Clamp):
+            return dataclasses.replace(tool, open_angle=target_state * CLAMP_MAX_OPEN)
+        if isinstance(tool, Gun):
+            return dataclasses.replace(tool, trigger=0.0)
+        return tool
+
+    def features(self, presented: ToolSpec, target_state: float) -> ToolFeatures:
+        return dataclasses.replace(presented.features(), open_state=target_state)
+
+    # -- the episode ----------------------------------------------------------------------
+
+    def initialize_episode(
+        self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
+    ) -> StepOutcome:
+        tool = world.tool
+        self._states = commanded_states(tool)
+        self._condition = use_condition(tool, target_state)
+        self._load = self._condition if self._condition in ("twist", "strike") else "hold"
+        self._state_held = True
+        self._gates_held = True
+        self._head_offset = np.zeros(3)  # (m, tool frame) where the strike acts
+        if self._load == "strike":
+            head = world.model.geom("tool/head").id
+            self._head_offset = world.model.geom_pos[head].copy()
+        outcome = super().initialize_episode(world, readouts, target_state, rng)
+        self._gates = self._gate_values(readouts, tool)
+        outcome.info.update(self._use_info(True))
+        return outcome
+
+    def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
+        super().before_step(world, readouts, step)
+        sched = self.schedule
+        if step < sched.operate_start or self._load == "hold":
+            return
+        d = world.data
+        xfrc = d.xfrc_applied[world.tool_body]
+        rot = d.xmat[world.tool_body].reshape(3, 3)  # tool frame -> world
+        if self._load == "twist":
+            first_half = step < sched.operate_start + sched.operate // 2
+            sign = 1.0 if first_half else -1.0
+            xfrc[:3] = 0.0
+            xfrc[3:] = rot[:, 0] * (sign * self.config.twist_torque)  # about the shaft (x)
+        elif step == sched.operate_start:
+            # the reaction of a blow struck with the head's +y face, in one control step,
+            # applied at the head: a force at the centre of mass and its moment
+            force = -rot[:, 1] * (self.config.strike_impulse / self.dt)
+            arm = d.xpos[world.tool_body] + rot @ self._head_offset - d.xipos[world.tool_body]
+            xfrc[:3] = force
+            xfrc[3:] = np.cross(arm, force)
+        else:
+            xfrc[:] = 0.0
+
+    def after_step(
+        self, world: ToolWorld, readouts: Readouts, step: int, contacts: np.ndarray, state: float
+    ) -> StepOutcome:
+        c = self.config
+        phase = self.phases[step]
+        displacement, rotation, dropped = self._track_pose(readouts, phase)
+        state_ok = self._state_ok(state)
+        self._gates = self._gate_values(readouts, world.tool)
+        if phase != Phase.CLOSE:
+            self._state_held = self._state_held and state_ok
+            self._gates_held = self._gates_held and all(self._gates.values())
+        success = (
+            step + 1 >= self.schedule.operate_start
+            and self._held
+            and not self._dropped
+            and self._state_held
+            and self._gates_held
+        )
+        terms = RewardTerms()
+        terms.success = c.success_reward_weight if success else 0.0
+        if c.reward_type == "dense":
+            terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
+            if phase != Phase.CLOSE:
+                keep = max(0.0, 1.0 - displacement / c.position_tolerance) * max(
+                    0.0, 1.0 - rotation / c.rotation_tolerance
+                )
+                terms.stability = c.stability_reward_weight * keep
+                if self._gates:
+                    held = sum(self._gates.values()) / len(self._gates)
+                    terms.gate = c.gate_reward_weight * held
+            if self._states:  # every step, so that the close phase learns the command
+                error = abs(state - self._target) / self._state_scale()
+                terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
+            if dropped:
+                terms.drop = -c.drop_penalty_weight
+        info = self._info(displacement, rotation, state_ok)
+        info.update(self._use_info(state_ok))
+        return StepOutcome(phase, success, dropped, terms, info)
+
+    # -- judgements -----------------------------------------------------------------------
+
+    def _tolerance(self) -> float:
+        """The accepted state error (0..1 units) of the commanded state."""
+        c = self.config
+        if self._states == "opening":
+            return c.clamp_tolerance / CLAMP_MAX_OPEN
+        if self._states == "trigger":
+            return c.trigger_tolerance
+        return c.switch_tolerance
+
+    def _state_scale(self) -> float:
+        """The state error at which the operation reward reaches 0: five tolerances."""
+        return 5.0 * self._tolerance()
+
+    def _state_ok(self, state: float) -> bool:
+        return not self._states or abs(state - self._target) <= self._tolerance()
+
+    def _gate_values(self, readouts: Readouts, tool: ToolSpec) -> dict[str, bool]:
+        """This step's contact gates of ``tool``, by name."""
+        touching = readouts.part_contacts() > 0  # (parts, 6)
+        part = dict(zip(readouts.part_names, touching, strict=True))
+        if isinstance(tool, Clamp):
+            fixed, moving = part["fixed_handle"], part["moving_handle"]
+
+            def holds(one: np.ndarray, other: np.ndarray) -> bool:
+                return bool(one[_THUMB] or one[_PALM]) and int(other[_INDEX:_PALM].sum()) >= 2
+
+            return {"opposition": holds(fixed, moving) or holds(moving, fixed)}
+        if isinstance(tool, Gun):
+            return {"index_on_trigger": bool(part["trigger"][_INDEX])} if self._target else {}
+        gates = {
+            f"{name}_free": not bool(part[name].any())
+            for name in ("lens", "head", "shaft")
+            if name in part
+        }
+        if self._states == "switch" and self._target:
+            gates["thumb_on_switch"] = bool(part["switch"][_THUMB])
+        return gates
+
+    def _use_info(self, state_ok: bool) -> dict[str, object]:
+        return {
+            "use_condition": self._condition,
+            "gates": dict(self._gates),
+            "state_ok": state_ok,
+            "state_held": self._state_held,
+            "gates_held": self._gates_held,
+        }

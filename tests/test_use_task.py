@@ -1,0 +1,204 @@
+"""The use task: commanded states, use loads and contact gates (task="use")."""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hand_env.tools.stick as stick_module
+from hand_env import Clamp, Cylinder, Gun, Stick, ToolGraspEnv
+from hand_env.registration import ENV_ID
+from hand_env.tasks import TRIGGER_TARGETS, UseTask, use_condition
+from hand_env.tools import CLAMP_MAX_OPEN, tool_split
+from policies.scripted import closed_hand_action
+
+FLASHLIGHT = Stick(variant="flashlight")
+
+
+def use_env(*tools: object, **kwargs: object) -> ToolGraspEnv:
+    return ToolGraspEnv(tools=list(tools) or "paper", task="use", **kwargs)  # type: ignore[arg-type]
+
+
+def episode(env: ToolGraspEnv, action: np.ndarray, seed: int = 0, **options: object) -> dict:
+    env.reset(seed=seed, options=options or None)
+    while True:
+        _, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            info["terminated"] = terminated
+            return info
+
+
+def fist(env: ToolGraspEnv) -> np.ndarray:
+    return closed_hand_action(env.joint_names)
+
+
+def test_both_env_checkers_pass_and_the_task_is_the_use_task() -> None:
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    env = gym.make(ENV_ID, task="use", tools="test")
+    assert isinstance(env.unwrapped.task, UseTask)
+    gym_check(env.unwrapped, skip_render_check=True)
+    sb3_check(use_env(Clamp(), Gun(), FLASHLIGHT), warn=True)
+
+
+def test_same_seed_and_actions_give_the_same_episode() -> None:
+    tools = tool_split("test")[:12]
+    runs = []
+    for _ in range(2):
+        env = use_env(*tools)
+        rng = np.random.default_rng(0)
+        trace = []
+        for seed in range(6):
+            obs, info = env.reset(seed=seed)
+            trace.append((obs, info["target_state"], info["use_condition"]))
+            done = False
+            while not done:
+                obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 21))
+                trace.append((obs, reward, info["gates"], info["is_success"]))
+                done = terminated or truncated
+        runs.append(trace)
+    for a, b in zip(*runs, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_pickled_env_continues_identically() -> None:
+    env = use_env(Clamp(), Gun())
+    env.reset(seed=3)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.config.task == "use"
+    a, b = env.reset(seed=None), clone.reset(seed=None)
+    np.testing.assert_array_equal(a[0], b[0])
+    assert a[1]["target_state"] == b[1]["target_state"]
+
+
+def test_commands_are_sampled_per_tool_and_observed() -> None:
+    env = use_env(Clamp(), Gun(), FLASHLIGHT, Cylinder())
+    seen: dict[str, set[float]] = {"clamp": set(), "gun": set(), "stick/flashlight": set()}
+    for seed in range(60):
+        obs, info = env.reset(seed=seed)
+        target = info["target_state"]
+        s = env.observation_structure
+        assert obs[s["target_state"]][0] == pytest.approx(target)
+        assert obs[s["open_state"]][0] == pytest.approx(target)  # the BPNN's second input
+        assert info["tool_features"][1] == pytest.approx(target)
+        kind = info["tool_kind"]
+        if kind == "clamp":
+            # presented at the commanded opening
+            assert info["tool_state"] == pytest.approx(target, abs=1e-6)
+            assert env.tool.open_angle == pytest.approx(target * CLAMP_MAX_OPEN)
+        elif kind == "cylinder":
+            assert target == 0.0 and info["use_condition"] == "hold"
+        if kind in seen:
+            seen[kind].add(round(target, 3))
+    assert seen["gun"] == set(TRIGGER_TARGETS) and seen["stick/flashlight"] == {0.0, 1.0}
+    assert len(seen["clamp"]) > 5 and min(seen["clamp"]) < 0.3 and max(seen["clamp"]) > 0.7
+    _, info = env.reset(seed=0, options={"tool": Clamp(), "target_state": 0.7})
+    assert info["target_state"] == 0.7 and info["use_condition"] == "clamp open"
+
+
+def test_bad_commands_are_refused() -> None:
+    env = use_env(Cylinder(), FLASHLIGHT)
+    with pytest.raises(ValueError, match="Cylinder .* has no commanded state"):
+        env.reset(seed=0, options={"tool": Cylinder(), "target_state": 0.5})
+    with pytest.raises(ValueError, match=r"switch is commanded off \(0\) or on \(1\)"):
+        env.reset(seed=0, options={"tool": FLASHLIGHT, "target_state": 0.3})
+    with pytest.raises(ValueError, match=r"expected a number in \[0, 1\]"):
+        env.reset(seed=0, options={"tool": FLASHLIGHT, "target_state": 1.5})
+
+
+def test_the_reward_is_the_sum_of_its_terms() -> None:
+    env = use_env(Clamp(), Gun(), FLASHLIGHT)
+    env.reset(seed=0)
+    terms = ("contact", "stability", "operation", "gate", "success", "drop")
+    for _ in range(60):
+        _, reward, terminated, truncated, info = env.step(fist(env))
+        assert reward == pytest.approx(sum(info[f"reward_{t}"] for t in terms))
+        if terminated or truncated:
+            break
+
+
+def test_a_fist_fails_where_the_tool_needs_another_grasp() -> None:
+    env = use_env(Clamp(), Gun(), FLASHLIGHT)
+    a = fist(env)
+    for tool, target in ((Gun(), 0.0), (Gun(), 0.5), (Clamp(), 0.5), (FLASHLIGHT, 1.0)):
+        info = episode(env, a, tool=tool, target_state=target)
+        assert not info["is_success"] and not info["state_held"], (tool, target)
+    # ... and holds where a fist is the right grasp
+    for tool, target in ((Gun(), 1.0), (Clamp(), 0.0), (FLASHLIGHT, 0.0)):
+        info = episode(env, a, tool=tool, target_state=target)
+        assert info["is_success"], (tool, target, info["gates"])
+    assert episode(env, a, tool=Gun(), target_state=1.0)["gates"] == {"index_on_trigger": True}
+    assert episode(env, a, tool=Clamp(), target_state=0.0)["gates"] == {"opposition": True}
+
+
+def test_a_switch_pressed_by_the_palm_does_not_count(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a switch facing the palm's centre: the fist's palm presses it, the thumb never does
+    monkeypatch.setattr(stick_module, "SWITCH_ANGLE", math.pi)
+    monkeypatch.setattr(stick_module, "SWITCH_RADIAL", 0.01)
+    facing_palm = Stick(variant="flashlight", length=0.1431)  # a spec of its own (no cache)
+    env = use_env(facing_palm)
+    info = episode(env, fist(env), target_state=1.0)
+    assert info["tool_state"] > 0.9  # pressed ...
+    assert info["gates"]["thumb_on_switch"] is False  # ... but not by the thumb
+    assert not info["is_success"] and not info["gates_held"]
+
+
+def test_a_thumb_on_the_hammers_head_fails_its_gate() -> None:
+    hammer = Stick(variant="hammer", length=0.06, radius=0.015)
+    env = use_env(hammer)
+    a = fist(env)
+    assert episode(env, a)["is_success"]  # the fist keeps off the head
+    env.reset(seed=0)
+    m, d = env.model, env.data
+    wrist = m.body("rh_wrist").id
+    head = d.geom_xpos[m.geom("tool/head").id]
+    tips = env.action_to_targets(a)
+    tips[0] = d.xmat[wrist].reshape(3, 3).T @ (head - d.xpos[wrist])  # thumb onto the head
+    info = episode(env, env.targets_to_action(tips))
+    assert info["gates"]["head_free"] is False and not info["is_success"]
+
+
+def test_the_use_loads_act_in_the_operate_phase() -> None:
+    screwdriver = Stick(variant="screwdriver")
+    hammer = Stick(variant="hammer")
+    env = use_env(screwdriver, hammer)
+    sched = env.schedule
+    for tool, condition in ((screwdriver, "twist"), (hammer, "strike")):
+        _, info = env.reset(seed=0, options={"tool": tool})
+        assert info["use_condition"] == condition
+        a = fist(env)
+        loads = []
+        for _ in range(sched.length):
+            env.step(a)
+            loads.append(env.data.xfrc_applied[env._world.tool_body].copy())
+        rot = env.data.xmat[env._world.tool_body].reshape(3, 3)
+        use = loads[sched.operate_start :]
+        if condition == "twist":
+            first, last = use[0][3:] @ rot[:, 0], use[-1][3:] @ rot[:, 0]
+            assert first == pytest.approx(env.config.twist_torque, rel=0.05)
+            assert last == pytest.approx(-env.config.twist_torque, rel=0.05)
+        else:
+            assert np.linalg.norm(use[0][:3]) == pytest.approx(
+                env.config.strike_impulse / env.dt, rel=1e-6
+            )
+            assert all(not np.any(f) for f in use[1:])
+
+
+def test_use_conditions() -> None:
+    assert use_condition(Clamp(), 0.1) == "clamp shut"
+    assert use_condition(Clamp(), 0.5) == "clamp half"
+    assert use_condition(Clamp(), 0.7) == "clamp open"  # the paper's 21 deg
+    assert [use_condition(Gun(), t) for t in TRIGGER_TARGETS] == [
+        "trigger carry",
+        "trigger half",
+        "trigger full",
+    ]
+    assert use_condition(FLASHLIGHT, 1.0) == "switch on"
+    assert use_condition(Stick(variant="screwdriver"), 0.0) == "twist"
+    assert use_condition(Cylinder(), 0.0) == "hold"
