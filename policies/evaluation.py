@@ -19,7 +19,15 @@ import numpy as np
 
 from hand_env.tools.base import ToolSpec
 
-__all__ = ["EpisodeResult", "KindSummary", "Policy", "evaluate", "summarise", "wilson_interval"]
+__all__ = [
+    "EpisodeResult",
+    "KindSummary",
+    "Policy",
+    "evaluate",
+    "mean_over_groups",
+    "summarise",
+    "wilson_interval",
+]
 
 
 class Policy(Protocol):
@@ -40,6 +48,7 @@ class EpisodeResult:
     steps: int
     dropped: bool
     seconds_per_plan: float  # wall time of the episode's first predict() call (s)
+    use_condition: str = "hold"  # the use task's condition (info["use_condition"])
 
 
 @dataclass(frozen=True)
@@ -106,16 +115,20 @@ def evaluate(
                     steps=steps,
                     dropped=bool(terminated),
                     seconds_per_plan=plan_time,
+                    use_condition=str(info.get("use_condition", "hold")),
                 )
             )
     return results
 
 
-def summarise(results: Sequence[EpisodeResult]) -> dict[str, KindSummary]:
-    """Per tool kind, and ``all``."""
+def summarise(results: Sequence[EpisodeResult], by: str = "tool_kind") -> dict[str, KindSummary]:
+    """Per group, and ``all`` (every episode pooled); ``by`` is ``"tool_kind"`` or
+    ``"use_condition"``."""
+    if by not in ("tool_kind", "use_condition"):
+        raise ValueError(f"by = {by!r}: expected 'tool_kind' or 'use_condition'")
     groups: dict[str, list[EpisodeResult]] = {}
     for r in results:
-        groups.setdefault(r.tool_kind, []).append(r)
+        groups.setdefault(getattr(r, by), []).append(r)
     groups = dict(sorted(groups.items()))
     groups["all"] = list(results)
     out = {}
@@ -130,3 +143,10 @@ def summarise(results: Sequence[EpisodeResult]) -> dict[str, KindSummary]:
             seconds_per_plan=float(np.mean([r.seconds_per_plan for r in rs])) if rs else 0.0,
         )
     return out
+
+
+def mean_over_groups(summary: dict[str, KindSummary]) -> float:
+    """The mean of the groups' success rates (``all`` left out): each use condition counts
+    once however many episodes it has."""
+    rates = [s.success_rate for name, s in summary.items() if name != "all"]
+    return float(np.mean(rates)) if rates else 0.0

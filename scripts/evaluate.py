@@ -1,6 +1,11 @@
-"""Success per split and tool kind, with 95 % confidence intervals, for each policy.
+"""Success per split and tool kind (or use condition), with 95 % intervals, for each policy.
 
 python scripts/evaluate.py --splits test paper --policies random scripted --json results/eval.json
+python scripts/evaluate.py --task use --episodes-per-tool 3 --splits test ood paper
+
+With ``--task use`` the rows are the use conditions (clamp shut / half / open, trigger carry /
+half / full, switch off / on, twist, strike, hold), and the headline is the mean over the
+conditions (each counts once however many episodes it has) beside the pooled rate.
 """
 
 from __future__ import annotations
@@ -11,9 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from hand_env import ToolGraspEnv, tool_split
+from hand_env.tasks import TASK_NAMES
 from hand_env.tools import SPLITS
 from policies.bpnn import BPNNError, BPNNPolicy
-from policies.evaluation import Policy, evaluate, summarise
+from policies.evaluation import Policy, evaluate, mean_over_groups, summarise
 from policies.files import write_json
 from policies.random_policy import RandomPolicy
 from policies.scripted import ScriptedClosePolicy
@@ -24,9 +30,9 @@ def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
     if name == "bpnn":
         if args.bpnn is None:
             raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
-        env = ToolGraspEnv(tools="paper", action_mode="fingertip")
+        env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=args.task)
         return BPNNPolicy.load(args.bpnn), env
-    env = ToolGraspEnv(tools="paper")
+    env = ToolGraspEnv(tools="paper", task=args.task)
     if name == "random":
         return RandomPolicy(len(env.joint_names), args.seed), env
     if name == "scripted":
@@ -46,10 +52,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint for --policies bpnn")
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--task", default="hold", choices=TASK_NAMES, help="the episode's rules")
+    parser.add_argument("--episodes-per-tool", type=int, default=1)
     parser.add_argument("--json", type=Path, help="write every number to this JSON file")
     args = parser.parse_args(argv)
     if args.n is not None and args.n < 1:
         parser.error(f"--n {args.n}: expected a positive number of tools")
+    if args.episodes_per_tool < 1:
+        parser.error(f"--episodes-per-tool {args.episodes_per_tool}: expected at least 1")
+    by = "use_condition" if args.task == "use" else "tool_kind"
 
     report: dict[str, Any] = {}
     for name in args.policies:
@@ -61,10 +72,18 @@ def main(argv: list[str] | None = None) -> int:
         report[name] = {}
         for split in args.splits:
             tools = tool_split(split, n=args.n, seed=args.seed)
-            summary = summarise(evaluate(policy, env, tools, seed=args.seed))
+            results = evaluate(
+                policy, env, tools, seed=args.seed, episodes_per_tool=args.episodes_per_tool
+            )
+            summary = summarise(results, by=by)
             report[name][split] = {k: v.as_dict() for k, v in summary.items()}
-            print(f"\n{name} on {split} ({len(tools)} tools)")
-            print("| kind | success | 95% CI | episodes | mean return | s per plan |")
+            print(f"\n{name} on {split} ({len(tools)} tools, {args.task} task)")
+            if by == "use_condition":
+                headline = mean_over_groups(summary)
+                report[name][split]["mean_over_conditions"] = headline
+                print(f"mean over {len(summary) - 1} conditions: {headline:.1%}")
+            group = by.replace("_", " ")
+            print(f"| {group} | success | 95% CI | episodes | mean return | s per plan |")
             print("|---|---|---|---|---|---|")
             for kind, s in summary.items():
                 print(

@@ -130,6 +130,27 @@ def test_evaluate_script_prints_tables(tmp_path: Path) -> None:
     assert "| all |" in result.stdout
     report = json.loads((tmp_path / "e.json").read_text())
     assert report["scripted"]["paper"]["all"]["episodes"] == 5
+    # the use task: one row per use condition and the mean over the conditions
+    result = run(
+        str(ROOT / "scripts" / "evaluate.py"),
+        "--task",
+        "use",
+        "--splits",
+        "paper",
+        "--policies",
+        "scripted",
+        "--episodes-per-tool",
+        "2",
+        "--json",
+        str(tmp_path / "u.json"),
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    use = json.loads((tmp_path / "u.json").read_text())["scripted"]["paper"]
+    conditions = {k for k in use if k not in ("all", "mean_over_conditions")}
+    assert conditions <= {"clamp shut", "clamp half", "clamp open", "hold"} and "hold" in conditions
+    assert use["all"]["episodes"] == 10
+    rates = [use[c]["success_rate"] for c in conditions]
+    assert use["mean_over_conditions"] == pytest.approx(sum(rates) / len(rates))
 
 
 @pytest.mark.slow
