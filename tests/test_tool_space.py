@@ -39,11 +39,12 @@ _SLOW = settings(_FAST, max_examples=1000)
 def tools(draw: st.DrawFn, cls: type[ToolSpec]) -> ToolSpec:
     """A tool of ``cls`` with every numeric field inside its bounds (ends included) and every
     choice field at one of its values; draws a cross-field rule refuses are rejected."""
+    choices = {name: draw(st.sampled_from(c)) for name, c in cls.CHOICES.items()}
     kwargs: dict[str, object] = {
         name: draw(st.floats(lo, hi, allow_nan=False, allow_infinity=False))
-        for name, (lo, hi) in cls.all_bounds().items()
+        for name, (lo, hi) in cls.bounds_for(choices).items()
     }
-    kwargs.update({name: draw(st.sampled_from(c)) for name, c in cls.CHOICES.items()})
+    kwargs.update(choices)
     try:
         return cls(**kwargs)  # type: ignore[arg-type]
     except ToolSpecError:
@@ -171,7 +172,8 @@ def test_sampled_tools_lie_inside_their_bounds() -> None:
     for cls in CLASSES:
         for _ in range(20):
             tool = sample_tool(cls, rng)
-            for name, (lo, hi) in cls.all_bounds().items():
+            choices = {name: getattr(tool, name) for name in cls.CHOICES}
+            for name, (lo, hi) in cls.bounds_for(choices).items():
                 assert lo <= getattr(tool, name) <= hi
             for name, choices in cls.CHOICES.items():
                 assert getattr(tool, name) in choices

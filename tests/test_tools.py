@@ -73,6 +73,14 @@ def test_cross_field_checks() -> None:
         Stick(variant="sword")
     with pytest.raises(ToolSpecError, match="at least 4 x radius"):
         Stick(radius=0.03, length=0.1)
+    with pytest.raises(
+        ToolSpecError,
+        match=r"Stick.radius = 0.003 is outside the range \[0.005, 0.04\] of a variant = "
+        "'flashlight'",
+    ):
+        Stick(variant="flashlight", radius=0.003)
+    assert Stick(variant="handle", radius=0.003).radius == 0.003  # other sticks may be thin
+    assert Stick.bounds_for({"variant": "flashlight"})["radius"] == (0.005, 0.04)
     with pytest.raises(ToolSpecError, match="Plate.thickness = 0.035 must not exceed width"):
         Plate(width=0.03, thickness=0.035)
 

@@ -179,14 +179,19 @@ def test_the_use_loads_act_in_the_operate_phase() -> None:
             loads.append(env.data.xfrc_applied[env._world.tool_body].copy())
         rot = env.data.xmat[env._world.tool_body].reshape(3, 3)
         use = loads[sched.operate_start :]
+        task = env.task
+        assert isinstance(task, UseTask)
         if condition == "twist":
+            torque = env.config.twist_force * screwdriver.radius  # (N m)
+            assert task.load_size == pytest.approx(torque) and torque == pytest.approx(0.2)
             first, last = use[0][3:] @ rot[:, 0], use[-1][3:] @ rot[:, 0]
-            assert first == pytest.approx(env.config.twist_torque, rel=0.05)
-            assert last == pytest.approx(-env.config.twist_torque, rel=0.05)
+            assert first == pytest.approx(torque, rel=0.05)
+            assert last == pytest.approx(-torque, rel=0.05)
         else:
-            assert np.linalg.norm(use[0][:3]) == pytest.approx(
-                env.config.strike_impulse / env.dt, rel=1e-6
-            )
+            head = env.model.geom("tool/head").id
+            head_mass = float(env.model.geom_size[head].prod()) * 8 * hammer.head_density
+            assert task.load_size == pytest.approx(head_mass * env.config.strike_speed)
+            assert np.linalg.norm(use[0][:3]) == pytest.approx(task.load_size / env.dt)
             assert all(not np.any(f) for f in use[1:])
 
 

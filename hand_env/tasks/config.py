@@ -54,8 +54,11 @@ class TaskConfig:
         switch_tolerance: use task: switch state (0 released .. 1 pressed) error accepted.
         gate_reward_weight: use task: per step after close, times the fraction of the tool's
             contact gates that hold.
-        twist_torque: use task: (N m) the screwdriver's twist about its shaft, each way.
-        strike_impulse: use task: (N s) the hammer's strike on its head.
+        twist_force: use task: (N) the screwdriver's twist, as a force tangent to the handle's
+            surface: a torque of twist_force x radius about the shaft, each way (0.2 N m on a
+            16 mm handle).
+        strike_speed: use task: (m/s) the hammer's strike, as the speed its head loses in the
+            blow: an impulse of head mass x strike_speed (0.5 N s on a 0.42 kg head).
         perturb_scale: pulse force in multiples of the tool's weight.
         position_noise: (m) half-width of the uniform random offset of the presented tool,
             per axis of the palm frame.
@@ -86,8 +89,8 @@ class TaskConfig:
     trigger_tolerance: float = 0.2
     switch_tolerance: float = 0.25
     gate_reward_weight: float = 0.3
-    twist_torque: float = 0.2  # (N m)
-    strike_impulse: float = 0.5  # (N s)
+    twist_force: float = 12.5  # (N)
+    strike_speed: float = 1.2  # (m/s)
     perturb_scale: float = 1.0
     position_noise: float = 0.003  # (m)
     rotation_noise: float = math.radians(5.0)  # (rad)
@@ -114,8 +117,8 @@ class TaskConfig:
         "success_reward_weight",
         "drop_penalty_weight",
         "gate_reward_weight",
-        "twist_torque",
-        "strike_impulse",
+        "twist_force",
+        "strike_speed",
         "perturb_scale",
         "position_noise",
         "rotation_noise",

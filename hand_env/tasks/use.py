@@ -10,8 +10,8 @@ fixes the state) and observed as ``target_state`` (and, as the BPNN's second inp
 | clamp | an opening drawn uniformly from shut (0) to its widest (1 = 30 deg) | at that opening | |
 | gun | the trigger at 0 (carry), 0.5 or 1 | released | |
 | flashlight | the switch off (0) or on (1) | released | |
-| screwdriver | | | a twist of ``twist_torque`` about the shaft, one way then the other |
-| hammer | | | a strike of ``strike_impulse`` on the head, in one control step |
+| screwdriver | | | a twist about the shaft, one way then the other (``twist_force``) |
+| hammer | | | a strike on the head, in one control step (``strike_speed``) |
 | others | | | (held, as in the hold task) |
 
 From the end of the close phase on (release, the six pulses, the operate phase), at every
@@ -29,10 +29,14 @@ contact gate of the tool holds:
   no palm on the lens end, the hammer's head, the screwdriver's shaft and tip.
 
 ``is_success`` is true on each step of the operate phase while all of that has held at every
-step so far. Sizes of the loads (the docs give the sources): ``twist_torque`` 0.03 N m and
-``strike_impulse`` 0.12 N s are what this hand's grasp can resist (its finger actuators'
-torque limits of 0.3-1.2 N m allow grip forces of a few newtons), far below a human hand's
-(screw-driving torques of 0.5-5 N m, hammer blows of 1-3 N s taken up mostly by the arm).
+step so far.
+
+The loads scale with the tool as a hand's use of it would: the twist is ``twist_force``
+(12.5 N) tangent to the handle's surface, a torque of 0.2 N m on a 16 mm handle; the strike
+takes ``strike_speed`` (1.2 m/s) off the head, 0.5 N s on a 0.42 kg head. Both are what this
+hand's grasps resist on every screwdriver and hammer of the test split, about half of where
+the planner's grasps start to slip (0.4 N m, 1.0 N s); docs/use_task.md gives the
+measurements and the real tools' figures.
 """
 
 from __future__ import annotations
@@ -109,6 +113,7 @@ class UseTask(HoldTask):
         self._state_held = True
         self._gates_held = True
         self._load = "hold"
+        self._load_size = 0.0
 
     # -- the command ----------------------------------------------------------------------
 
@@ -159,9 +164,15 @@ class UseTask(HoldTask):
         self._state_held = True
         self._gates_held = True
         self._head_offset = np.zeros(3)  # (m, tool frame) where the strike acts
-        if self._load == "strike":
-            head = world.model.geom("tool/head").id
-            self._head_offset = world.model.geom_pos[head].copy()
+        self._load_size = 0.0  # twist torque (N m) or strike impulse (N s)
+        if self._load == "twist" and isinstance(tool, Stick):
+            self._load_size = self.config.twist_force * tool.radius
+        elif self._load == "strike" and isinstance(tool, Stick):
+            m = world.model
+            head = m.geom("tool/head").id  # a box: its volume is 8 x the half-sizes' product
+            self._head_offset = m.geom_pos[head].copy()
+            head_mass = float(m.geom_size[head].prod()) * 8.0 * tool.head_density  # (kg)
+            self._load_size = head_mass * self.config.strike_speed
         outcome = super().initialize_episode(world, readouts, target_state, rng)
         self._gates = self._gate_values(readouts, tool)
         outcome.info.update(self._use_info(True))
@@ -179,11 +190,11 @@ class UseTask(HoldTask):
             first_half = step < sched.operate_start + sched.operate // 2
             sign = 1.0 if first_half else -1.0
             xfrc[:3] = 0.0
-            xfrc[3:] = rot[:, 0] * (sign * self.config.twist_torque)  # about the shaft (x)
+            xfrc[3:] = rot[:, 0] * (sign * self._load_size)  # about the shaft (x)
         elif step == sched.operate_start:
             # the reaction of a blow struck with the head's +y face, in one control step,
             # applied at the head: a force at the centre of mass and its moment
-            force = -rot[:, 1] * (self.config.strike_impulse / self.dt)
+            force = -rot[:, 1] * (self._load_size / self.dt)
             arm = d.xpos[world.tool_body] + rot @ self._head_offset - d.xipos[world.tool_body]
             xfrc[:3] = force
             xfrc[3:] = np.cross(arm, force)
@@ -228,6 +239,12 @@ class UseTask(HoldTask):
         info = self._info(displacement, rotation, state_ok)
         info.update(self._use_info(state_ok))
         return StepOutcome(phase, success, dropped, terms, info)
+
+    @property
+    def load_size(self) -> float:
+        """This episode's use load: the twist's torque (N m) or the strike's impulse (N s);
+        0 without one."""
+        return self._load_size
 
     # -- judgements -----------------------------------------------------------------------
 

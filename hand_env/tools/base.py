@@ -127,6 +127,9 @@ class ToolSpec:
     BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {"density": (100.0, 9000.0)}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {}
     """The allowed values of every non-numeric field (a stick's ``variant``)."""
+    CHOICE_BOUNDS: ClassVar[dict[tuple[str, str], dict[str, tuple[float, float]]]] = {}
+    """Narrower ranges of numeric fields for one value of a choice field, checked on
+    construction like ``BOUNDS`` (see :meth:`bounds_for`)."""
     tool_type: ClassVar[ToolType]
     kind: ClassVar[str]
     """Short name of the tool family ("clamp", "stick", "gun", "cylinder", "box", "plate")."""
@@ -150,6 +153,17 @@ class ToolSpec:
                     f"[{_format_bound(lo)}, {_format_bound(hi)}]"
                 )
             object.__setattr__(self, f.name, float(value))
+        choices = {name: getattr(self, name) for name in self.CHOICES}
+        for (name, value), narrowed in self.CHOICE_BOUNDS.items():
+            if choices.get(name) != value:
+                continue
+            for field_name, (lo, hi) in narrowed.items():
+                got = getattr(self, field_name)
+                if not lo <= got <= hi:
+                    raise ToolSpecError(
+                        f"{type(self).__name__}.{field_name} = {got!r} is outside the range "
+                        f"[{_format_bound(lo)}, {_format_bound(hi)}] of a {name} = {value!r}"
+                    )
         self._check()
 
     @classmethod
@@ -159,6 +173,16 @@ class ToolSpec:
         for klass in reversed(cls.__mro__):
             merged.update(getattr(klass, "BOUNDS", {}))
         return merged
+
+    @classmethod
+    def bounds_for(cls, choices: dict[str, str]) -> dict[str, tuple[float, float]]:
+        """The allowed range of every numeric field once the choice fields are ``choices``:
+        :meth:`all_bounds`, narrowed by ``CHOICE_BOUNDS`` (a flashlight's radius, say)."""
+        bounds = cls.all_bounds()
+        for (name, value), narrowed in cls.CHOICE_BOUNDS.items():
+            if choices.get(name) == value:
+                bounds.update(narrowed)
+        return bounds
 
     def _check(self) -> None:
         """Cross-field checks of a subclass (raise ToolSpecError)."""

@@ -1,7 +1,8 @@
 """The tool space: every tool the API accepts, as corners of the bounds or uniform samples.
 
-Each tool class declares the range of its numeric fields (``BOUNDS``), the values of its other
-fields (``CHOICES``) and cross-field rules (``_check``). :func:`bound_corners` lists every
+Each tool class declares the range of its numeric fields (``BOUNDS``, narrowed for some choices
+by ``CHOICE_BOUNDS``), the values of its other fields (``CHOICES``) and cross-field rules
+(``_check``). :func:`bound_corners` lists every
 corner of that box that the rules accept; :func:`sample_tool` draws uniformly inside it, drawing
 again where a rule refuses. The stability tests and ``scripts/soak.py`` run episodes on both.
 """
@@ -25,24 +26,26 @@ def bound_corners(cls: type[ToolSpec]) -> Iterator[ToolSpec]:
     """Every tool of ``cls`` with each numeric field at one end of its bounds and each choice
     field at each of its values, skipping the combinations a cross-field rule refuses (a
     stick shorter than four radii, say)."""
-    bounds = cls.all_bounds()
-    names = list(bounds) + list(cls.CHOICES)
-    values = [bounds[n] for n in bounds] + [cls.CHOICES[n] for n in cls.CHOICES]
-    for combo in itertools.product(*values):
-        kwargs: dict[str, Any] = dict(zip(names, combo, strict=True))
-        try:
-            yield cls(**kwargs)
-        except ToolSpecError:
-            continue
+    choice_names = list(cls.CHOICES)
+    for picked in itertools.product(*(cls.CHOICES[n] for n in choice_names)):
+        choices = dict(zip(choice_names, picked, strict=True))
+        bounds = cls.bounds_for(choices)
+        for combo in itertools.product(*bounds.values()):
+            kwargs: dict[str, Any] = dict(zip(bounds, combo, strict=True)) | choices
+            try:
+                yield cls(**kwargs)
+            except ToolSpecError:
+                continue
 
 
 def sample_tool(cls: type[ToolSpec], rng: np.random.Generator) -> ToolSpec:
     """A tool of ``cls`` drawn uniformly from its bounds and choices (redrawn where a
     cross-field rule refuses the draw)."""
-    bounds = cls.all_bounds()
     for _ in range(_MAX_DRAWS):
+        choices = {n: str(rng.choice(c)) for n, c in cls.CHOICES.items()}
+        bounds = cls.bounds_for(choices)
         kwargs: dict[str, Any] = {n: float(rng.uniform(lo, hi)) for n, (lo, hi) in bounds.items()}
-        kwargs.update({n: str(rng.choice(c)) for n, c in cls.CHOICES.items()})
+        kwargs.update(choices)
         try:
             return cls(**kwargs)
         except ToolSpecError:

@@ -78,6 +78,14 @@ class Stick(ToolSpec):
         "switch_force": (0.5, 10.0),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"variant": STICK_VARIANTS}
+    CHOICE_BOUNDS: ClassVar[dict[tuple[str, str], dict[str, tuple[float, float]]]] = {
+        # the thinnest flashlights (penlights) are about 10 mm across; thinner tubes, as light
+        # as a straw, spin up under the switch's off-axis mass
+        ("variant", "flashlight"): {"radius": (0.005, 0.04)},
+        # precision screwdrivers' handles are 6-13 mm across; below 10 mm a light handle's
+        # axial inertia is too small for the use task's twist to be simulated stably
+        ("variant", "screwdriver"): {"radius": (0.005, 0.04)},
+    }
     tool_type: ClassVar[ToolType] = ToolType.STICK
     kind: ClassVar[str] = "stick"
 
@@ -175,7 +183,7 @@ class Stick(ToolSpec):
             button,
             "tool/switch",
             _BOX,
-            (0.005, 0.004, half_height),
+            (min(0.005, self.radius), min(0.004, 0.8 * self.radius), half_height),
             density=1200.0,  # a rubber-capped button
             rgba=(0.15, 0.15, 0.15, 1.0),
         )
