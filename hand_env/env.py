@@ -38,6 +38,22 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     """A human-sized five-finger hand grasps a tool, holds it through release and
     perturbation, and operates it (clamps, guns).
 
+    ## Tasks (``task=``)
+    - ``"hold"`` (the default, also ``ToolGraspHold-v0``): the rules below; clamps end squeezed
+      shut and triggers pulled fully by default.
+    - ``"use"``: the tool's use commands its state and loads and decides which finger may
+      touch which part (:mod:`hand_env.tasks.use`): a clamp held at a commanded opening
+      (presented at it), a trigger held at 0 (carry), 0.5 or 1, a flashlight's push switch
+      held off or on, a screwdriver twisted both ways and a hammer struck in the operate
+      phase, with contact gates (the thumb or palm against two fingers across a clamp's
+      handles, the index on a pulled trigger, the thumb on a pressed switch, no hand on a
+      lens, a hammer's head or a screwdriver's shaft); the state, the gates and the pose at
+      release must hold at every step from the end of the close phase. ``info`` adds
+      ``use_condition``, ``gates`` (this step's, by name), ``state_ok``, ``state_held``,
+      ``gates_held``; the reward adds ``reward_gate`` (``gate_reward_weight`` x the fraction
+      of gates holding) and ``reward_operation`` acts from the first step. The observation's
+      ``open_state`` is the command (the BPNN's second input).
+
     ## Description
     A right hand on a fixed wrist mount, palm facing down, is presented a tool at the palm's
     grasp site (with small seeded random offsets: ``position_noise`` per axis,
@@ -108,8 +124,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     (``toolgrasp/*``), evaluated for the state reached at the end of the control step.
 
     ## Rewards (``reward_type="dense"``; every weight is a keyword)
-    ``reward = reward_contact + reward_stability + reward_operation + reward_success +
-    reward_drop``, each term also in ``info``:
+    ``reward = reward_contact + reward_stability + reward_operation + reward_gate +
+    reward_success + reward_drop``, each term also in ``info`` (``reward_gate`` is 0 in the
+    hold task):
 
     - ``reward_contact``: ``contact_reward_weight`` x fraction of the five fingers touching
       the tool, every step;
@@ -153,8 +170,10 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     and ``physics_warning`` (str, empty when none).
 
     ## Reset options
-    ``options={"tool": ToolSpec or split name, "target_state": float in [0, 1]}``; the target
-    defaults to 0 for clamps (squeezed shut) and 1 for guns (fully pulled).
+    ``options={"tool": ToolSpec or split name, "target_state": float in [0, 1]}``. Hold task:
+    the target defaults to 0 for clamps (squeezed shut) and 1 for guns (fully pulled). Use
+    task: it is drawn per episode (seeded), and a target for a tool without a commanded state,
+    or a switch target other than 0 or 1, is refused.
 
     ## Arguments
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
