@@ -1,6 +1,10 @@
 """Time ToolGrasp-v0 against raw MuJoCo stepping of the same model (and Adroit hammer).
 
     python scripts/bench_env.py --steps 5000 --json results/bench_env.json
+    python scripts/bench_env.py --tasks hold use --modes joint fingertip --rounds 3 --no-compare
+
+Each (task, action mode) is timed in every round, the rounds interleaved, and the medians over
+the rounds are printed, with each task's step cost over the first task's in the same mode.
 
 Env steps use random actions and include resets. The raw rate steps a copy of the env's state
 (same model, same contacts, same controls) with ``mujoco.mj_step(model, data, nstep)`` for
@@ -12,6 +16,7 @@ same way in the same run.
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 from pathlib import Path
 from typing import Any
@@ -19,6 +24,7 @@ from typing import Any
 import gymnasium as gym
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
+from hand_env.tasks import ACTION_MODES, TASK_NAMES
 from hand_env.timing import time_env_against_physics
 from policies.files import write_json
 
@@ -51,33 +57,58 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=5000, help="control steps per env")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tools", default="train", help="split the env draws tools from")
+    parser.add_argument("--tasks", nargs="+", default=["hold"], choices=TASK_NAMES)
+    parser.add_argument("--modes", nargs="+", default=["joint"], choices=ACTION_MODES)
+    parser.add_argument("--rounds", type=int, default=1, help="interleaved rounds (medians)")
     parser.add_argument("--no-compare", action="store_true", help="skip AdroitHandHammer-v1")
     parser.add_argument("--json", type=Path, help="write the numbers to this JSON file")
     args = parser.parse_args(argv)
     if args.steps < 100:
         parser.error(f"--steps {args.steps}: use at least 100 steps for a stable median")
+    if args.rounds < 1:
+        parser.error(f"--rounds {args.rounds}: expected at least 1")
 
-    env = gym.make("ToolGrasp-v0", tools=args.tools)
-    env.unwrapped.reset(seed=args.seed)
-    ours = time_env_against_physics(env, args.steps, args.seed)
-    env.close()
-    result: dict[str, Any] = dict(ours)
+    combos = [(task, mode) for mode in args.modes for task in args.tasks]
+    envs = {
+        c: gym.make("ToolGrasp-v0", tools=args.tools, task=c[0], action_mode=c[1]) for c in combos
+    }
+    runs: dict[tuple[str, str], list[dict[str, float]]] = {c: [] for c in combos}
+    for _ in range(args.rounds):
+        for combo, env in envs.items():
+            env.unwrapped.reset(seed=args.seed)
+            runs[combo].append(time_env_against_physics(env, args.steps, args.seed))
+    for env in envs.values():
+        env.close()
+    medians = {c: {k: statistics.median(r[k] for r in rs) for k in rs[0]} for c, rs in runs.items()}
+    result: dict[str, Any] = {f"{task}/{mode}": m for (task, mode), m in medians.items()}
     adroit = None if args.no_compare else _adroit(args.steps, args.seed)
     if adroit is not None:
         result["adroit_hammer"] = adroit
 
-    print(f"{args.steps} control steps each, random actions, resets included\n")
+    print(
+        f"{args.steps} control steps each, random actions, resets included; medians of "
+        f"{args.rounds} interleaved round(s)\n"
+    )
     print(
         "| env | control dt (s) | env steps/s | raw steps/s | env/raw median (mean) "
         "| reset median (ms) | sim s per wall s |"
     )
     print("|---|---|---|---|---|---|---|")
-    _print_row("ToolGrasp-v0", ours)
+    for (task, mode), m in medians.items():
+        _print_row(f"ToolGrasp-v0 {task} {mode}", m)
     if adroit is not None:
         _print_row("AdroitHandHammer-v1", adroit)
+        first = medians[combos[0]]
         print(
-            f"\nsim speed ToolGrasp / Adroit hammer: {ours['sim_speed'] / adroit['sim_speed']:.2f}"
+            f"\nsim speed ToolGrasp / Adroit hammer: {first['sim_speed'] / adroit['sim_speed']:.2f}"
         )
+    if len(args.tasks) > 1:
+        print()
+        for mode in args.modes:
+            base = medians[(args.tasks[0], mode)]["step_us_median"]
+            for task in args.tasks[1:]:
+                ratio = medians[(task, mode)]["step_us_median"] / base
+                print(f"{mode} mode: {task} step / {args.tasks[0]} step = {ratio:.3f} (medians)")
     if args.json:
         write_json(args.json, result)
         print(f"\nwrote {args.json}")
