@@ -46,12 +46,14 @@ import numpy as np
 from hand_env.env import ToolGraspEnv
 from hand_env.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
-from hand_env.tools.base import ToolSpec, ToolType, grip_section, palm_side_extent
+from hand_env.tasks import commanded_states, default_target_state
+from hand_env.tools.base import ToolFeatures, ToolSpec, ToolType, grip_section, palm_side_extent
 from hand_env.tools.clamp import Clamp
 from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from hand_env.tools.shapes import Box, Cylinder, Plate
 from hand_env.tools.splits import CLAMP_SIZE_X, CLAMP_SIZE_Y, PLATE_THICKNESS
+from hand_env.tools.stick import SWITCH_ANGLE, Stick
 from policies.gestures import Gesture, gesture_for
 
 __all__ = [
@@ -253,10 +255,19 @@ def _target_state_tool(tool: ToolSpec) -> ToolSpec:
 class _Geometry:
     """What the template needs to know about one tool, in the tool frame (m)."""
 
-    def __init__(self, tool: ToolSpec, clearance: float, surface: str = "envelope") -> None:
+    def __init__(
+        self,
+        tool: ToolSpec,
+        clearance: float,
+        surface: str = "envelope",
+        command: float | None = None,
+    ) -> None:
         if surface not in ("envelope", "hull"):
             raise ValueError(f"surface = {surface!r}: expected 'envelope' or 'hull'")
-        section = grip_section(_target_state_tool(tool))
+        # the hold task lays the template out where the operation leaves the tool (clamps
+        # shut); a commanded state (the use task) is where the tool must stay
+        self.command = command
+        section = grip_section(_target_state_tool(tool) if command is None else tool)
         self.centre, self.radius = smallest_enclosing_circle(section)
         self.hull = _hull(section) if surface == "hull" else None
         self.kind = surface
@@ -277,13 +288,26 @@ class _Geometry:
         return np.array([x, y + rho * math.cos(phi), z + rho * math.sin(phi)])
 
     def trigger(self, x_offset: float, press: float) -> np.ndarray:
-        """A site target on the trigger's front face, pushed past its full travel."""
+        """A site target on the trigger's front face: pushed past its full travel, or, under
+        a command below 1, at the commanded travel (pressed by ``press``)."""
         gun = self.tool
         assert isinstance(gun, Gun)
         x, y, z = gun.trigger_position()
         front = y + TRIGGER_BLADE_HALF_DEPTH  # released blade's front face
-        y = front + PAD_OFFSET - gun.trigger_travel - TRIGGER_EXTRA - press
+        if self.command is None or self.command >= 1.0:
+            travel = gun.trigger_travel + TRIGGER_EXTRA
+        else:  # aimed past the commanded travel by what the finger needs to hold the spring
+            travel = self.command * gun.trigger_travel + self.command * TRIGGER_EXTRA / 2
+        y = front + PAD_OFFSET - travel - press
         return np.array([x + x_offset, y, z])
+
+    def switch(self, press: float) -> np.ndarray:
+        """A site target on a flashlight switch's top, pushed past its full travel."""
+        light = self.tool
+        assert isinstance(light, Stick)
+        top = np.array(light.switch_position())
+        normal = np.array([0.0, math.sin(SWITCH_ANGLE), math.cos(SWITCH_ANGLE)])
+        return top + normal * (PAD_OFFSET - light.switch_travel - TRIGGER_EXTRA / 4 - press)
 
 
 _DEFAULTS = {
@@ -325,12 +349,30 @@ def template_defaults(gesture: Gesture) -> np.ndarray:
     return np.array(_DEFAULTS[_family(gesture)])
 
 
+USE_VARIANTS = ("", "carry", "switch_on")
+"""How the use task's command changes a template: ``carry`` keeps the trigger finger off the
+trigger (it rests straight, along the frame), ``switch_on`` puts the thumb on the switch."""
+
+
+def use_variant(tool: ToolSpec, command: float | None) -> str:
+    """The template variant a commanded state asks for (``""`` for none)."""
+    if command is None:
+        return ""
+    if isinstance(tool, Gun) and command < 0.25:
+        return "carry"
+    if isinstance(tool, Stick) and tool.variant == "flashlight" and command >= 0.5:
+        return "switch_on"
+    return ""
+
+
 def template_targets(
     gesture: Gesture,
     geometry: _Geometry,
     params: np.ndarray,
     site: np.ndarray,
     curled_tips: np.ndarray,
+    variant: str = "",
+    straight_tips: np.ndarray | None = None,
 ) -> np.ndarray:
     """(5, 3) fingertip targets (m, wrist frame) of a gesture's template.
 
@@ -340,7 +382,11 @@ def template_targets(
         params: the PARAMETERS values.
         site: the grasp site's position in the wrist frame (m).
         curled_tips: (5, 3) fingertips of the curled hand (targets of non-contact fingers).
+        variant: one of USE_VARIANTS.
+        straight_tips: (5, 3) fingertips of the open hand (the carried gun's index finger).
     """
+    if variant not in USE_VARIANTS:
+        raise ValueError(f"variant = {variant!r}: expected one of {USE_VARIANTS}")
     finger_angle, thumb_angle, press, thumb_x, spread = params
     tool_to_wrist = site + np.array([0.0, 0.0, geometry.lift])
     targets = curled_tips.copy()
@@ -349,11 +395,19 @@ def template_targets(
         "gun_trigger_pulled": ("index",),
         "gun_two_finger_trigger": ("index", "middle"),
     }.get(gesture.name, ())
+    if variant == "carry":
+        on_trigger = ()
     for f, finger in enumerate(FINGERS):
+        if variant == "carry" and finger == "index":
+            assert straight_tips is not None
+            targets[f] = straight_tips[f]
+            continue
         if finger not in gesture.contacts:
             continue
         if finger in on_trigger:
             point = geometry.trigger(0.0 if finger == "index" else -0.016, press)
+        elif finger == "thumb" and variant == "switch_on":
+            point = geometry.switch(press)
         elif finger == "thumb":
             point = geometry.surface(thumb_angle, thumb_x, press)
         else:
@@ -388,28 +442,67 @@ class Teacher:
             [n.endswith("_abd") for n in hand.joint_names], 0.0, hand.joint_range[:, 1]
         )
         self.curled_tips = self.ik.fingertips(closed)  # fingers without contact curl in
+        self.straight_tips = self.ik.fingertips(hand.open_posture)  # the open hand's
+        self.use = self.env.config.task == "use"
 
-    def targets(self, tool: ToolSpec, params: np.ndarray | None = None) -> np.ndarray:
-        """The template's (5, 3) targets for ``tool`` (default parameters unless given)."""
-        gesture = gesture_for(tool.features())
-        geometry = _Geometry(self._scored_tools(tool)[1], self.env.config.clearance)
+    def _command(self, tool: ToolSpec, target_state: float | None) -> tuple[ToolSpec, float | None]:
+        """The tool as presented and the commanded state (None: the hold task, or a tool
+        without a commanded state)."""
+        if not self.use or not commanded_states(tool):
+            if target_state is not None and self.use:
+                raise ValueError(f"{tool!r} has no commanded state in the use task")
+            return tool, None
+        command = default_target_state(tool) if target_state is None else float(target_state)
+        return self.env.task.presented_tool(tool, command), command
+
+    def _features(self, tool: ToolSpec, command: float | None) -> ToolFeatures:
+        return tool.features() if command is None else self.env.task.features(tool, command)
+
+    def targets(
+        self, tool: ToolSpec, params: np.ndarray | None = None, target_state: float | None = None
+    ) -> np.ndarray:
+        """The template's (5, 3) targets for ``tool`` (default parameters unless given;
+        ``target_state``: the use task's command)."""
+        tool, command = self._command(tool, target_state)
+        gesture = gesture_for(self._features(tool, command))
+        geometry = _Geometry(
+            self._scored_tools(tool)[1], self.env.config.clearance, command=command
+        )
         p = template_defaults(gesture) if params is None else params
-        return template_targets(gesture, geometry, p, self.site, self.curled_tips)
+        return template_targets(
+            gesture,
+            geometry,
+            p,
+            self.site,
+            self.curled_tips,
+            use_variant(tool, command),
+            self.straight_tips,
+        )
 
-    def _scored_tools(self, tool: ToolSpec) -> tuple[list[ToolSpec], ToolSpec]:
+    def _scored_tools(
+        self, tool: ToolSpec, command: float | None = None
+    ) -> tuple[list[ToolSpec], ToolSpec]:
         """The tools a plan for ``tool`` is scored on, and the one its template is laid out
-        on (the nearest the palm)."""
-        family = [tool, *feature_siblings(tool)] if self.config.siblings else [tool]
+        on (the nearest the palm). A switched-on flashlight has none: no other tool has a
+        stick's features with a state of 1."""
+        alone = use_variant(tool, command) == "switch_on" or not self.config.siblings
+        family = [tool] if alone else [tool, *feature_siblings(tool)]
         return family, min(family, key=palm_side_extent)
 
     def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = self.ik.solve_command(targets).qpos
         return q, self.env.codec.joints_to_action(q)
 
-    def score(self, tool: ToolSpec, seed: int, action: np.ndarray) -> tuple[float, bool]:
-        """Run one episode holding ``action``; (score, success)."""
+    def score(
+        self, tool: ToolSpec, seed: int, action: np.ndarray, command: float | None = None
+    ) -> tuple[float, bool]:
+        """Run one episode holding ``action`` (under the use task's ``command`` when the tool
+        has one); (score, success)."""
         env = self.env
-        env.reset(seed=seed, options={"tool": tool})
+        options: dict[str, object] = {"tool": tool}
+        if command is not None and commanded_states(tool):
+            options["target_state"] = command
+        env.reset(seed=seed, options=options)
         max_disp = max_rot = 0.0
         while True:
             _, _, terminated, truncated, info = env.step(action)
@@ -428,17 +521,24 @@ class Teacher:
             - min(max_disp / c.position_tolerance, 3.0)
             - min(max_rot / c.rotation_tolerance, 3.0)
         )
+        if self.use:  # the commanded state and the gates, held from release on
+            score += 2.0 * info["state_held"] + 2.0 * info["gates_held"]
         return score, success
 
-    def plan(self, tool: ToolSpec, seed: int | None = None) -> Plan:
-        """Plan a grasp for ``tool`` (seconds of simulation)."""
+    def plan(
+        self, tool: ToolSpec, seed: int | None = None, target_state: float | None = None
+    ) -> Plan:
+        """Plan a grasp for ``tool`` (seconds of simulation); in a use-task env, for the
+        commanded ``target_state`` (default: the hold task's target)."""
         t0 = time.perf_counter()
         c = self.config
         base_seed = c.seed if seed is None else seed
         rng = np.random.default_rng(base_seed)
-        gesture = gesture_for(tool.features())
-        scored_on, layout = self._scored_tools(tool)
-        geometry = _Geometry(layout, self.env.config.clearance)
+        tool, command = self._command(tool, target_state)
+        gesture = gesture_for(self._features(tool, command))
+        variant = use_variant(tool, command)
+        scored_on, layout = self._scored_tools(tool, command)
+        geometry = _Geometry(layout, self.env.config.clearance, command=command)
         # presentation k: one of the scored tools (the tool first) on planning seed k
         shown = [
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
@@ -454,11 +554,13 @@ class Teacher:
             ]
             scored = []
             for p in samples:
-                targets = template_targets(gesture, geometry, p, self.site, self.curled_tips)
+                targets = template_targets(
+                    gesture, geometry, p, self.site, self.curled_tips, variant, self.straight_tips
+                )
                 q, action = self._action(targets)
                 results = []
                 for k in range(c.search_seeds):
-                    results.append(self.score(*shown[k], action=action))
+                    results.append(self.score(*shown[k], action=action, command=command))
                     episodes += 1
                     if not results[-1][1]:
                         break  # failed on one seed: no need to try the others
@@ -478,7 +580,7 @@ class Teacher:
                     break  # successes are sorted first
                 passed = True
                 for k in range(c.validation_seeds):
-                    _, ok = self.score(*shown[c.search_seeds + k], action=item[5])
+                    _, ok = self.score(*shown[c.search_seeds + k], action=item[5], command=command)
                     episodes += 1
                     passed = passed and ok
                     if not ok:

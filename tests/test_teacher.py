@@ -9,6 +9,7 @@ import pytest
 
 from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolGraspEnv, ToolSpec
 from hand_env.ik import FingertipIK
+from hand_env.tools import tool_split
 from policies.evaluation import evaluate
 from policies.gestures import GESTURES
 from policies.teacher import (
@@ -155,3 +156,36 @@ def test_planner_policy_plans_once_per_tool(teacher: Teacher) -> None:
     assert [p.fingertips.tolist() for p in policy.plans] == [
         teacher.plan(t).fingertips.tolist() for t in tools
     ]
+
+
+def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> None:
+    from hand_env.tasks import UseTask
+
+    env = ToolGraspEnv(tools="paper", task="use")
+    assert isinstance(env.task, UseTask)
+    teacher = Teacher(env=env)
+    gun = tool_split("test")[5]
+    assert isinstance(gun, Gun)
+    for command, condition in ((0.0, "trigger carry"), (1.0, "trigger full")):
+        plan = teacher.plan(gun, target_state=command)
+        assert plan.success, condition
+        env.reset(seed=0, options={"tool": gun, "target_state": command})
+        while True:
+            *_, terminated, truncated, info = env.step(plan.action)
+            if terminated or truncated:
+                break
+        assert info["use_condition"] == condition and info["is_success"]
+        trigger = dict(zip(env._read.part_names, env._read.part_contacts(), strict=True))
+        index_on_trigger = bool(trigger["trigger"][1])
+        assert index_on_trigger == (command > 0), condition
+    with pytest.raises(ValueError, match="has no commanded state"):
+        teacher.plan(Cylinder(), target_state=0.5)
+
+
+def test_use_variants() -> None:
+    from policies.teacher import use_variant
+
+    assert use_variant(Gun(), None) == ""  # the hold task
+    assert use_variant(Gun(), 0.0) == "carry" and use_variant(Gun(), 0.5) == ""
+    assert use_variant(Stick(variant="flashlight"), 1.0) == "switch_on"
+    assert use_variant(Stick(variant="flashlight"), 0.0) == ""
