@@ -32,10 +32,16 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
     return write_text(path, json.dumps(obj, indent=2))
 
 
-def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 110) -> Path:
-    """Save a matplotlib figure to ``path`` atomically (the format from its suffix)."""
+def save_figure(
+    fig: Any,
+    path: str | os.PathLike[str],
+    dpi: int = 110,
+    metadata: dict[str, str] | None = None,
+) -> Path:
+    """Save a matplotlib figure to ``path`` atomically (the format from its suffix), with
+    ``metadata`` as the file's text entries (PNG text chunks: where it came from)."""
     path = Path(path)
     tmp = _temporary(path)
-    fig.savefig(tmp, dpi=dpi)
+    fig.savefig(tmp, dpi=dpi, metadata=metadata)
     os.replace(tmp, path)
     return path

@@ -35,6 +35,7 @@ from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from hand_env.tools.splits import SPLITS
 from policies.files import write_json
+from policies.provenance import provenance
 
 __all__ = [
     "ALGOS",
@@ -404,7 +405,7 @@ def train(config: RunConfig) -> dict[str, Any]:
         "seconds": seconds,
         "steps_per_s": max(0, remaining) / seconds if seconds > 0 and remaining > 0 else None,
     }
-    write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", summary | {"provenance": provenance({"seed": config.seed})})
     return summary
 
 

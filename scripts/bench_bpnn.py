@@ -18,6 +18,7 @@ import numpy as np
 from hand_env.observation import OBSERVATION_STRUCTURE
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.files import write_json
+from policies.provenance import provenance
 
 
 def time_calls(fn: Callable[[], object], repeats: int) -> float:
@@ -35,6 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch", type=int, default=4096)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
+    started = time.time()
     try:
         policy = BPNNPolicy.load(args.checkpoint)
     except BPNNError as err:
@@ -71,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{result['batch_predict_ms']:.2f} ms"
     )
     if args.json:
+        result["provenance"] = provenance(None, started)
         write_json(args.json, result)
     return 0
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ import hand_env  # noqa: F401  (registers ToolGrasp-v0)
 from hand_env.tasks import ACTION_MODES, TASK_NAMES
 from hand_env.timing import time_env_against_physics
 from policies.files import write_json
+from policies.provenance import provenance
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:
@@ -63,6 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-compare", action="store_true", help="skip AdroitHandHammer-v1")
     parser.add_argument("--json", type=Path, help="write the numbers to this JSON file")
     args = parser.parse_args(argv)
+    started = time.time()
     if args.steps < 100:
         parser.error(f"--steps {args.steps}: use at least 100 steps for a stable median")
     if args.rounds < 1:
@@ -110,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                 ratio = medians[(task, mode)]["step_us_median"] / base
                 print(f"{mode} mode: {task} step / {args.tasks[0]} step = {ratio:.3f} (medians)")
     if args.json:
-        write_json(args.json, result)
+        write_json(args.json, result | {"provenance": provenance({"seed": args.seed}, started)})
         print(f"\nwrote {args.json}")
     return 0
 

@@ -26,6 +26,7 @@ import numpy as np
 from hand_env.hand import FINGER_JOINTS, FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
 from policies.files import write_json
+from policies.provenance import provenance
 
 TOL = 1e-3  # (m)
 
@@ -186,6 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-compare", action="store_true", help="skip mink and dm_control")
     parser.add_argument("--json", type=Path, help="write the numbers to this JSON file")
     args = parser.parse_args(argv)
+    started = time.time()
     if args.targets < 10:
         parser.error(f"--targets {args.targets}: use at least 10")
 
@@ -231,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{env['raw_us_median']:.0f} us: ratio {env['env_over_raw']:.3f}"
             )
     if args.json:
+        result["provenance"] = provenance({"seed": getattr(args, "seed", None)}, started)
         write_json(args.json, result)
         print(f"\nwrote {args.json}")
     return 0

@@ -26,6 +26,7 @@ import gymnasium as gym
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
 from policies.files import write_json
+from policies.provenance import provenance
 from policies.training import RunConfig, configure_torch, make_env, ppo_settings
 
 
@@ -53,6 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--torch-threads", type=int, default=1)
     parser.add_argument("--json", type=Path, help="write the numbers to this JSON file")
     args = parser.parse_args(argv)
+    started = time.time()
     if args.chunk < 1024 or args.repeats < 1:
         parser.error("--chunk must be >= 1024 (one rollout) and --repeats >= 1")
     if args.bpnn is not None and not args.bpnn.is_file():
@@ -97,7 +99,9 @@ def main(argv: list[str] | None = None) -> int:
         results[key] = {"env": name, "n_envs": int(n), "steps_per_s": median, "rounds": values}
         print(f"| {name} | {n} | {median:.0f} | {', '.join(f'{v:.0f}' for v in values)} |")
     if args.json is not None:
-        write_json(args.json, {"chunk": args.chunk, "repeats": args.repeats, "results": results})
+        record = provenance(None, started)
+        report = {"chunk": args.chunk, "repeats": args.repeats, "results": results}
+        write_json(args.json, report | {"provenance": record})
         print(f"wrote {args.json}")
     return 0
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import sys
 import time
@@ -33,6 +34,7 @@ from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
 from policies.evaluation import EpisodeResult, evaluate, summarise  # noqa: E402
 from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
+from policies.provenance import markdown_footer, provenance
 from policies.random_policy import RandomPolicy  # noqa: E402
 from policies.residual import BPNNResidualWrapper  # noqa: E402
 from policies.scripted import ScriptedClosePolicy  # noqa: E402
@@ -48,8 +50,23 @@ from policies.training import train as train_agent  # noqa: E402
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 
 
-def stage(text: str) -> None:
-    print(f"\n== {text} ({time.strftime('%H:%M:%S')})", flush=True)
+class Stages:
+    """Prints each stage's heading and keeps its wall time (s)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self._current: tuple[str, float] | None = None
+
+    def __call__(self, text: str) -> None:
+        self.stop()
+        print(f"\n== {text} ({time.strftime('%H:%M:%S')})", flush=True)
+        self._current = (text.split(" (")[0], time.perf_counter())
+
+    def stop(self) -> None:
+        if self._current is not None:
+            name, start = self._current
+            self.seconds[name] = round(time.perf_counter() - start, 1)
+            self._current = None
 
 
 class StoredPlans:
@@ -118,7 +135,10 @@ def table(report: dict[str, Any], split: str) -> str:
 
 
 def plots(
-    report: dict[str, Any], curves: dict[str, tuple[np.ndarray, np.ndarray]], out: Path
+    report: dict[str, Any],
+    curves: dict[str, tuple[np.ndarray, np.ndarray]],
+    out: Path,
+    metadata: dict[str, str],
 ) -> None:
     import matplotlib
 
@@ -135,7 +155,7 @@ def plots(
     ax.set_ylabel("success on the test split (%)")
     ax.legend(ncol=3, fontsize=8)
     fig.tight_layout()
-    save_figure(fig, out / "success_per_kind.png")
+    save_figure(fig, out / "success_per_kind.png", metadata=metadata)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, (steps, success) in curves.items():
@@ -145,7 +165,7 @@ def plots(
     ax.set_title("PPO learning curves (eval callback)")
     ax.legend()
     fig.tight_layout()
-    save_figure(fig, out / "learning_curves.png")
+    save_figure(fig, out / "learning_curves.png", metadata=metadata)
     plt.close(fig)
 
 
@@ -182,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
+    started = time.time()
+    stage = Stages()
 
     stage("knowledge base (the planner; built once, resumable)")
     datasets = {}
@@ -290,6 +312,17 @@ def main(argv: list[str] | None = None) -> int:
             )
 
     stage("writing results")
+    stage.stop()
+    record = provenance(
+        seeds={
+            "seed": args.seed,
+            "rl": [args.seed],
+            "evaluation": f"seed + i * {per_tool} + k for presentation k of tool i",
+            "planning": "10^12 + 10 * (seed + i) + k (see TeacherConfig)",
+        },
+        started=started,
+        stage_seconds=stage.seconds,
+    )
     md = [
         "# ToolGrasp benchmark",
         "",
@@ -305,11 +338,14 @@ def main(argv: list[str] | None = None) -> int:
             table(report, split),
             "",
         ]
-    text = "\n".join(md)
+    text = "\n".join(md) + markdown_footer(record)
     write_text(out / "benchmark.md", text)
     json_path = args.json or out / "benchmark.json"
-    write_json(json_path, {"steps": steps, "seed": args.seed, "policies": report})
-    plots(report, curves, out)
+    write_json(
+        json_path,
+        {"steps": steps, "seed": args.seed, "policies": report, "provenance": record},
+    )
+    plots(report, curves, out, {"Comment": json.dumps(record), "Software": "ToolGrasp"})
     print(text)
     print(
         f"\nwrote {out}/benchmark.md, {json_path}, {out}/success_per_kind.png, "

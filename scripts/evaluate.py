@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from hand_env.tools import SPLITS
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.evaluation import Policy, evaluate, mean_over_groups, summarise
 from policies.files import write_json
+from policies.provenance import provenance
 from policies.random_policy import RandomPolicy
 from policies.scripted import ScriptedClosePolicy
 from policies.teacher import PlannerPolicy, Teacher
@@ -56,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes-per-tool", type=int, default=1)
     parser.add_argument("--json", type=Path, help="write every number to this JSON file")
     args = parser.parse_args(argv)
+    started = time.time()
     if args.n is not None and args.n < 1:
         parser.error(f"--n {args.n}: expected a positive number of tools")
     if args.episodes_per_tool < 1:
@@ -91,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"| {s.episodes} | {s.mean_return:.1f} | {s.seconds_per_plan:.2e} |"
                 )
     if args.json:
-        write_json(args.json, report)
+        seeds = {"seed": args.seed, "episodes": f"seed + i * {args.episodes_per_tool} + k"}
+        write_json(args.json, report | {"provenance": provenance(seeds, started)})
         print(f"\nwrote {args.json}")
     return 0
 

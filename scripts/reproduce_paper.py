@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -30,6 +31,7 @@ from hand_env import ToolGraspEnv, tool_split
 from hand_env.hand import FINGERS
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.files import write_text
+from policies.provenance import markdown_footer, provenance
 
 SCENARIOS = ("cylinder", "square box", "plate", "clamp closed 0.9 deg", "clamp open 21 deg")
 PAPER_TABLES = {  # degrees, joints 1-3 of fingers 1-5 (Table 2: closed, Table 4: open)
@@ -66,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/paper"))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    started = time.time()
     try:
         policy = BPNNPolicy.load(args.checkpoint)
     except BPNNError as err:
@@ -116,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
             Image.fromarray(image).save(png)
     table = "\n".join(lines)
     print("\n" + table)
-    write_text(args.out / "joint_angles.md", table + "\n")
+    footer = markdown_footer(provenance(None, started))
+    write_text(args.out / "joint_angles.md", table + "\n" + footer)
     print(f"\nwrote {args.out}/joint_angles.md and one PNG per scenario")
     return 0
 

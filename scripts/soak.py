@@ -32,6 +32,7 @@ from hand_env.tasks import TASK_NAMES
 from hand_env.tools import KINDS, SPLITS, ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
 from policies.files import write_json
+from policies.provenance import provenance
 from policies.scripted import closed_hand_action
 
 _COUNTS = ("episodes", "steps", "crashes", "non_finite", "warnings")
@@ -196,7 +197,11 @@ def main(argv: list[str] | None = None) -> int:
     if len(problems) > 20:
         print(f"- ... and {len(problems) - 20} more")
     if args.json:
-        write_json(args.json, {"label": label, "wall_s": wall, "total": total, "rows": rows})
+        record = provenance({"seed": args.seed}, time.time() - wall)
+        write_json(
+            args.json,
+            {"label": label, "wall_s": wall, "total": total, "rows": rows, "provenance": record},
+        )
     bad = total["crashes"] + total["non_finite"] + total["warnings"]
     return 1 if bad else 0
 

@@ -130,6 +130,8 @@ def test_evaluate_script_prints_tables(tmp_path: Path) -> None:
     assert "| all |" in result.stdout
     report = json.loads((tmp_path / "e.json").read_text())
     assert report["scripted"]["paper"]["all"]["episodes"] == 5
+    assert report["provenance"]["command"][0] == "evaluate.py"
+    assert "--policies" in report["provenance"]["command"]
     # the use task: one row per use condition and the mean over the conditions
     result = run(
         str(ROOT / "scripts" / "evaluate.py"),
