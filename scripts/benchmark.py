@@ -18,20 +18,23 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import multiprocessing
 import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import gymnasium as gym
 import numpy as np
 
 from hand_env import ToolGraspEnv, tool_split  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
-from policies.evaluation import EpisodeResult, evaluate, summarise  # noqa: E402
+from policies.evaluation import EpisodeResult, Policy, evaluate, summarise  # noqa: E402
 from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
 from policies.provenance import markdown_footer, provenance
@@ -48,6 +51,8 @@ from policies.training import (  # noqa: E402
 from policies.training import train as train_agent  # noqa: E402
 
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
+RL_POLICIES = ("bpnn+ppo", "ppo")
+"""The policies trained with several seeds (--seeds)."""
 
 
 class Stages:
@@ -116,6 +121,31 @@ def _cell(summary: dict[str, Any], kind: str) -> str:
     return f"{100 * summary[kind]['success_rate']:.0f}% ({100 * lo:.0f}-{100 * hi:.0f})"
 
 
+def seed_spread(seeds: list[int], rates: list[float]) -> dict[str, Any]:
+    """Each seed's success rate, their mean, standard deviation (n - 1) and range."""
+    values = np.asarray(rates, dtype=float)
+    return {
+        "seeds": list(seeds),
+        "success_rate": values.tolist(),
+        "mean": float(values.mean()),
+        "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
+        "min": float(values.min()),
+        "max": float(values.max()),
+    }
+
+
+def seed_table(across_seeds: dict[str, Any]) -> str:
+    lines = ["| policy | split | mean | std | range | per seed |", "|---|---|---|---|---|---|"]
+    for name, per_split in across_seeds.items():
+        for split, s in per_split.items():
+            each = ", ".join(f"{100 * r:.1f}" for r in s["success_rate"])
+            lines.append(
+                f"| {name} | {split} | {100 * s['mean']:.1f}% | {100 * s['std']:.1f} | "
+                f"{100 * s['min']:.1f}-{100 * s['max']:.1f} | {each} |"
+            )
+    return "\n".join(lines)
+
+
 def table(report: dict[str, Any], split: str) -> str:
     kinds = sorted({k for p in report.values() for k in p.get(split, {}) if k != "all"})
     header = "| policy | all | " + " | ".join(kinds) + " | mean return | s per plan |"
@@ -136,7 +166,7 @@ def table(report: dict[str, Any], split: str) -> str:
 
 def plots(
     report: dict[str, Any],
-    curves: dict[str, tuple[np.ndarray, np.ndarray]],
+    curves: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]],
     out: Path,
     metadata: dict[str, str],
 ) -> None:
@@ -158,11 +188,18 @@ def plots(
     save_figure(fig, out / "success_per_kind.png", metadata=metadata)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 4))
-    for name, (steps, success) in curves.items():
-        ax.plot(steps, 100 * success, marker="o", label=name)
+    for i, name in enumerate(RL_POLICIES):
+        runs = [curve for (agent, _), curve in curves.items() if agent == name]
+        colour = f"C{i}"
+        for steps, success in runs:  # each seed, thin
+            ax.plot(steps, 100 * success, color=colour, alpha=0.3, linewidth=1)
+        lengths = {len(steps) for steps, _ in runs}
+        if runs and len(lengths) == 1 and lengths != {0}:  # the seeds' mean, bold
+            mean = np.mean([success for _, success in runs], axis=0)
+            ax.plot(runs[0][0], 100 * mean, color=colour, marker="o", label=f"{name} (mean)")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success on the test split (%)")
-    ax.set_title("PPO learning curves (eval callback)")
+    ax.set_title("PPO learning curves (eval callback; thin: each seed)")
     ax.legend()
     fig.tight_layout()
     save_figure(fig, out / "learning_curves.png", metadata=metadata)
@@ -178,6 +215,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--use-saved", action="store_true", help="keep trained agents in --out")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--seeds", type=int, default=None, help="RL seeds per agent (default 3; --full: 5)"
+    )
     parser.add_argument("--json", type=Path, default=None, help="default: OUT/benchmark.json")
     parser.add_argument("--train-tools", type=int, default=None, help="default: 240")
     parser.add_argument("--test-tools", type=int, default=None, help="default: 60")
@@ -189,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         help="evaluation presentations of each tool (seeds seed + i * k + j)",
     )
     args = parser.parse_args(argv)
-    for flag in ("train_tools", "test_tools", "ood_tools", "episodes_per_tool", "workers"):
+    for flag in ("train_tools", "test_tools", "ood_tools", "episodes_per_tool", "workers", "seeds"):
         value = getattr(args, flag)
         if value is not None and value < 1:
             parser.error(f"--{flag.replace('_', '-')} {value}: expected a positive number")
@@ -199,6 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     steps = args.steps if args.steps is not None else (200_000 if args.full else 20_000)
     if steps < 1000:
         parser.error(f"--steps {steps}: expected at least 1000")
+    n_seeds = args.seeds if args.seeds is not None else (5 if args.full else 3)
+    rl_seeds = [args.seed + k for k in range(n_seeds)]
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -236,78 +278,105 @@ def main(argv: list[str] | None = None) -> int:
         f"fingertips: {result_f.iterations} (converged {result_f.converged}); {checkpoint}"
     )
 
-    stage(f"RL agents, {steps} steps each")
-    curves: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    agents: dict[str, Any] = {}
-    from stable_baselines3 import PPO
-
-    for name, mode in (("bpnn+ppo", "residual"), ("ppo", "fingertip")):
-        run = out / "runs" / name.replace("+", "_")
-        if not (args.use_saved and (run / "model.zip").is_file()):
-            config = RunConfig(
-                mode=mode,
-                steps=steps,
-                seed=args.seed,
-                bpnn=str(checkpoint),
-                out=str(run),
-                eval_every=min(steps, max(500, steps // 8)),
-                eval_episodes=20,
-                checkpoint_every=max(5000, steps // 4),
-            )
+    stage(f"RL agents, {steps} steps each, seeds {rl_seeds}")
+    runs = {
+        (name, seed): RunConfig(
+            mode=mode,
+            steps=steps,
+            seed=seed,
+            bpnn=str(checkpoint),
+            out=str(out / "runs" / name.replace("+", "_") / f"seed{seed}"),
+            eval_every=min(steps, max(500, steps // 8)),
+            eval_episodes=20,
+            checkpoint_every=max(5000, steps // 4),
+        )
+        for name, mode in (("bpnn+ppo", "residual"), ("ppo", "fingertip"))
+        for seed in rl_seeds
+    }
+    todo = {
+        key: config
+        for key, config in runs.items()
+        if not (args.use_saved and (Path(config.out) / "model.zip").is_file())
+    }
+    # each run is one process on one core (SB3 on one torch thread): the seeds of both agents
+    # train side by side, each exactly as it would alone
+    spawn = multiprocessing.get_context("spawn")  # torch is loaded here: fork could deadlock
+    with ProcessPoolExecutor(min(args.workers, max(1, len(todo))), mp_context=spawn) as pool:
+        futures = {key: pool.submit(train_agent, config) for key, config in todo.items()}
+        for (name, seed), future in futures.items():
             try:
-                summary = train_agent(config)
+                summary = future.result()
             except TrainingError as refusal:  # a saved run that this one cannot resume
                 raise SystemExit(
                     f"error: {refusal}\n(benchmark: --use-saved evaluates the saved agents as "
-                    f"they are; or delete {run}, or pick another --out)"
+                    f"they are; or delete {runs[(name, seed)].out}, or pick another --out)"
                 ) from None
-            print(f"  {name}: {summary}")
-        agents[name] = PPO.load(run / "model.zip", device="cpu")
-        curves[name] = learning_curve(run)
-    # the residual agent acts through the wrapper it was trained in, at its run's scale
-    residual_run = saved_run_config(out / "runs" / "bpnn_ppo")
-    if residual_run is None:
-        raise SystemExit(f"error: {out / 'runs' / 'bpnn_ppo'} has a model but no config.json")
-    residual_scale = float(residual_run["residual_scale"])
+            print(f"  {name} seed {seed}: {summary['steps_per_s'] or 0:.0f} steps/s")
+    from stable_baselines3 import PPO
+
+    agents = {key: PPO.load(Path(c.out) / "model.zip", device="cpu") for key, c in runs.items()}
+    curves = {key: learning_curve(c.out) for key, c in runs.items()}
+    # the residual agents act through the wrapper they were trained in, at their runs' scale
+    residual_scale = {}
+    for seed in rl_seeds:
+        saved = saved_run_config(runs[("bpnn+ppo", seed)].out)
+        if saved is None:
+            raise SystemExit(f"error: {runs[('bpnn+ppo', seed)].out} has a model but no config")
+        residual_scale[seed] = float(saved["residual_scale"])
 
     stage("evaluation")
     joint_env = ToolGraspEnv(tools="paper")
     tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip")
     teacher = Teacher(env=ToolGraspEnv(tools="paper"))
-    makers = {
-        "random": (lambda: RandomPolicy(21, args.seed), joint_env),
-        "scripted": (lambda: ScriptedClosePolicy(joint_env.joint_names), joint_env),
-        "planner": (lambda: PlannerPolicy(teacher, joint_env), joint_env),
-        "bpnn": (lambda: policy, tip_env),
-        "bpnn+ppo": (
-            lambda: agents["bpnn+ppo"],
-            BPNNResidualWrapper(tip_env, policy, residual_scale),
-        ),
-        "ppo": (lambda: agents["ppo"], tip_env),
-    }
+
+    def policy_and_env(name: str, seed: int) -> tuple[Policy, gym.Env]:
+        """A fresh policy (a planner plans again) and the env it acts in."""
+        if name == "random":
+            return RandomPolicy(21, args.seed), joint_env
+        if name == "scripted":
+            return ScriptedClosePolicy(joint_env.joint_names), joint_env
+        if name == "planner":
+            return PlannerPolicy(teacher, joint_env), joint_env
+        if name == "bpnn":
+            return policy, tip_env
+        if name == "bpnn+ppo":
+            wrapper = BPNNResidualWrapper(tip_env, policy, residual_scale[seed])
+            return agents[(name, seed)], wrapper
+        return agents[(name, seed)], tip_env
+
     report: dict[str, Any] = {}
+    across_seeds: dict[str, Any] = {}
     per_tool = args.episodes_per_tool
     for name in POLICIES:
-        make, env = makers[name]
+        seeds = rl_seeds if name in RL_POLICIES else [args.seed]
         report[name] = {}
         for split, n in split_sizes.items():
             t0 = time.perf_counter()
-            if name == "planner" and split == "test":
-                results = planner_on_dataset(datasets["test"], joint_env, args.seed, per_tool)
-            else:
-                tools = datasets["test"].tools() if split == "test" else tool_split(split, n=n)
-                policy_now = make()
-                results = evaluate(
-                    policy_now, env, tools, seed=args.seed, episodes_per_tool=per_tool
-                )
-                if isinstance(policy_now, PlannerPolicy):  # later episodes reuse the plan
-                    seconds = np.array([p.seconds for p in policy_now.plans])
-                    results = _with_plan_times(results, seconds)
-            summary = summarise(results)
+            pooled, rates = [], []
+            for seed in seeds:
+                if name == "planner" and split == "test":
+                    results = planner_on_dataset(datasets["test"], joint_env, args.seed, per_tool)
+                else:
+                    tools = datasets["test"].tools() if split == "test" else tool_split(split, n=n)
+                    policy_now, env = policy_and_env(name, seed)
+                    results = evaluate(
+                        policy_now, env, tools, seed=args.seed, episodes_per_tool=per_tool
+                    )
+                    if isinstance(policy_now, PlannerPolicy):  # later episodes reuse the plan
+                        seconds = np.array([p.seconds for p in policy_now.plans])
+                        results = _with_plan_times(results, seconds)
+                pooled += results
+                rates.append(summarise(results)["all"].success_rate)
+            summary = summarise(pooled)
             report[name][split] = {k: v.as_dict() for k, v in summary.items()}
+            if name in RL_POLICIES:
+                across_seeds.setdefault(name, {})[split] = seed_spread(rl_seeds, rates)
+            each = ", ".join(f"{100 * r:.1f}" for r in rates)
             print(
                 f"  {name:9s} {split:5s}: {100 * summary['all'].success_rate:5.1f}% of "
-                f"{summary['all'].episodes} ({time.perf_counter() - t0:.0f} s)",
+                f"{summary['all'].episodes}"
+                + (f" (seeds: {each})" if len(seeds) > 1 else "")
+                + f" ({time.perf_counter() - t0:.0f} s)",
                 flush=True,
             )
 
@@ -316,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
     record = provenance(
         seeds={
             "seed": args.seed,
-            "rl": [args.seed],
+            "rl": rl_seeds,
             "evaluation": f"seed + i * {per_tool} + k for presentation k of tool i",
             "planning": "10^12 + 10 * (seed + i) + k (see TeacherConfig)",
         },
@@ -338,12 +407,24 @@ def main(argv: list[str] | None = None) -> int:
             table(report, split),
             "",
         ]
+    md += [
+        f"## RL agents across seeds {rl_seeds} (the tables above pool their episodes)",
+        "",
+        seed_table(across_seeds),
+        "",
+    ]
     text = "\n".join(md) + markdown_footer(record)
     write_text(out / "benchmark.md", text)
     json_path = args.json or out / "benchmark.json"
     write_json(
         json_path,
-        {"steps": steps, "seed": args.seed, "policies": report, "provenance": record},
+        {
+            "steps": steps,
+            "seed": args.seed,
+            "policies": report,
+            "rl_seeds": across_seeds,
+            "provenance": record,
+        },
     )
     plots(report, curves, out, {"Comment": json.dumps(record), "Software": "ToolGrasp"})
     print(text)

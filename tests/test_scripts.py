@@ -173,14 +173,25 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
         "1000",
         "--episodes-per-tool",
         "2",
+        "--seeds",
+        "2",
     )
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads((tmp_path / "results" / "benchmark.json").read_text())
     for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
+        seeds = 2 if policy in ("bpnn+ppo", "ppo") else 1  # the RL agents' episodes pooled
         for split, tools in (("test", 5), ("ood", 3), ("paper", 5)):
             entry = report["policies"][policy][split]["all"]
             assert set(entry) >= {"success_rate", "ci95", "episodes"}
-            assert entry["episodes"] == 2 * tools
+            assert entry["episodes"] == seeds * 2 * tools
+    spread = report["rl_seeds"]["ppo"]["test"]
+    assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
+    assert spread["min"] <= spread["mean"] <= spread["max"]
+    assert report["provenance"]["seeds"]["rl"] == [0, 1]
+    assert set(report["provenance"]["stage_seconds"]) >= {"knowledge base", "evaluation"}
+    for agent in ("bpnn_ppo", "ppo"):
+        for seed in (0, 1):
+            assert (tmp_path / "results" / "runs" / agent / f"seed{seed}" / "model.zip").is_file()
     for name in ("benchmark.md", "success_per_kind.png", "learning_curves.png", "bpnn.pt"):
         assert (tmp_path / "results" / name).is_file()
 
