@@ -25,15 +25,15 @@ from __future__ import annotations
 import json
 import os
 import zipfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hand_env.tools import ToolSpec, from_dict, tool_split
+from policies.executors import Executor, LocalExecutor
 
 __all__ = ["FORMAT_VERSION", "DatasetError", "GraspDataset", "build_dataset"]
 
@@ -175,18 +175,26 @@ def build_dataset(
     seed: int = 0,
     save_every: int = 10,
     progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
 ) -> GraspDataset:
     """Plan every tool of ``tool_split(split, n, seed)`` into ``out``, resuming what is there.
+
+    A sample depends on its tool and seed alone, and the file is sorted by tool index, so a
+    build gives the same arrays whatever the executor and the number of workers (but the
+    ``seconds`` each plan took).
 
     Args:
         split, n, seed: which tools (``n=None``: the split's default size).
         out: the ``.npz`` path; an existing file made with the same settings is resumed.
-        workers: planner processes (each plans whole tools).
+        workers: planner processes of the default local executor (each plans whole tools).
         save_every: write the file after this many new samples (and at the end).
         progress: called with (done, total) after each sample.
+        executor: where to plan (default: ``LocalExecutor(workers)``; ``RayExecutor`` for a
+            cluster); results stream into ``out`` as they arrive.
     """
-    if not isinstance(workers, int) or workers < 1:
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise DatasetError(f"workers = {workers!r}: expected a positive integer")
+    executor = executor or LocalExecutor(workers)
     tools = tool_split(split, n=n, seed=seed)
     meta = {"format_version": FORMAT_VERSION, "split": split, "n": len(tools), "seed": seed}
     out = Path(out)
@@ -207,7 +215,7 @@ def build_dataset(
         progress(len(done), total)
     unsaved = 0
     try:
-        for sample in _run(jobs, workers):
+        for sample in executor.map_unordered(_plan_one, jobs, _init_worker):
             data.append(sample)
             unsaved += 1
             if progress:
@@ -219,18 +227,6 @@ def build_dataset(
         if unsaved or not out.exists():
             data.save(out)
     return GraspDataset.load(out)
-
-
-def _run(jobs: list[tuple[int, dict[str, Any], int]], workers: int) -> Iterator[dict[str, Any]]:
-    if not jobs:
-        return
-    if workers == 1:
-        _init_worker()
-        for job in jobs:
-            yield _plan_one(job)
-        return
-    with get_context("spawn").Pool(workers, initializer=_init_worker) as pool:
-        yield from pool.imap_unordered(_plan_one, jobs)
 
 
 def describe(data: GraspDataset) -> str:

@@ -1,0 +1,128 @@
+"""Where independent jobs run: this machine's cores (a process pool) or a Ray cluster.
+
+Both executors take a job function, its per-process initializer and a list of jobs, and yield
+the results as they complete (in any order); callers that need an order sort by the job's
+index, and callers that write files stream the results into them as they come.
+
+- :class:`LocalExecutor` (the default; no service): ``workers`` spawned processes, each
+  running the initializer once, jobs one at a time.
+- :class:`RayExecutor` (``pip install ".[ray]"``): jobs go out in batches of ``batch_size``
+  (one Ray task each, one CPU each) so that Ray's per-task overhead is amortised; the
+  initializer runs once per Ray worker process. A worker that dies takes its batches with it,
+  and Ray runs them again (``max_retries``), so nothing is lost and, since a job's result
+  depends on the job alone, nothing differs or is duplicated.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from multiprocessing import get_context
+from typing import Any
+
+__all__ = ["EXECUTORS", "Executor", "ExecutorError", "LocalExecutor", "RayExecutor", "make"]
+
+EXECUTORS = ("local", "ray")
+
+
+class ExecutorError(RuntimeError):
+    """An executor that cannot start (Ray missing, a cluster that cannot be reached)."""
+
+
+class Executor:
+    """Runs ``fn(job)`` for every job; ``initializer()`` once in each worker process first."""
+
+    def map_unordered(
+        self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
+    ) -> Iterator[Any]:
+        raise NotImplementedError
+
+
+class LocalExecutor(Executor):
+    """``workers`` processes of this machine (1: in this process)."""
+
+    def __init__(self, workers: int = 1) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ExecutorError(f"workers = {workers!r}: expected a positive integer")
+        self.workers = workers
+
+    def map_unordered(
+        self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
+    ) -> Iterator[Any]:
+        if not jobs:
+            return
+        if self.workers == 1:
+            initializer()
+            for job in jobs:
+                yield fn(job)
+            return
+        with get_context("spawn").Pool(self.workers, initializer=initializer) as pool:
+            yield from pool.imap_unordered(fn, jobs)
+
+
+_INITIALIZED: set[Any] = set()
+
+
+def _run_batch(
+    fn: Callable[[Any], Any], initializer: Callable[[], None], batch: list[Any]
+) -> list[Any]:
+    """One Ray task: the initializer once per worker process, then the batch's jobs."""
+    if initializer not in _INITIALIZED:
+        initializer()
+        _INITIALIZED.add(initializer)
+    return [fn(job) for job in batch]
+
+
+class RayExecutor(Executor):
+    """Batches of jobs as Ray tasks on a cluster.
+
+    Args:
+        address: ``"auto"`` joins a running cluster if there is one, else starts a local one
+            (as many CPUs as this machine has); anything else is a cluster's address.
+        batch_size: jobs per Ray task.
+        max_retries: how often Ray runs a task again whose worker died.
+    """
+
+    def __init__(self, address: str = "auto", batch_size: int = 8, max_retries: int = 3) -> None:
+        if batch_size < 1 or max_retries < 0:
+            raise ExecutorError(
+                f"batch_size = {batch_size!r}, max_retries = {max_retries!r}: expected >= 1 "
+                "and >= 0"
+            )
+        try:
+            import ray
+        except ImportError as err:
+            raise ExecutorError(
+                '--executor ray needs Ray: pip install ".[ray]" (or pip install ray)'
+            ) from err
+        self._ray = ray
+        self.batch_size = batch_size
+        self.max_retries = max_retries
+        if not ray.is_initialized():
+            try:
+                ray.init(address=address, log_to_driver=False)
+            except ConnectionError:
+                if address != "auto":
+                    raise ExecutorError(f"no Ray cluster at {address!r}") from None
+                ray.init(log_to_driver=False)  # no cluster running: a local one
+        self._task = ray.remote(num_cpus=1, max_retries=max_retries)(_run_batch)
+
+    def map_unordered(
+        self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
+    ) -> Iterator[Any]:
+        ray = self._ray
+        batches = [
+            list(jobs[i : i + self.batch_size]) for i in range(0, len(jobs), self.batch_size)
+        ]
+        pending = [self._task.remote(fn, initializer, batch) for batch in batches]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield from ray.get(done[0])
+
+
+def make(kind: str, workers: int = 1, ray_address: str = "auto", batch_size: int = 8) -> Executor:
+    """The executor named ``kind`` (:data:`EXECUTORS`)."""
+    if kind == "local":
+        return LocalExecutor(workers)
+    if kind == "ray":
+        return RayExecutor(ray_address, batch_size=batch_size)
+    raise ExecutorError(f"executor = {kind!r}: expected one of {EXECUTORS}")
