@@ -15,11 +15,21 @@ index, and callers that write files stream the results into them as they come.
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Callable, Iterator, Sequence
 from multiprocessing import get_context
 from typing import Any
 
-__all__ = ["EXECUTORS", "Executor", "ExecutorError", "LocalExecutor", "RayExecutor", "make"]
+__all__ = [
+    "EXECUTORS",
+    "Executor",
+    "ExecutorError",
+    "LocalExecutor",
+    "RayExecutor",
+    "add_executor_arguments",
+    "executor_from_arguments",
+    "make",
+]
 
 EXECUTORS = ("local", "ray")
 
@@ -126,3 +136,21 @@ def make(kind: str, workers: int = 1, ray_address: str = "auto", batch_size: int
     if kind == "ray":
         return RayExecutor(ray_address, batch_size=batch_size)
     raise ExecutorError(f"executor = {kind!r}: expected one of {EXECUTORS}")
+
+
+def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--executor``, ``--ray-address`` and ``--batch-size`` (with ``--workers`` for the
+    local executor, which the script defines)."""
+    parser.add_argument("--executor", default="local", choices=EXECUTORS)
+    parser.add_argument(
+        "--ray-address",
+        default="auto",
+        help="Ray cluster to join (auto: a running one, else a local one)",
+    )
+    parser.add_argument("--batch-size", type=int, default=8, help="jobs per Ray task")
+
+
+def executor_from_arguments(args: argparse.Namespace) -> Executor:
+    if args.batch_size < 1:
+        raise ExecutorError(f"--batch-size {args.batch_size}: expected at least 1")
+    return make(args.executor, args.workers, args.ray_address, args.batch_size)

@@ -35,6 +35,7 @@ from hand_env import ToolGraspEnv, tool_split  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
 from policies.evaluation import EpisodeResult, Policy, evaluate, summarise  # noqa: E402
+from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
 from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
 from policies.provenance import markdown_footer, provenance
@@ -214,6 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")
     parser.add_argument("--use-saved", action="store_true", help="keep trained agents in --out")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    add_executor_arguments(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--seeds", type=int, default=None, help="RL seeds per agent (default 3; --full: 5)"
@@ -247,6 +249,10 @@ def main(argv: list[str] | None = None) -> int:
     started = time.time()
     stage = Stages()
 
+    try:
+        executor = executor_from_arguments(args)
+    except ExecutorError as err:
+        parser.error(str(err))
     stage("knowledge base (the planner; built once, resumable)")
     datasets = {}
     for split, n in (("train", args.train_tools), ("test", args.test_tools)):
@@ -258,6 +264,7 @@ def main(argv: list[str] | None = None) -> int:
             workers=args.workers,
             seed=args.seed,
             progress=Progress(f"{split}: plans"),
+            executor=executor,
         )
         print(f"  {path}: {describe(data)}")
         datasets[split] = data

@@ -1,6 +1,7 @@
 """Build the grasp knowledge base for a tool split with the simulation planner.
 
     python scripts/make_dataset.py --split train --out data/train.npz --workers 2
+    python scripts/make_dataset.py --split train --out data/train.npz --executor ray
 
 Resumes an interrupted build (same split, n and seed): samples already in --out are kept and
 only the missing tools are planned. Writes are atomic.
@@ -15,6 +16,7 @@ from pathlib import Path
 
 from hand_env.tools import SPLITS
 from policies.dataset import DatasetError, build_dataset, describe
+from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
 from policies.progress import Progress
 
 
@@ -25,6 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="the .npz to write or resume")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=0)
+    add_executor_arguments(parser)
     args = parser.parse_args(argv)
     if args.n is not None and args.n < 1:
         parser.error(f"--n {args.n}: expected a positive number of tools")
@@ -34,6 +37,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--out {args.out}: expected a path ending in .npz")
 
     try:
+        executor = executor_from_arguments(args)
+    except ExecutorError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    try:
         data = build_dataset(
             args.split,
             args.n,
@@ -41,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
             workers=args.workers,
             seed=args.seed,
             progress=Progress(f"planning {args.split}: plans"),
+            executor=executor,
         )
     except DatasetError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -74,6 +74,13 @@ def test_script_rejects_bad_arguments(tmp_path: Path) -> None:
         text=True,
     )
     assert result.returncode == 2 and "invalid choice: 'nope'" in result.stderr
+    result = subprocess.run(
+        [sys.executable, script, "--split", "paper", "--out", str(tmp_path / "a.npz")]
+        + ["--executor", "ray", "--batch-size", "0"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "--batch-size 0: expected at least 1" in result.stderr
 
 
 @pytest.mark.slow
