@@ -40,6 +40,7 @@ from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
 from policies.provenance import markdown_footer, provenance
 from policies.random_policy import RandomPolicy  # noqa: E402
+from policies.reporting import seed_spread, seed_table, table
 from policies.residual import BPNNResidualWrapper  # noqa: E402
 from policies.scripted import ScriptedClosePolicy  # noqa: E402
 from policies.teacher import PlannerPolicy, Teacher  # noqa: E402
@@ -113,56 +114,6 @@ def planner_on_dataset(
     plans = StoredPlans(actions, episodes_per_tool)
     results = evaluate(plans, env, data.tools(), seed=seed, episodes_per_tool=episodes_per_tool)
     return _with_plan_times(results, data["seconds"])
-
-
-def _cell(summary: dict[str, Any], kind: str) -> str:
-    if kind not in summary:
-        return "-"
-    lo, hi = summary[kind]["ci95"]
-    return f"{100 * summary[kind]['success_rate']:.0f}% ({100 * lo:.0f}-{100 * hi:.0f})"
-
-
-def seed_spread(seeds: list[int], rates: list[float]) -> dict[str, Any]:
-    """Each seed's success rate, their mean, standard deviation (n - 1) and range."""
-    values = np.asarray(rates, dtype=float)
-    return {
-        "seeds": list(seeds),
-        "success_rate": values.tolist(),
-        "mean": float(values.mean()),
-        "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
-        "min": float(values.min()),
-        "max": float(values.max()),
-    }
-
-
-def seed_table(across_seeds: dict[str, Any]) -> str:
-    lines = ["| policy | split | mean | std | range | per seed |", "|---|---|---|---|---|---|"]
-    for name, per_split in across_seeds.items():
-        for split, s in per_split.items():
-            each = ", ".join(f"{100 * r:.1f}" for r in s["success_rate"])
-            lines.append(
-                f"| {name} | {split} | {100 * s['mean']:.1f}% | {100 * s['std']:.1f} | "
-                f"{100 * s['min']:.1f}-{100 * s['max']:.1f} | {each} |"
-            )
-    return "\n".join(lines)
-
-
-def table(report: dict[str, Any], split: str) -> str:
-    kinds = sorted({k for p in report.values() for k in p.get(split, {}) if k != "all"})
-    header = "| policy | all | " + " | ".join(kinds) + " | mean return | s per plan |"
-    lines = [header, "|" + "---|" * (len(kinds) + 4)]
-    for name, per_split in report.items():
-        s = per_split.get(split)
-        if not s:
-            continue
-
-        row = [_cell(s, "all")] + [_cell(s, k) for k in kinds]
-        lines.append(
-            f"| {name} | "
-            + " | ".join(row)
-            + f" | {s['all']['mean_return']:.1f} | {s['all']['seconds_per_plan']:.1e} |"
-        )
-    return "\n".join(lines)
 
 
 def plots(

@@ -1,0 +1,84 @@
+"""Tables of a benchmark run, rendered from its ``benchmark.json``.
+
+The README's result tables are rendered by these functions from the committed
+``docs/benchmark.json`` (a test checks that they are), so a table cannot drift from the run
+that produced it.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+
+__all__ = ["TABLE_MARKER", "readme_tables", "render", "seed_spread", "seed_table", "table"]
+
+TABLE_MARKER = re.compile(
+    r"<!-- table: (?P<source>[\w./-]+) (?P<which>[\w-]+) -->\n(?P<body>.*?)\n<!-- end table -->",
+    re.DOTALL,
+)
+"""A rendered table in a Markdown file: ``<!-- table: docs/benchmark.json test -->``, the
+table, ``<!-- end table -->``; ``which`` is a split name or ``seeds``."""
+
+
+def _cell(summary: dict[str, Any], kind: str) -> str:
+    if kind not in summary:
+        return "-"
+    lo, hi = summary[kind]["ci95"]
+    return f"{100 * summary[kind]['success_rate']:.0f}% ({100 * lo:.0f}-{100 * hi:.0f})"
+
+
+def seed_spread(seeds: list[int], rates: list[float]) -> dict[str, Any]:
+    """Each seed's success rate, their mean, standard deviation (n - 1) and range."""
+    values = np.asarray(rates, dtype=float)
+    return {
+        "seeds": list(seeds),
+        "success_rate": values.tolist(),
+        "mean": float(values.mean()),
+        "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
+        "min": float(values.min()),
+        "max": float(values.max()),
+    }
+
+
+def seed_table(across_seeds: dict[str, Any]) -> str:
+    lines = ["| policy | split | mean | std | range | per seed |", "|---|---|---|---|---|---|"]
+    for name, per_split in across_seeds.items():
+        for split, s in per_split.items():
+            each = ", ".join(f"{100 * r:.1f}" for r in s["success_rate"])
+            lines.append(
+                f"| {name} | {split} | {100 * s['mean']:.1f}% | {100 * s['std']:.1f} | "
+                f"{100 * s['min']:.1f}-{100 * s['max']:.1f} | {each} |"
+            )
+    return "\n".join(lines)
+
+
+def table(report: dict[str, Any], split: str) -> str:
+    kinds = sorted({k for p in report.values() for k in p.get(split, {}) if k != "all"})
+    header = "| policy | all | " + " | ".join(kinds) + " | mean return | s per plan |"
+    lines = [header, "|" + "---|" * (len(kinds) + 4)]
+    for name, per_split in report.items():
+        s = per_split.get(split)
+        if not s:
+            continue
+
+        row = [_cell(s, "all")] + [_cell(s, k) for k in kinds]
+        lines.append(
+            f"| {name} | "
+            + " | ".join(row)
+            + f" | {s['all']['mean_return']:.1f} | {s['all']['seconds_per_plan']:.1e} |"
+        )
+    return "\n".join(lines)
+
+
+def render(report: dict[str, Any], which: str) -> str:
+    """The table ``which`` (a split, or ``seeds``) of a ``benchmark.json`` dict."""
+    if which == "seeds":
+        return seed_table(report["rl_seeds"])
+    return table(report["policies"], which)
+
+
+def readme_tables(markdown: str) -> list[tuple[str, str, str]]:
+    """Every marked table of ``markdown``: (source, which, body)."""
+    return [(m["source"], m["which"], m["body"]) for m in TABLE_MARKER.finditer(markdown)]
