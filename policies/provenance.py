@@ -66,13 +66,19 @@ def _version(package: str) -> str | None:
         return None
 
 
-def provenance(seeds: Any = None, started: float | None = None, **extra: Any) -> dict[str, Any]:
-    """The record of this run: git commit and dirty flag, package versions, machine (CPU
-    model, count), Python, the full command line, ``seeds``, and the wall time since
-    ``started`` (a ``time.time()``), plus any ``extra`` entries."""
+def provenance(
+    seeds: Any = None,
+    started: float | None = None,
+    git: dict[str, Any] | None = None,
+    **extra: Any,
+) -> dict[str, Any]:
+    """The record of this run: git commit and dirty flag (``git``: as :func:`git_state`
+    read when the run started; read now if not given), package versions, machine (CPU model,
+    count), Python, the full command line, ``seeds``, and the wall time since ``started``
+    (a ``time.time()``), plus any ``extra`` entries."""
     now = time.time()
     record: dict[str, Any] = {
-        "git": git_state(),
+        "git": git_state() if git is None else git,
         "packages": {name: _version(name) for name in PACKAGES},
         "machine": {
             "cpu": _cpu_model(),

@@ -38,7 +38,7 @@ from policies.evaluation import EpisodeResult, Policy, evaluate, summarise  # no
 from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
 from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
-from policies.provenance import markdown_footer, provenance
+from policies.provenance import git_state, markdown_footer, provenance
 from policies.random_policy import RandomPolicy  # noqa: E402
 from policies.reporting import seed_spread, seed_table, table
 from policies.residual import BPNNResidualWrapper  # noqa: E402
@@ -198,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     started = time.time()
+    code = git_state()  # the code this run starts with (a later commit does not change it)
     stage = Stages()
 
     try:
@@ -348,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
             "planning": "10^12 + 10 * (seed + i) + k (see TeacherConfig)",
         },
         started=started,
+        git=code,
         stage_seconds=stage.seconds,
     )
     md = [
