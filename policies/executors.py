@@ -6,8 +6,9 @@ index, and callers that write files stream the results into them as they come.
 
 - :class:`LocalExecutor` (the default; no service): ``workers`` spawned processes, each
   running the initializer once, jobs one at a time.
-- :class:`RayExecutor` (``pip install ".[ray]"``): jobs go out in batches of ``batch_size``
-  (one Ray task each, one CPU each) so that Ray's per-task overhead is amortised; the
+- :class:`RayExecutor` (``pip install ".[ray]"``): jobs go out in batches (one Ray task each,
+  one CPU each; about four per CPU unless ``batch_size`` says) so that Ray's per-task
+  overhead is amortised; the
   initializer runs once per Ray worker process. A worker that dies takes its batches with it,
   and Ray runs them again (``max_retries``), so nothing is lost and, since a job's result
   depends on the job alone, nothing differs or is duplicated.
@@ -88,12 +89,15 @@ class RayExecutor(Executor):
     Args:
         address: ``"auto"`` joins a running cluster if there is one, else starts a local one
             (as many CPUs as this machine has); anything else is a cluster's address.
-        batch_size: jobs per Ray task.
+        batch_size: jobs per Ray task; None: enough for about four tasks per CPU of the
+            cluster (the load stays balanced and Ray's per-task overhead is amortised).
         max_retries: how often Ray runs a task again whose worker died.
     """
 
-    def __init__(self, address: str = "auto", batch_size: int = 8, max_retries: int = 3) -> None:
-        if batch_size < 1 or max_retries < 0:
+    def __init__(
+        self, address: str = "auto", batch_size: int | None = None, max_retries: int = 3
+    ) -> None:
+        if (batch_size is not None and batch_size < 1) or max_retries < 0:
             raise ExecutorError(
                 f"batch_size = {batch_size!r}, max_retries = {max_retries!r}: expected >= 1 "
                 "and >= 0"
@@ -120,16 +124,20 @@ class RayExecutor(Executor):
         self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
     ) -> Iterator[Any]:
         ray = self._ray
-        batches = [
-            list(jobs[i : i + self.batch_size]) for i in range(0, len(jobs), self.batch_size)
-        ]
+        size = self.batch_size
+        if size is None:
+            cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+            size = max(1, -(-len(jobs) // (4 * cpus)))  # ceil: about four batches per CPU
+        batches = [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
         pending = [self._task.remote(fn, initializer, batch) for batch in batches]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             yield from ray.get(done[0])
 
 
-def make(kind: str, workers: int = 1, ray_address: str = "auto", batch_size: int = 8) -> Executor:
+def make(
+    kind: str, workers: int = 1, ray_address: str = "auto", batch_size: int | None = None
+) -> Executor:
     """The executor named ``kind`` (:data:`EXECUTORS`)."""
     if kind == "local":
         return LocalExecutor(workers)
@@ -147,10 +155,12 @@ def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
         default="auto",
         help="Ray cluster to join (auto: a running one, else a local one)",
     )
-    parser.add_argument("--batch-size", type=int, default=8, help="jobs per Ray task")
+    parser.add_argument(
+        "--batch-size", type=int, default=None, help="jobs per Ray task (default: ~4 per CPU)"
+    )
 
 
 def executor_from_arguments(args: argparse.Namespace) -> Executor:
-    if args.batch_size < 1:
+    if args.batch_size is not None and args.batch_size < 1:
         raise ExecutorError(f"--batch-size {args.batch_size}: expected at least 1")
     return make(args.executor, args.workers, args.ray_address, args.batch_size)

@@ -16,41 +16,38 @@ kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_p
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym
 import numpy as np
 
-from hand_env import ToolGraspEnv, tool_split  # noqa: E402
+from hand_env import tool_split  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
-from policies.dataset import GraspDataset, build_dataset, describe  # noqa: E402
-from policies.evaluation import EpisodeResult, Policy, evaluate, summarise  # noqa: E402
-from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
+from policies.dataset import build_dataset, describe  # noqa: E402
+from policies.evaluation import EpisodeResult, summarise  # noqa: E402
+from policies.executors import (
+    ExecutorError,
+    LocalExecutor,
+    add_executor_arguments,
+    executor_from_arguments,
+)
 from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
 from policies.provenance import git_state, markdown_footer, provenance
-from policies.random_policy import RandomPolicy  # noqa: E402
 from policies.reporting import seed_spread, seed_table, table
-from policies.residual import BPNNResidualWrapper  # noqa: E402
-from policies.scripted import ScriptedClosePolicy  # noqa: E402
-from policies.teacher import PlannerPolicy, Teacher  # noqa: E402
+from policies.roster import EvaluationJob, PolicySpec, no_setup, run_evaluation, train_run
 from policies.training import (  # noqa: E402
     RunConfig,
     TrainingError,
     learning_curve,
     saved_run_config,
 )
-from policies.training import train as train_agent  # noqa: E402
 
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 RL_POLICIES = ("bpnn+ppo", "ppo")
@@ -67,53 +64,13 @@ class Stages:
     def __call__(self, text: str) -> None:
         self.stop()
         print(f"\n== {text} ({time.strftime('%H:%M:%S')})", flush=True)
-        self._current = (text.split(" (")[0], time.perf_counter())
+        self._current = (text.split(" (")[0].split(",")[0], time.perf_counter())
 
     def stop(self) -> None:
         if self._current is not None:
             name, start = self._current
             self.seconds[name] = round(time.perf_counter() - start, 1)
             self._current = None
-
-
-class StoredPlans:
-    """The planner's plans from the knowledge base, replayed ``episodes_per_tool`` episodes per
-    tool in order (the plans were made by the same planner: replaying them spares planning
-    them again)."""
-
-    def __init__(self, actions: np.ndarray, episodes_per_tool: int = 1) -> None:
-        self.actions, self.episodes_per_tool, self.episode = actions, episodes_per_tool, -1
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
-            self.episode += 1
-        return self.actions[self.episode // self.episodes_per_tool], None
-
-
-def _with_plan_times(results: list[EpisodeResult], seconds: np.ndarray) -> list[EpisodeResult]:
-    """Each episode's plan time set to its tool's planning time (episodes in tool order)."""
-    per_tool = len(results) // len(seconds)
-    return [
-        dataclasses.replace(r, seconds_per_plan=float(seconds[i // per_tool]))
-        for i, r in enumerate(results)
-    ]
-
-
-def planner_on_dataset(
-    data: GraspDataset, env: ToolGraspEnv, seed: int, episodes_per_tool: int = 1
-) -> list[EpisodeResult]:
-    """The planner's stored plans for the test tools, run on the evaluation seeds, with the
-    planning time the dataset recorded."""
-    actions = env.codec.joints_to_action(data["joint_targets"])
-    plans = StoredPlans(actions, episodes_per_tool)
-    results = evaluate(plans, env, data.tools(), seed=seed, episodes_per_tool=episodes_per_tool)
-    return _with_plan_times(results, data["seconds"])
 
 
 def plots(
@@ -207,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(err))
     stage("knowledge base (the planner; built once, resumable)")
     datasets = {}
+    dataset_paths = {}
     for split, n in (("train", args.train_tools), ("test", args.test_tools)):
         path = args.data / (f"{split}.npz" if n is None else f"{split}_{n}.npz")
         data = build_dataset(
@@ -220,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(f"  {path}: {describe(data)}")
         datasets[split] = data
+        dataset_paths[split] = path
 
     stage(
         "BPNN (the paper's training rule; fingertip network to "
@@ -257,23 +216,19 @@ def main(argv: list[str] | None = None) -> int:
         for key, config in runs.items()
         if not (args.use_saved and (Path(config.out) / "model.zip").is_file())
     }
-    # each run is one process on one core (SB3 on one torch thread): the seeds of both agents
-    # train side by side, each exactly as it would alone
-    spawn = multiprocessing.get_context("spawn")  # torch is loaded here: fork could deadlock
-    with ProcessPoolExecutor(min(args.workers, max(1, len(todo))), mp_context=spawn) as pool:
-        futures = {key: pool.submit(train_agent, config) for key, config in todo.items()}
-        for (name, seed), future in futures.items():
-            try:
-                summary = future.result()
-            except TrainingError as refusal:  # a saved run that this one cannot resume
-                raise SystemExit(
-                    f"error: {refusal}\n(benchmark: --use-saved evaluates the saved agents as "
-                    f"they are; or delete {runs[(name, seed)].out}, or pick another --out)"
-                ) from None
-            print(f"  {name} seed {seed}: {summary['steps_per_s'] or 0:.0f} steps/s")
-    from stable_baselines3 import PPO
-
-    agents = {key: PPO.load(Path(c.out) / "model.zip", device="cpu") for key, c in runs.items()}
+    # each run is one process on one core (SB3 on one torch thread), or one Ray task of one
+    # CPU: the seeds of both agents train side by side, each exactly as it would alone
+    trainer = (
+        executor if args.executor == "ray" else LocalExecutor(min(args.workers, max(1, len(todo))))
+    )
+    try:
+        for run_out, summary in trainer.map_unordered(train_run, list(todo.values()), no_setup):
+            print(f"  {run_out}: {summary['steps_per_s'] or 0:.0f} steps/s")
+    except TrainingError as refusal:  # a saved run that this one cannot resume
+        raise SystemExit(
+            f"error: {refusal}\n(benchmark: --use-saved evaluates the saved agents as they are; "
+            f"or delete {out / 'runs'}, or pick another --out)"
+        ) from None
     curves = {key: learning_curve(c.out) for key, c in runs.items()}
     # the residual agents act through the wrapper they were trained in, at their runs' scale
     residual_scale = {}
@@ -284,60 +239,57 @@ def main(argv: list[str] | None = None) -> int:
         residual_scale[seed] = float(saved["residual_scale"])
 
     stage("evaluation")
-    joint_env = ToolGraspEnv(tools="paper")
-    tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip")
-    teacher = Teacher(env=ToolGraspEnv(tools="paper"))
+    per_tool = args.episodes_per_tool
+    split_tools = {
+        split: datasets["test"].tools() if split == "test" else tool_split(split, n=n)
+        for split, n in split_sizes.items()
+    }
 
-    def policy_and_env(name: str, seed: int) -> tuple[Policy, gym.Env]:
-        """A fresh policy (a planner plans again) and the env it acts in."""
-        if name == "random":
-            return RandomPolicy(21, args.seed), joint_env
-        if name == "scripted":
-            return ScriptedClosePolicy(joint_env.joint_names), joint_env
-        if name == "planner":
-            return PlannerPolicy(teacher, joint_env), joint_env
+    def spec(name: str, seed: int, split: str) -> PolicySpec:
+        if name == "planner" and split == "test":  # its own plans, from the knowledge base
+            return PolicySpec("stored_plans", dataset=str(dataset_paths["test"]))
+        if name in ("random", "scripted", "planner"):
+            return PolicySpec(name, seed=args.seed)
         if name == "bpnn":
-            return policy, tip_env
-        if name == "bpnn+ppo":
-            wrapper = BPNNResidualWrapper(tip_env, policy, residual_scale[seed])
-            return agents[(name, seed)], wrapper
-        return agents[(name, seed)], tip_env
+            return PolicySpec(name, bpnn=str(checkpoint))
+        agent = str(Path(runs[(name, seed)].out) / "model.zip")
+        scale = residual_scale[seed] if name == "bpnn+ppo" else 0.0
+        return PolicySpec(name, bpnn=str(checkpoint), agent=agent, residual_scale=scale)
 
+    jobs = [
+        EvaluationJob(
+            (name, str(seed), split),
+            spec(name, seed, split),
+            tuple(t.to_dict() for t in split_tools[split]),
+            args.seed,
+            per_tool,
+        )
+        for name in POLICIES
+        for seed in (rl_seeds if name in RL_POLICIES else [args.seed])
+        for split in split_sizes
+    ]
+    t0 = time.perf_counter()
+    evaluated: dict[tuple[str, ...], list[EpisodeResult]] = {}
+    for key, results in executor.map_unordered(run_evaluation, jobs, no_setup):
+        evaluated[key] = results
+        rate = summarise(results)["all"].success_rate
+        print(
+            f"  {key[0]:9s} seed {key[1]} {key[2]:5s}: {100 * rate:5.1f}% of {len(results)} "
+            f"({time.perf_counter() - t0:.0f} s)",
+            flush=True,
+        )
     report: dict[str, Any] = {}
     across_seeds: dict[str, Any] = {}
-    per_tool = args.episodes_per_tool
     for name in POLICIES:
         seeds = rl_seeds if name in RL_POLICIES else [args.seed]
         report[name] = {}
-        for split, n in split_sizes.items():
-            t0 = time.perf_counter()
-            pooled, rates = [], []
-            for seed in seeds:
-                if name == "planner" and split == "test":
-                    results = planner_on_dataset(datasets["test"], joint_env, args.seed, per_tool)
-                else:
-                    tools = datasets["test"].tools() if split == "test" else tool_split(split, n=n)
-                    policy_now, env = policy_and_env(name, seed)
-                    results = evaluate(
-                        policy_now, env, tools, seed=args.seed, episodes_per_tool=per_tool
-                    )
-                    if isinstance(policy_now, PlannerPolicy):  # later episodes reuse the plan
-                        seconds = np.array([p.seconds for p in policy_now.plans])
-                        results = _with_plan_times(results, seconds)
-                pooled += results
-                rates.append(summarise(results)["all"].success_rate)
-            summary = summarise(pooled)
+        for split in split_sizes:
+            per_seed = [evaluated[(name, str(seed), split)] for seed in seeds]
+            summary = summarise([r for results in per_seed for r in results])
             report[name][split] = {k: v.as_dict() for k, v in summary.items()}
             if name in RL_POLICIES:
+                rates = [summarise(results)["all"].success_rate for results in per_seed]
                 across_seeds.setdefault(name, {})[split] = seed_spread(rl_seeds, rates)
-            each = ", ".join(f"{100 * r:.1f}" for r in rates)
-            print(
-                f"  {name:9s} {split:5s}: {100 * summary['all'].success_rate:5.1f}% of "
-                f"{summary['all'].episodes}"
-                + (f" (seeds: {each})" if len(seeds) > 1 else "")
-                + f" ({time.perf_counter() - t0:.0f} s)",
-                flush=True,
-            )
 
     stage("writing results")
     stage.stop()

@@ -3,14 +3,18 @@ build that survives losing a Ray node."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from hand_env.tools import tool_split
 from policies.dataset import GraspDataset, build_dataset
+from policies.evaluation import EpisodeResult
 from policies.executors import ExecutorError, LocalExecutor, make
+from policies.roster import EvaluationJob, PolicySpec, no_setup, run_evaluation
 
 ray = pytest.importorskip("ray")
 from ray.cluster_utils import Cluster  # noqa: E402
@@ -45,13 +49,30 @@ def cluster() -> Iterator[Cluster]:
     cluster.shutdown()
 
 
-def test_a_ray_build_equals_a_local_one(
+def evaluation_jobs() -> list[EvaluationJob]:
+    tools = tuple(t.to_dict() for t in tool_split("paper"))
+    return [
+        EvaluationJob((kind,), PolicySpec(kind, seed=1), tools, seed=5, episodes_per_tool=2)
+        for kind in ("random", "scripted")
+    ]
+
+
+def test_ray_builds_and_evaluations_equal_local_ones(
     cluster: Cluster, local_build: GraspDataset, tmp_path: Path
 ) -> None:
     executor = RayExecutor(cluster.address, batch_size=1)
     assert len(ray.nodes()) == 3
     built = build_dataset("paper", N_TOOLS, tmp_path / "ray.npz", executor=executor)
     assert_same(built, local_build)
+
+    def strip(results: list[EpisodeResult]) -> list[EpisodeResult]:
+        return [dataclasses.replace(r, seconds_per_plan=0.0) for r in results]  # wall times
+
+    local = dict(LocalExecutor(1).map_unordered(run_evaluation, evaluation_jobs(), no_setup))
+    on_ray = dict(executor.map_unordered(run_evaluation, evaluation_jobs(), no_setup))
+    assert set(on_ray) == {("random",), ("scripted",)}
+    for key, results in local.items():
+        assert len(results) == 10 and strip(on_ray[key]) == strip(results)
 
 
 def test_a_build_survives_losing_a_node(

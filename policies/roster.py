@@ -1,0 +1,170 @@
+"""The benchmark's policies, rebuilt in any process from a small picklable spec.
+
+An evaluation job names a policy by a :class:`PolicySpec` (its kind and the files it is
+loaded from), a tool list and seeds; :func:`run_evaluation` rebuilds the policy and its env
+where the job runs (this process, a local worker, a Ray worker) and evaluates it exactly as
+:func:`policies.evaluation.evaluate` would here: a job is one policy on one whole split, so a
+policy that carries state across episodes (the random policy's generator) sees the same
+episodes in the same order wherever it runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hand_env import ToolGraspEnv
+from hand_env.tools import from_dict
+from policies.evaluation import EpisodeResult, Policy, evaluate
+from policies.training import RunConfig, train
+
+__all__ = [
+    "POLICY_KINDS",
+    "EvaluationJob",
+    "PolicySpec",
+    "StoredPlans",
+    "build_policy",
+    "no_setup",
+    "run_evaluation",
+    "train_run",
+    "with_plan_times",
+]
+
+POLICY_KINDS = ("random", "scripted", "planner", "stored_plans", "bpnn", "bpnn+ppo", "ppo")
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """How to rebuild one policy.
+
+    Attributes:
+        kind: one of POLICY_KINDS (``stored_plans``: the planner's plans from a knowledge
+            base, replayed).
+        seed: the random policy's seed.
+        bpnn: BPNN checkpoint (``bpnn``, ``bpnn+ppo``).
+        agent: SB3 model zip (``bpnn+ppo``, ``ppo``).
+        residual_scale: the residual agent's scale (its run's).
+        dataset: knowledge-base file (``stored_plans``).
+        task: the env's task.
+    """
+
+    kind: str
+    seed: int = 0
+    bpnn: str = ""
+    agent: str = ""
+    residual_scale: float = 0.0
+    dataset: str = ""
+    task: str = "hold"
+
+    def __post_init__(self) -> None:
+        if self.kind not in POLICY_KINDS:
+            raise ValueError(f"PolicySpec.kind = {self.kind!r}: expected one of {POLICY_KINDS}")
+
+
+class StoredPlans:
+    """The planner's plans from the knowledge base, replayed ``episodes_per_tool`` episodes per
+    tool in order (the plans were made by the same planner: replaying them spares planning
+    them again)."""
+
+    def __init__(self, actions: np.ndarray, episodes_per_tool: int = 1) -> None:
+        self.actions, self.episodes_per_tool, self.episode = actions, episodes_per_tool, -1
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
+            self.episode += 1
+        return self.actions[self.episode // self.episodes_per_tool], None
+
+
+def with_plan_times(results: list[EpisodeResult], seconds: np.ndarray) -> list[EpisodeResult]:
+    """Each episode's plan time set to its tool's planning time (episodes in tool order)."""
+    per_tool = len(results) // len(seconds)
+    return [
+        dataclasses.replace(r, seconds_per_plan=float(seconds[i // per_tool]))
+        for i, r in enumerate(results)
+    ]
+
+
+def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, gym.Env]:
+    """The policy ``spec`` names and the env it acts in (joint mode for the planner and the
+    floor baselines, fingertip mode for the BPNN and the agents)."""
+    if spec.kind in ("random", "scripted", "planner", "stored_plans"):
+        env = ToolGraspEnv(tools="paper", task=spec.task)
+        if spec.kind == "random":
+            from policies.random_policy import RandomPolicy
+
+            return RandomPolicy(21, spec.seed), env
+        if spec.kind == "scripted":
+            from policies.scripted import ScriptedClosePolicy
+
+            return ScriptedClosePolicy(env.joint_names), env
+        if spec.kind == "planner":
+            from policies.teacher import PlannerPolicy, Teacher
+
+            return PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env), env
+        from policies.dataset import GraspDataset
+
+        data = GraspDataset.load(spec.dataset)
+        return StoredPlans(
+            env.codec.joints_to_action(data["joint_targets"]), episodes_per_tool
+        ), env
+    from policies.bpnn import BPNNPolicy
+
+    tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=spec.task)
+    bpnn = BPNNPolicy.load(spec.bpnn)
+    if spec.kind == "bpnn":
+        return bpnn, tip_env
+    from stable_baselines3 import PPO
+
+    agent = PPO.load(spec.agent, device="cpu")
+    if spec.kind == "bpnn+ppo":
+        from policies.residual import BPNNResidualWrapper
+
+        return agent, BPNNResidualWrapper(tip_env, bpnn, spec.residual_scale)
+    return agent, tip_env
+
+
+@dataclass(frozen=True)
+class EvaluationJob:
+    """One policy on one list of tools. ``key`` names the job for the caller."""
+
+    key: tuple[str, ...]
+    spec: PolicySpec
+    tools: tuple[dict[str, Any], ...]  # ToolSpec.to_dict() of each tool
+    seed: int
+    episodes_per_tool: int
+
+
+def run_evaluation(job: EvaluationJob) -> tuple[tuple[str, ...], list[EpisodeResult]]:
+    """Rebuild the job's policy and evaluate it on the job's tools; plan times are the
+    planner's per tool (the knowledge base's for stored plans)."""
+    policy, env = build_policy(job.spec, job.episodes_per_tool)
+    tools = [from_dict(t) for t in job.tools]
+    results = evaluate(policy, env, tools, seed=job.seed, episodes_per_tool=job.episodes_per_tool)
+    plans = getattr(policy, "plans", None)
+    if plans is not None:  # later episodes of a tool reuse its plan
+        results = with_plan_times(results, np.array([p.seconds for p in plans]))
+    elif job.spec.kind == "stored_plans":
+        from policies.dataset import GraspDataset
+
+        results = with_plan_times(results, GraspDataset.load(job.spec.dataset)["seconds"])
+    return job.key, results
+
+
+def no_setup() -> None:
+    """The workers' initializer for evaluation and training jobs: each job builds what it
+    needs."""
+
+
+def train_run(config: RunConfig) -> tuple[str, dict[str, Any]]:
+    """One training run as a job: (its folder, its summary)."""
+    return config.out, train(config)
