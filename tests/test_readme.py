@@ -41,3 +41,17 @@ def test_readme_example_runs(index: int, tmp_path: Path, monkeypatch: pytest.Mon
         BPNNPolicy.fit(features, gestures, tips)[0].save(tmp_path / "results" / "bpnn.pt")
     monkeypatch.chdir(tmp_path)
     exec(compile(code, f"README.md python block {index}", "exec"), {"__name__": "readme"})
+
+
+def test_the_readmes_result_tables_are_what_their_json_renders() -> None:
+    """Every marked table (``<!-- table: docs/benchmark.json test -->``) equals the table that
+    policies.reporting renders from that committed run, so a table cannot drift from it."""
+    import json
+
+    from policies.reporting import readme_tables, render
+
+    tables = readme_tables(README.read_text())
+    assert {which for _, which, _ in tables} >= {"test", "seeds"}
+    for source, which, body in tables:
+        report = json.loads((README.parent / source).read_text())
+        assert body == render(report, which), f"README table {which} differs from {source}"
