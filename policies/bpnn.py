@@ -103,7 +103,10 @@ class TrainConfig:
             unseen presentations per tool, E < 0.004 (3.3 mm RMS) held 86.7 % of episodes,
             E < 0.002 (2.5 mm, about 420 iterations) 98.7 % and E < 0.0012 (2.1 mm) 97.7 %.
             ``fingertip_goal=0.01`` is the paper's threshold for both.
-        lr: initial learning rate. momentum: the paper's 0.8.
+        goal_streak: consecutive iterations below the goal that count as converged (the
+            paper's 5).
+        lr: initial learning rate.
+        momentum: the momentum constant (the paper's 0.8).
         lr_inc, lr_dec, max_perf_inc: the adaptive-rate constants of traingdx.
         optimizer: ``gdx`` (the paper's rule) or ``adam``.
         seed: weight initialization.

@@ -74,6 +74,7 @@ class RunConfig:
     n_envs: int = 1
     """parallel envs (SubprocVecEnv when more than one)."""
     seed: int = 0
+    """seed of the agent, the envs and the evaluations."""
     bpnn: str | None = None
     """BPNN checkpoint (residual mode)."""
     residual_scale: float = 0.2
@@ -88,14 +89,21 @@ class RunConfig:
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
     train_tools: str = "train"
+    """the split the agent trains on."""
     eval_tools: str = "test"
+    """the split the periodic evaluations use."""
     eval_every: int = 10_000
     """evaluate on the eval split every this many steps."""
     eval_episodes: int = 20
+    """episodes per evaluation."""
     checkpoint_every: int = 20_000
+    """write an atomic checkpoint every this many steps."""
     out: str = "runs/ppo_residual"
+    """the run's folder (config, logs, evaluations, checkpoints, model)."""
     progress_bar: bool = True
+    """show SB3's progress bar."""
     tensorboard: bool = True
+    """write TensorBoard logs."""
     torch_threads: int = 1
     """torch threads of the learner (a 64 x 64 MLP runs fastest on one; the envs need the
     other cores)."""

@@ -11,15 +11,17 @@ conditions (each counts once however many episodes it has) beside the pooled rat
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from hand_env import ToolGraspEnv, tool_split
-from hand_env.tasks import TASK_NAMES
+from hand_env.tasks import TASK_NAMES, TaskConfig
 from hand_env.tools import SPLITS
 from policies.bpnn import BPNNError, BPNNPolicy
+from policies.cli import add_config_arguments, config_from_arguments
 from policies.evaluation import Policy, evaluate, mean_over_groups, summarise
 from policies.files import write_json
 from policies.provenance import provenance
@@ -27,14 +29,23 @@ from policies.random_policy import RandomPolicy
 from policies.scripted import ScriptedClosePolicy
 from policies.teacher import PlannerPolicy, Teacher
 
+ENV_SET_HERE = ("tools", "action_mode")
+"""TaskConfig fields this script sets itself: the tools (each split's), the action mode (the
+policy's)."""
+
+
+def _env(args: argparse.Namespace, action_mode: str) -> ToolGraspEnv:
+    keywords = dataclasses.asdict(config_from_arguments(TaskConfig, args, tools="paper"))
+    keywords["action_mode"] = action_mode
+    return ToolGraspEnv(**keywords)
+
 
 def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
     if name == "bpnn":
         if args.bpnn is None:
             raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
-        env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=args.task)
-        return BPNNPolicy.load(args.bpnn), env
-    env = ToolGraspEnv(tools="paper", task=args.task)
+        return BPNNPolicy.load(args.bpnn), _env(args, "fingertip")
+    env = _env(args, "joint")
     if name == "random":
         return RandomPolicy(len(env.joint_names), args.seed), env
     if name == "scripted":
@@ -54,7 +65,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint for --policies bpnn")
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--task", default="hold", choices=TASK_NAMES, help="the episode's rules")
+    env_flags = parser.add_argument_group("the env (every TaskConfig field but these two)")
+    add_config_arguments(
+        env_flags,
+        TaskConfig,
+        exclude=ENV_SET_HERE,
+        choices={"task": TASK_NAMES, "reward_type": ("dense", "sparse")},
+    )
     parser.add_argument("--episodes-per-tool", type=int, default=1)
     parser.add_argument("--json", type=Path, help="write every number to this JSON file")
     args = parser.parse_args(argv)

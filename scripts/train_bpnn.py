@@ -18,6 +18,7 @@ import numpy as np
 
 from hand_env.tools import tool_split
 from policies.bpnn import BPNNError, BPNNPolicy, TrainConfig, TrainResult
+from policies.cli import add_config_arguments, config_from_arguments
 from policies.dataset import DatasetError, GraspDataset
 from policies.files import save_figure
 from policies.gestures import GESTURES, gesture_for
@@ -93,30 +94,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", type=Path, required=True, help="training dataset (.npz)")
     parser.add_argument("--test", type=Path, help="test dataset (.npz), for the test error")
     parser.add_argument("--out", type=Path, required=True, help="checkpoint path (.pt)")
-    parser.add_argument("--optimizer", choices=["gdx", "adam"], default="gdx")
-    parser.add_argument("--hidden", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-iters", type=int, default=5000, help="the paper's limit: 5000")
-    defaults = TrainConfig()
-    parser.add_argument(
-        "--goal", type=float, default=defaults.goal, help="membership network's E threshold"
-    )
-    parser.add_argument(
-        "--fingertip-goal",
-        type=float,
-        default=defaults.fingertip_goal,
-        help="fingertip network's E threshold (0.01: the paper's for both; see TrainConfig)",
-    )
+    add_config_arguments(parser, TrainConfig, choices={"optimizer": ("gdx", "adam")})
     args = parser.parse_args(argv)
     try:
-        config = TrainConfig(
-            hidden=args.hidden,
-            optimizer=args.optimizer,
-            seed=args.seed,
-            max_iters=args.max_iters,
-            goal=args.goal,
-            fingertip_goal=args.fingertip_goal,
-        )
+        config = config_from_arguments(TrainConfig, args)
         train = GraspDataset.load(args.data)
         test = GraspDataset.load(args.test) if args.test else None
         ok = train["success"]
