@@ -275,6 +275,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         """The tool of the current episode."""
         return self._world.tool
 
+    @property
+    def target_state(self) -> float:
+        """The current episode's commanded (use task) or default (hold task) tool state."""
+        return self._target_state
+
     def fingertip_positions(self) -> np.ndarray:
         """(5, 3) fingertip positions (m) in the wrist frame, thumb first."""
         return self._read.fingertip_positions().copy()

@@ -615,14 +615,14 @@ class PlannerPolicy:
     """The planner as a policy for evaluation: when the env's tool changes it plans for it
     (privileged access to the ToolSpec, which only the knowledge-base builder has; the plan
     depends on the tool alone, so further episodes of the same tool reuse it) and holds the
-    plan's joint action. Use it with a joint-mode env. ``plans`` lists every plan made, in
-    order."""
+    plan's joint action (in the use task, a plan per tool and command). Use it with a
+    joint-mode env. ``plans`` lists every plan made, in order."""
 
     def __init__(self, teacher: Teacher, env: ToolGraspEnv) -> None:
         self.teacher = teacher
         self.env = env
         self._action: np.ndarray | None = None
-        self._tool: ToolSpec | None = None
+        self._planned_for: tuple[ToolSpec, float | None] | None = None
         self.plans: list[Plan] = []
 
     @property
@@ -637,9 +637,12 @@ class PlannerPolicy:
         episode_start: object = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        if self._action is None or self.env.tool is not self._tool:
-            self._tool = self.env.tool
-            plan = self.teacher.plan(self._tool)
+        tool = self.env.tool
+        # the use task's command is part of what is planned for (None: the hold task's)
+        command = self.env.target_state if self.teacher.use and commanded_states(tool) else None
+        if self._action is None or (tool, command) != self._planned_for:
+            self._planned_for = (tool, command)
+            plan = self.teacher.plan(tool, target_state=command)
             self.plans.append(plan)
             self._action = plan.action
         return self._action.copy(), None

@@ -207,3 +207,47 @@ def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
     assert report["total"]["crashes"] == report["total"]["warnings"] == 0
     assert "| split train |" in result.stdout
     assert not (ROOT / "MUJOCO_LOG.TXT").exists()
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_record_writes_an_episode_with_its_overlay(tmp_path: Path, suffix: str) -> None:
+    out = tmp_path / f"episode{suffix}"
+    result = run(
+        str(ROOT / "scripts" / "record.py"),
+        "--policy",
+        "scripted",
+        "--tool",
+        "gun",
+        "--target-state",
+        "0",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--frame-step",
+        "3",
+        "--out",
+        str(out),
+    )
+    if "could not create an OpenGL context" in result.stderr:
+        pytest.skip("no OpenGL here: the picture cannot be rendered")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "31 frames" in result.stdout and "trigger carry success False" in result.stdout
+    assert out.stat().st_size > 1000 and not list(tmp_path.glob("*.tmp*"))
+    if suffix == ".gif":
+        from PIL import Image
+
+        with Image.open(out) as gif:
+            assert gif.size == (160, 120) and gif.n_frames > 10  # (the writer may merge)
+
+
+def test_record_refuses_bad_arguments(tmp_path: Path) -> None:
+    script = str(ROOT / "scripts" / "record.py")
+    result = run(script, "--policy", "bpnn", "--out", str(tmp_path / "x.mp4"))
+    assert result.returncode == 2 and "--policy bpnn needs --bpnn CHECKPOINT" in result.stderr
+    result = run(
+        script, "--policy", "scripted", "--tool", "spoon", "--out", str(tmp_path / "x.gif")
+    )
+    assert result.returncode == 2 and "--tool 'spoon'" in result.stderr
+    result = run(script, "--policy", "scripted", "--out", str(tmp_path / "x.avi"))
+    assert result.returncode == 2 and "expected a .mp4 or .gif path" in result.stderr
