@@ -251,3 +251,28 @@ def test_record_refuses_bad_arguments(tmp_path: Path) -> None:
     assert result.returncode == 2 and "--tool 'spoon'" in result.stderr
     result = run(script, "--policy", "scripted", "--out", str(tmp_path / "x.avi"))
     assert result.returncode == 2 and "expected a .mp4 or .gif path" in result.stderr
+
+
+def test_gymnasiums_record_video_works_with_the_video_extra(tmp_path: Path) -> None:
+    import gymnasium as gym
+    from gymnasium.wrappers import RecordVideo
+
+    import hand_env  # noqa: F401
+
+    env = RecordVideo(
+        gym.make("ToolGrasp-v0", tools="paper", render_mode="rgb_array", width=96, height=72),
+        str(tmp_path / "videos"),  # a folder of its own (RecordVideo warns on one that exists)
+        episode_trigger=lambda episode: True,
+    )
+    try:
+        env.reset(seed=0)
+    except RuntimeError as err:
+        if "OpenGL" in str(err):
+            pytest.skip(str(err))
+        raise
+    done = False
+    while not done:
+        *_, terminated, truncated, _ = env.step(env.action_space.sample())
+        done = terminated or truncated
+    env.close()
+    assert [p.suffix for p in (tmp_path / "videos").iterdir()] == [".mp4"]
