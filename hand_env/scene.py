@@ -171,48 +171,12 @@ def _add_sensors(spec: mujoco.MjSpec, tool: ToolSpec) -> None:
             reftype=mujoco.mjtObj.mjOBJ_SITE,
             refname=GRASP_SITE,
         )
-    found = [1, 0, 1]  # intprm of a contact sensor: data="found", num=0 (all), reduce
-    for finger in FINGERS:
-        add(
-            name=f"{SENSOR_PREFIX}contact/{finger}",
-            type=mujoco.mjtSensor.mjSENS_CONTACT,
-            objtype=mujoco.mjtObj.mjOBJ_XBODY,
-            objname=FINGER_BASE_BODY[finger],
-            reftype=mujoco.mjtObj.mjOBJ_XBODY,
-            refname=TOOL_BODY,
-            intprm=found,
-        )
-    add(
-        name=f"{SENSOR_PREFIX}contact/palm",
-        type=mujoco.mjtSensor.mjSENS_CONTACT,
-        objtype=mujoco.mjtObj.mjOBJ_BODY,
-        objname=WRIST_BODY,
-        reftype=mujoco.mjtObj.mjOBJ_XBODY,
-        refname=TOOL_BODY,
-        intprm=found,
-    )
+    # contacts of each finger's subtree and of the palm with the whole tool, then with each
+    # of its gated parts (one geom per part today; more would need a sensor per geom)
+    _add_contact_sensors(spec, "contact", mujoco.mjtObj.mjOBJ_XBODY, TOOL_BODY)
     for part, geoms in tool.part_geoms().items():
-        # one geom per part today; a part of several geoms would need one sensor per geom
         (geom,) = geoms
-        for finger in FINGERS:
-            add(
-                name=f"{SENSOR_PREFIX}part/{part}/{finger}",
-                type=mujoco.mjtSensor.mjSENS_CONTACT,
-                objtype=mujoco.mjtObj.mjOBJ_XBODY,
-                objname=FINGER_BASE_BODY[finger],
-                reftype=mujoco.mjtObj.mjOBJ_GEOM,
-                refname=geom,
-                intprm=found,
-            )
-        add(
-            name=f"{SENSOR_PREFIX}part/{part}/palm",
-            type=mujoco.mjtSensor.mjSENS_CONTACT,
-            objtype=mujoco.mjtObj.mjOBJ_BODY,
-            objname=WRIST_BODY,
-            reftype=mujoco.mjtObj.mjOBJ_GEOM,
-            refname=geom,
-            intprm=found,
-        )
+        _add_contact_sensors(spec, f"part/{part}", mujoco.mjtObj.mjOBJ_GEOM, geom)
     state_joints = [
         j
         for j in ("tool/hinge", "tool/trigger_slide", "tool/switch_slide")
@@ -224,6 +188,27 @@ def _add_sensors(spec: mujoco.MjSpec, tool: ToolSpec) -> None:
             type=mujoco.mjtSensor.mjSENS_JOINTPOS,
             objtype=mujoco.mjtObj.mjOBJ_JOINT,
             objname=joint,
+        )
+
+
+def _add_contact_sensors(
+    spec: mujoco.MjSpec, group: str, reftype: mujoco.mjtObj, refname: str
+) -> None:
+    """Contact sensors ``toolgrasp/<group>/<finger>`` (each finger's subtree, thumb first) and
+    ``toolgrasp/<group>/palm`` against ``refname``; each reads whether a contact was found."""
+    found = [1, 0, 1]  # intprm of a contact sensor: data="found", num=0 (all), reduce
+    touching = [
+        (finger, mujoco.mjtObj.mjOBJ_XBODY, FINGER_BASE_BODY[finger]) for finger in FINGERS
+    ] + [("palm", mujoco.mjtObj.mjOBJ_BODY, WRIST_BODY)]
+    for name, objtype, objname in touching:
+        spec.add_sensor(
+            name=f"{SENSOR_PREFIX}{group}/{name}",
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=objtype,
+            objname=objname,
+            reftype=reftype,
+            refname=refname,
+            intprm=found,
         )
 
 

@@ -96,27 +96,25 @@ def unstable_episodes(tool: ToolSpec, seed: int) -> list[str]:
     return problems
 
 
-@pytest.mark.parametrize("cls", CLASSES, ids=list(KINDS))
-def test_drawn_tools_compile_and_simulate_stably(cls: type[ToolSpec]) -> None:
-    @_FAST
+def check_drawn_tools(cls: type[ToolSpec], profile: settings) -> None:
+    @profile
     @given(tool=tools(cls), seed=st.integers(0, 2**31 - 1))
     def check(tool: ToolSpec, seed: int) -> None:
         check_features(tool)
         assert unstable_episodes(tool, seed) == []
 
     check()
+
+
+@pytest.mark.parametrize("cls", CLASSES, ids=list(KINDS))
+def test_drawn_tools_compile_and_simulate_stably(cls: type[ToolSpec]) -> None:
+    check_drawn_tools(cls, _FAST)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("cls", CLASSES, ids=list(KINDS))
 def test_many_drawn_tools_simulate_stably(cls: type[ToolSpec]) -> None:
-    @_SLOW
-    @given(tool=tools(cls), seed=st.integers(0, 2**31 - 1))
-    def check(tool: ToolSpec, seed: int) -> None:
-        check_features(tool)
-        assert unstable_episodes(tool, seed) == []
-
-    check()
+    check_drawn_tools(cls, _SLOW)
 
 
 @pytest.mark.slow

@@ -37,6 +37,7 @@ __all__ = [
     "compiled_tool",
     "ENVELOPE_RADIUS_MAX",
     "PHYSICS_TIMESTEP",
+    "add_sprung_slide",
     "spring_armature",
     "grip_section",
     "palm_side_extent",
@@ -60,6 +61,31 @@ explicitly by every MuJoCo integrator; damping is implicit in ``implicitfast``).
 ENVELOPE_RADIUS_MAX = 0.1  # (m)
 """Upper end of the documented envelope-radius range (0, 0.1] m; every tool the bounds admit
 lies inside it."""
+
+
+def add_sprung_slide(
+    body: Any,
+    name: str,
+    axis: list[float],
+    travel: float,
+    force: float,
+    damping: float,
+    min_armature: float,
+) -> None:
+    """A slide joint on ``body`` (an ``MjsBody``) from 0 to ``travel`` (m) along ``axis``,
+    with a spring that needs ``force`` (N) at full travel, ``damping`` (N s/m) and the
+    armature of :func:`spring_armature` (at least ``min_armature``, kg)."""
+    stiffness = force / travel  # (N/m)
+    body.add_joint(
+        name=name,
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=axis,
+        range=[0.0, travel],
+        stiffness=stiffness,
+        springref=0.0,
+        damping=damping,
+        armature=spring_armature(stiffness, min_armature),
+    )
 
 
 def spring_armature(stiffness: float, minimum: float) -> float:

@@ -8,7 +8,7 @@ from typing import Any, ClassVar
 
 import mujoco
 
-from hand_env.tools.base import METAL_RGBA, ToolSpec, ToolType, spring_armature
+from hand_env.tools.base import METAL_RGBA, ToolSpec, ToolType, add_sprung_slide
 
 __all__ = ["TRIGGER_BLADE_HALF_DEPTH", "TRIGGER_GAP", "Gun"]
 
@@ -127,18 +127,16 @@ class Gun(ToolSpec):
             (0.004, TRIGGER_GAP / 2, 0.2 * hw),
             (trigger_pos[0] + 0.016, hd + TRIGGER_GAP / 2, trigger_pos[2]),
         )
-        stiffness = self.trigger_force / self.trigger_travel  # (N/m)
-        trigger.add_joint(
-            name="tool/trigger_slide",
-            type=mujoco.mjtJoint.mjJNT_SLIDE,
-            axis=[0.0, -1.0, 0.0],
-            range=[0.0, self.trigger_travel],
-            stiffness=stiffness,
-            springref=0.0,
+        # stiff triggers (up to 20 N over 3 mm: 6.7 kN/m) get the reflected mass that keeps
+        # the spring stable at 4 ms; every trigger up to 1.1 kN/m keeps 10 g
+        add_sprung_slide(
+            trigger,
+            "tool/trigger_slide",
+            [0.0, -1.0, 0.0],
+            self.trigger_travel,
+            self.trigger_force,
             damping=0.5,
-            # stiff triggers (up to 20 N over 3 mm: 6.7 kN/m) get the reflected mass that
-            # keeps the spring stable at 4 ms; every trigger up to 1.1 kN/m keeps 10 g
-            armature=spring_armature(stiffness, TRIGGER_ARMATURE),
+            min_armature=TRIGGER_ARMATURE,
         )
         self._geom(
             trigger,

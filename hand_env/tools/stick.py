@@ -13,7 +13,7 @@ from hand_env.tools.base import (
     ToolSpec,
     ToolSpecError,
     ToolType,
-    spring_armature,
+    add_sprung_slide,
     x_axis_fromto,
 )
 
@@ -168,16 +168,14 @@ class Stick(ToolSpec):
         centre = [top[0], *(t - half_height * n for t, n in zip(top[1:], normal[1:], strict=True))]
         tilt = (math.cos(-SWITCH_ANGLE / 2), math.sin(-SWITCH_ANGLE / 2), 0.0, 0.0)  # about x
         button = body.add_body(name="tool/switch_button", pos=centre, quat=list(tilt))
-        stiffness = self.switch_force / self.switch_travel  # (N/m)
-        button.add_joint(
-            name="tool/switch_slide",
-            type=mujoco.mjtJoint.mjJNT_SLIDE,
-            axis=[0.0, 0.0, -1.0],  # the button's frame: z along the outward normal
-            range=[0.0, self.switch_travel],
-            stiffness=stiffness,
-            springref=0.0,
+        add_sprung_slide(
+            button,
+            "tool/switch_slide",
+            [0.0, 0.0, -1.0],  # the button's frame: z along the outward normal
+            self.switch_travel,
+            self.switch_force,
             damping=0.2,
-            armature=spring_armature(stiffness, SWITCH_ARMATURE),
+            min_armature=SWITCH_ARMATURE,
         )
         self._geom(
             button,
