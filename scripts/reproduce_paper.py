@@ -6,7 +6,9 @@ For each scenario of the paper (a cylinder, a square box, a plate; the clamp clo
 with Table 1's sizes and open at 21 deg with Table 3's) the BPNN plans fingertip targets, the
 IK turns them into joint angles, and the hand grasps the tool in ToolGrasp-v0 (fingertip
 mode). Prints the joint angles of joints 1-3 of fingers 1-5 (finger 1 = thumb), beside the
-paper's tables for the clamps, and writes a PNG of each grasp at the end of the close phase.
+paper's tables for the clamps, then the change from the closed clamp's grasp to the open one's,
+joint by joint, beside the paper's (differences cancel the joint zeros, which the paper does
+not give), and writes a PNG of each grasp at the end of the close phase.
 
 Joint correspondence. The paper's fingers have three flexion joints; ours have an abduction
 joint besides. Fingers 2-5 (index to little): joints 1-3 = MCP flexion, PIP, DIP. Finger 1
@@ -62,6 +64,35 @@ def paper_angles(joint_names: tuple[str, ...], q: np.ndarray) -> np.ndarray:
     return np.degrees([[q[index[j]] for j in PAPER_JOINTS[f]] for f in FINGERS])
 
 
+def change_agreement(ours_closed: np.ndarray, ours_open: np.ndarray) -> tuple[int, int, str]:
+    """Opening the clamp, joint by joint: how many of the joints of fingers 2-5 that move more
+    than 5 deg in the paper (Table 4 - Table 2) move the paper's way by at least a third of its
+    change in ours; returns (agreeing, counted, a Markdown table). Differences cancel the joint
+    zeros, which the paper does not give."""
+    paper = np.array(PAPER_TABLES["clamp open 21 deg"]) - np.array(
+        PAPER_TABLES["clamp closed 0.9 deg"]
+    )
+    ours = np.asarray(ours_open) - np.asarray(ours_closed)
+    lines = [
+        "| finger | joint | paper: open - closed (deg) | ours | counted | agrees |",
+        "|---|---|---|---|---|---|",
+    ]
+    agreeing = counted = 0
+    for f, finger in enumerate(FINGERS):
+        for j in range(3):
+            p, o = float(paper[f, j]), float(ours[f, j])
+            count = f > 0 and abs(p) > 5.0
+            agree = count and np.sign(o) == np.sign(p) and abs(o) >= abs(p) / 3
+            counted += count
+            agreeing += agree
+            mark = ("yes" if agree else "no") if count else "-"
+            lines.append(
+                f"| {f + 1} {finger} | {j + 1} | {p:+.1f} | {o:+.1f} | {'yes' if count else 'no'} "
+                f"| {mark} |"
+            )
+    return agreeing, counted, "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", type=Path, required=True, help="BPNN checkpoint")
@@ -82,11 +113,12 @@ def main(argv: list[str] | None = None) -> int:
         "| scenario | finger | ours: joint 1, 2, 3 (deg) | paper | deviation |",
         "|---|---|---|---|---|",
     ]
+    planned: dict[str, np.ndarray] = {}
     for name, tool in zip(SCENARIOS, tool_split("paper"), strict=True):
         features = tool.features()
         plan = policy.plan(features.as_array().astype(np.float64))
         solved = env._ik.solve(plan.fingertips)
-        angles = paper_angles(env.joint_names, solved.qpos)
+        angles = planned[name] = paper_angles(env.joint_names, solved.qpos)
         obs, _ = env.reset(seed=args.seed, options={"tool": tool})
         action, _ = policy.predict(obs)
         image = None
@@ -117,7 +149,14 @@ def main(argv: list[str] | None = None) -> int:
 
             png = args.out / f"{name.replace(' ', '_').replace('.', '_')}.png"
             Image.fromarray(image).save(png)
-    table = "\n".join(lines)
+    agreeing, counted, change = change_agreement(
+        planned["clamp closed 0.9 deg"], planned["clamp open 21 deg"]
+    )
+    summary = (
+        f"Opening the clamp: {agreeing} of the {counted} joints of fingers 2-5 that move more "
+        "than 5 deg in the paper move its way by at least a third of its change in ours."
+    )
+    table = "\n".join(lines) + "\n\n" + change + "\n\n" + summary
     print("\n" + table)
     footer = markdown_footer(provenance(None, started))
     write_text(args.out / "joint_angles.md", table + "\n" + footer)

@@ -276,3 +276,21 @@ def test_gymnasiums_record_video_works_with_the_video_extra(tmp_path: Path) -> N
         done = terminated or truncated
     env.close()
     assert [p.suffix for p in (tmp_path / "videos").iterdir()] == [".mp4"]
+
+
+def test_the_paper_change_measure_counts_the_joints_that_open_the_papers_way() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "reproduce", ROOT / "scripts" / "reproduce_paper.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    closed = np.array(module.PAPER_TABLES["clamp closed 0.9 deg"])
+    opened = np.array(module.PAPER_TABLES["clamp open 21 deg"])
+    assert module.change_agreement(closed, opened)[:2] == (11, 11)  # the paper itself
+    assert module.change_agreement(closed, closed)[:2] == (0, 11)  # a grasp that never opens
+    half = closed + (opened - closed) / 2  # half the paper's change: still a third or more
+    assert module.change_agreement(closed, half)[:2] == (11, 11)
+    assert module.change_agreement(closed, closed - (opened - closed))[:2] == (0, 11)
