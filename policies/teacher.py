@@ -302,12 +302,13 @@ class _Geometry:
         return np.array([x + x_offset, y, z])
 
     def switch(self, press: float) -> np.ndarray:
-        """A site target on a flashlight switch's top, pushed past its full travel."""
+        """A site target on a flashlight switch's top, aimed past its full travel as far as a
+        pulled trigger's (the thumb's servo needs the distance to hold the spring)."""
         light = self.tool
         assert isinstance(light, Stick)
         top = np.array(light.switch_position())
         normal = np.array([0.0, math.sin(SWITCH_ANGLE), math.cos(SWITCH_ANGLE)])
-        return top + normal * (PAD_OFFSET - light.switch_travel - TRIGGER_EXTRA / 4 - press)
+        return top + normal * (PAD_OFFSET - light.switch_travel - TRIGGER_EXTRA - press)
 
 
 _DEFAULTS = {
@@ -465,9 +466,8 @@ class Teacher:
         ``target_state``: the use task's command)."""
         tool, command = self._command(tool, target_state)
         gesture = gesture_for(self._features(tool, command))
-        geometry = _Geometry(
-            self._scored_tools(tool)[1], self.env.config.clearance, command=command
-        )
+        layout = self._scored_tools(tool, command)[1]
+        geometry = _Geometry(layout, self.env.config.clearance, command=command)
         p = template_defaults(gesture) if params is None else params
         return template_targets(
             gesture,
