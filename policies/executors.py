@@ -68,6 +68,10 @@ class LocalExecutor(Executor):
             return
         with get_context("spawn").Pool(self.workers, initializer=initializer) as pool:
             yield from pool.imap_unordered(fn, jobs)
+            # all done: let the workers exit on their own (leaving the block terminates them,
+            # which is what an interrupted caller gets)
+            pool.close()
+            pool.join()
 
 
 _INITIALIZED: set[Any] = set()
