@@ -15,7 +15,7 @@ import hand_env
 from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv
 from hand_env.diagnostics import install_mujoco_warning_handler
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, MAX_EPISODE_STEPS
-from hand_env.tasks import HoldTask, TaskConfigError
+from hand_env.tasks import HoldTask, TaskConfig, TaskConfigError
 from policies.scripted import ScriptedClosePolicy, closed_hand_action
 
 
@@ -390,3 +390,9 @@ def test_a_warning_handler_of_the_users_own_is_left_alone() -> None:
         assert any("Nan, Inf or huge value" in m for m in seen)
     finally:
         mujoco.set_mju_user_warning(ours)
+
+
+def test_the_docstring_names_every_keyword() -> None:
+    doc = ToolGraspEnv.__doc__ or ""
+    missing = [name for name in TaskConfig.field_names() if f"``{name}``" not in doc]
+    assert not missing, f"ToolGraspEnv's docstring does not document {missing}"
