@@ -23,7 +23,7 @@ def make(**kwargs: object) -> ToolGraspEnv:
     return ToolGraspEnv(**kwargs)  # type: ignore[arg-type]
 
 
-def run_episode(env: ToolGraspEnv, action: np.ndarray, seed: int, **options: object) -> dict:
+def run_episode(env: ToolGraspEnv, action: np.ndarray, seed: int = 0, **options: object) -> dict:
     env.reset(seed=seed, options=options or None)
     while True:
         _, _, terminated, truncated, info = env.step(action)

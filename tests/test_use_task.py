@@ -15,21 +15,13 @@ from hand_env.registration import ENV_ID
 from hand_env.tasks import TRIGGER_TARGETS, UseTask, use_condition
 from hand_env.tools import CLAMP_MAX_OPEN, tool_split
 from policies.scripted import closed_hand_action
+from tests.test_env import run_episode
 
 FLASHLIGHT = Stick(variant="flashlight")
 
 
 def use_env(*tools: object, **kwargs: object) -> ToolGraspEnv:
     return ToolGraspEnv(tools=list(tools) or "paper", task="use", **kwargs)  # type: ignore[arg-type]
-
-
-def episode(env: ToolGraspEnv, action: np.ndarray, seed: int = 0, **options: object) -> dict:
-    env.reset(seed=seed, options=options or None)
-    while True:
-        _, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            info["terminated"] = terminated
-            return info
 
 
 def fist(env: ToolGraspEnv) -> np.ndarray:
@@ -127,14 +119,14 @@ def test_a_fist_fails_where_the_tool_needs_another_grasp() -> None:
     env = use_env(Clamp(), Gun(), FLASHLIGHT)
     a = fist(env)
     for tool, target in ((Gun(), 0.0), (Gun(), 0.5), (Clamp(), 0.5), (FLASHLIGHT, 1.0)):
-        info = episode(env, a, tool=tool, target_state=target)
+        info = run_episode(env, a, tool=tool, target_state=target)
         assert not info["is_success"] and not info["state_held"], (tool, target)
     # ... and holds where a fist is the right grasp
     for tool, target in ((Gun(), 1.0), (Clamp(), 0.0), (FLASHLIGHT, 0.0)):
-        info = episode(env, a, tool=tool, target_state=target)
+        info = run_episode(env, a, tool=tool, target_state=target)
         assert info["is_success"], (tool, target, info["gates"])
-    assert episode(env, a, tool=Gun(), target_state=1.0)["gates"] == {"index_on_trigger": True}
-    assert episode(env, a, tool=Clamp(), target_state=0.0)["gates"] == {"opposition": True}
+    assert run_episode(env, a, tool=Gun(), target_state=1.0)["gates"] == {"index_on_trigger": True}
+    assert run_episode(env, a, tool=Clamp(), target_state=0.0)["gates"] == {"opposition": True}
 
 
 def test_a_switch_pressed_by_the_palm_does_not_count(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -143,7 +135,7 @@ def test_a_switch_pressed_by_the_palm_does_not_count(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(stick_module, "SWITCH_RADIAL", 0.01)
     facing_palm = Stick(variant="flashlight", length=0.1431)  # a spec of its own (no cache)
     env = use_env(facing_palm)
-    info = episode(env, fist(env), target_state=1.0)
+    info = run_episode(env, fist(env), target_state=1.0)
     assert info["tool_state"] > 0.9  # pressed ...
     assert info["gates"]["thumb_on_switch"] is False  # ... but not by the thumb
     assert not info["is_success"] and not info["gates_held"]
@@ -153,14 +145,14 @@ def test_a_thumb_on_the_hammers_head_fails_its_gate() -> None:
     hammer = Stick(variant="hammer", length=0.06, radius=0.015)
     env = use_env(hammer)
     a = fist(env)
-    assert episode(env, a)["is_success"]  # the fist keeps off the head
+    assert run_episode(env, a)["is_success"]  # the fist keeps off the head
     env.reset(seed=0)
     m, d = env.model, env.data
     wrist = m.body("rh_wrist").id
     head = d.geom_xpos[m.geom("tool/head").id]
     tips = env.action_to_targets(a)
     tips[0] = d.xmat[wrist].reshape(3, 3).T @ (head - d.xpos[wrist])  # thumb onto the head
-    info = episode(env, env.targets_to_action(tips))
+    info = run_episode(env, env.targets_to_action(tips))
     assert info["gates"]["head_free"] is False and not info["is_success"]
 
 
