@@ -299,9 +299,11 @@ def tool_only_spec(spec: ToolSpec) -> mujoco.MjSpec:
     return mj
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=512)
 def compiled_tool(spec: ToolSpec) -> mujoco.MjModel:
-    """The tool alone, compiled (cached per spec: specs are frozen and hashable)."""
+    """The tool alone, compiled (cached per spec: specs are frozen and hashable). A compiled
+    tool takes about 150 kB, and the use task makes a spec per commanded clamp opening, so the
+    cache keeps the 512 most recent (a training split's 240 tools and room to spare)."""
     return tool_only_spec(spec).compile()
 
 
