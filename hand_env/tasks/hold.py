@@ -155,7 +155,7 @@ class HoldTask(Task):
             return error * CLAMP_MAX_OPEN <= self.config.clamp_tolerance
         return error <= self.config.trigger_tolerance
 
-    def _reward_terms(
+    def _common_terms(
         self,
         phase: Phase,
         contacts: np.ndarray,
@@ -163,8 +163,9 @@ class HoldTask(Task):
         rotation: float,
         success: bool,
         dropped: bool,
-        state: float,
     ) -> RewardTerms:
+        """The terms both tasks share: success; and, when dense, contact, stability (after
+        close) and the drop penalty."""
         c = self.config
         terms = RewardTerms()
         terms.success = c.success_reward_weight if success else 0.0
@@ -176,9 +177,22 @@ class HoldTask(Task):
                 0.0, 1.0 - rotation / c.rotation_tolerance
             )
             terms.stability = c.stability_reward_weight * keep
-        if phase == Phase.OPERATE and self._operable:
-            error = abs(state - self._target)
-            terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
         if dropped:
             terms.drop = -c.drop_penalty_weight
+        return terms
+
+    def _reward_terms(
+        self,
+        phase: Phase,
+        contacts: np.ndarray,
+        displacement: float,
+        rotation: float,
+        success: bool,
+        dropped: bool,
+        state: float,
+    ) -> RewardTerms:
+        terms = self._common_terms(phase, contacts, displacement, rotation, success, dropped)
+        if self.config.reward_type == "dense" and phase == Phase.OPERATE and self._operable:
+            error = abs(state - self._target)
+            terms.operation = self.config.operation_reward_weight * max(0.0, 1.0 - error)
         return terms

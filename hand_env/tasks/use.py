@@ -47,7 +47,7 @@ import numpy as np
 
 from hand_env.readouts import Readouts
 from hand_env.scene import ToolWorld
-from hand_env.tasks.base import RewardTerms, StepOutcome
+from hand_env.tasks.base import StepOutcome
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.hold import HoldTask
 from hand_env.tasks.schedule import Phase
@@ -112,7 +112,6 @@ class UseTask(HoldTask):
         self._gates: dict[str, bool] = {}
         self._state_held = True
         self._gates_held = True
-        self._load = "hold"
         self._load_size = 0.0
 
     # -- the command ----------------------------------------------------------------------
@@ -160,14 +159,13 @@ class UseTask(HoldTask):
         tool = world.tool
         self._states = commanded_states(tool)
         self._condition = use_condition(tool, target_state)
-        self._load = self._condition if self._condition in ("twist", "strike") else "hold"
         self._state_held = True
         self._gates_held = True
         self._head_offset = np.zeros(3)  # (m, tool frame) where the strike acts
         self._load_size = 0.0  # twist torque (N m) or strike impulse (N s)
-        if self._load == "twist" and isinstance(tool, Stick):
+        if self._condition == "twist" and isinstance(tool, Stick):
             self._load_size = self.config.twist_force * tool.radius
-        elif self._load == "strike" and isinstance(tool, Stick):
+        elif self._condition == "strike" and isinstance(tool, Stick):
             m = world.model
             head = m.geom("tool/head").id  # a box: its volume is 8 x the half-sizes' product
             self._head_offset = m.geom_pos[head].copy()
@@ -181,12 +179,12 @@ class UseTask(HoldTask):
     def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
         super().before_step(world, readouts, step)
         sched = self.schedule
-        if step < sched.operate_start or self._load == "hold":
+        if step < sched.operate_start or not self._load_size:
             return
         d = world.data
         xfrc = d.xfrc_applied[world.tool_body]
         rot = d.xmat[world.tool_body].reshape(3, 3)  # tool frame -> world
-        if self._load == "twist":
+        if self._condition == "twist":
             first_half = step < sched.operate_start + sched.operate // 2
             sign = 1.0 if first_half else -1.0
             xfrc[:3] = 0.0
@@ -219,23 +217,14 @@ class UseTask(HoldTask):
             and self._state_held
             and self._gates_held
         )
-        terms = RewardTerms()
-        terms.success = c.success_reward_weight if success else 0.0
+        terms = self._common_terms(phase, contacts, displacement, rotation, success, dropped)
         if c.reward_type == "dense":
-            terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
-            if phase != Phase.CLOSE:
-                keep = max(0.0, 1.0 - displacement / c.position_tolerance) * max(
-                    0.0, 1.0 - rotation / c.rotation_tolerance
-                )
-                terms.stability = c.stability_reward_weight * keep
-                if self._gates:
-                    held = sum(self._gates.values()) / len(self._gates)
-                    terms.gate = c.gate_reward_weight * held
+            if phase != Phase.CLOSE and self._gates:
+                held = sum(self._gates.values()) / len(self._gates)
+                terms.gate = c.gate_reward_weight * held
             if self._states:  # every step, so that the close phase learns the command
                 error = abs(state - self._target) / self._state_scale()
                 terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
-            if dropped:
-                terms.drop = -c.drop_penalty_weight
         info = self._info(displacement, rotation, state_ok)
         info.update(self._use_info(state_ok))
         return StepOutcome(phase, success, dropped, terms, info)
