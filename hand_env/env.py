@@ -187,7 +187,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     (0.02 m), ``rotation_tolerance`` (15 deg), ``drop_distance`` (0.06 m),
     ``clamp_tolerance`` (3 deg), ``trigger_tolerance`` (0.2), ``switch_tolerance`` (0.25,
     use task), ``gate_reward_weight`` (0.3, use task), ``twist_force`` (12.5 N, use task),
-    ``strike_speed`` (1.2 m/s, use task), ``perturb_scale`` (1.0),
+    ``strike_speed`` (1.2 m/s, use task), ``clamp_spring_torque`` (0.25 N m, use task: the
+    return spring of a clamp without one), ``perturb_scale`` (1.0),
     ``position_noise`` (0.003 m), ``rotation_noise`` (5 deg), ``clearance`` (0.002 m),
     ``width`` / ``height`` (480 x 360 px).
 

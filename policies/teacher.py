@@ -274,10 +274,15 @@ class _Geometry:
         # the tool frame sits palm_side_extent + clearance above the grasp site (palm normal)
         self.lift = palm_side_extent(tool) + clearance
         self.tool = tool
+        # an open clamp's moving handle slopes away from the palm toward its far end: the
+        # fingers on it follow its face at their own x, not the section's circle at x = 0
+        laid_out = _target_state_tool(tool) if command is None else tool
+        self.handle_slope = math.tan(laid_out.open_angle) if isinstance(laid_out, Clamp) else 0.0
 
-    def surface(self, phi: float, x: float, press: float) -> np.ndarray:
+    def surface(self, phi: float, x: float, press: float, moving: bool = False) -> np.ndarray:
         """A fingertip site target at angle phi, pressed by ``press``: on the envelope circle
-        (the default: what the network's envelope-radius input describes) or on the hull."""
+        (the default: what the network's envelope-radius input describes) or on the hull;
+        ``moving``: on a clamp's moving handle, shifted with its slope to the target's x."""
         if self.kind == "envelope":
             rho = self.radius + PAD_OFFSET - press
             y, z = self.centre
@@ -285,6 +290,8 @@ class _Geometry:
             assert self.hull is not None
             rho = _ray_distance(self.hull, phi) + PAD_OFFSET - press
             y, z = 0.0, 0.0
+        if moving:
+            z -= x * self.handle_slope
         return np.array([x, y + rho * math.cos(phi), z + rho * math.sin(phi)])
 
     def trigger(self, x_offset: float, press: float) -> np.ndarray:
@@ -412,7 +419,8 @@ def template_targets(
         elif finger == "thumb":
             point = geometry.surface(thumb_angle, thumb_x, press)
         else:
-            point = geometry.surface(finger_angle, spread * _NATURAL_X[finger], press)
+            x = spread * _NATURAL_X[finger]
+            point = geometry.surface(finger_angle, x, press, moving=True)
         targets[f] = tool_to_wrist + point
     return targets
 

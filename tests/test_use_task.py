@@ -129,6 +129,31 @@ def test_a_fist_fails_where_the_tool_needs_another_grasp() -> None:
     assert run_episode(env, a, tool=Clamp(), target_state=0.0)["gates"] == {"opposition": True}
 
 
+def test_the_use_task_presents_clamps_with_a_return_spring() -> None:
+    import mujoco
+
+    from hand_env.tools.base import compiled_tool
+
+    model = compiled_tool(Clamp(spring_torque=0.2))
+    data = mujoco.MjData(model)
+    hinge = model.jnt_dofadr[model.joint("tool/hinge").id]
+    for opening, torque in ((0.0, 0.2), (CLAMP_MAX_OPEN, 0.1)):  # opening torque (N m)
+        data.qpos[model.jnt_qposadr[model.joint("tool/hinge").id]] = opening
+        mujoco.mj_forward(model, data)
+        assert data.qfrc_spring[hinge] == pytest.approx(torque)
+    use = use_env(Clamp())
+    use.reset(seed=0, options={"tool": Clamp(), "target_state": 0.4})
+    assert use.tool.spring_torque == use.config.clamp_spring_torque == 0.25
+    assert use.model.jnt_stiffness[use.model.joint("tool/hinge").id] > 0
+    use.reset(seed=0, options={"tool": Clamp(spring_torque=0.1), "target_state": 0.4})
+    assert use.tool.spring_torque == 0.1  # a clamp's own spring is kept, in the same world
+    hinge_id = use.model.joint("tool/hinge").id
+    assert use.model.jnt_stiffness[hinge_id] == pytest.approx(0.1 / (2 * CLAMP_MAX_OPEN))
+    hold = ToolGraspEnv(tools=[Clamp()])
+    hold.reset(seed=0)
+    assert hold.model.jnt_stiffness[hold.model.joint("tool/hinge").id] == 0.0
+
+
 def test_a_switch_pressed_by_the_palm_does_not_count(monkeypatch: pytest.MonkeyPatch) -> None:
     # a switch facing the palm's centre: the fist's palm presses it, the thumb never does
     monkeypatch.setattr(stick_module, "SWITCH_ANGLE", math.pi)

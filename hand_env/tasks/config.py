@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 from hand_env.tools.base import ToolSpec
+from hand_env.tools.clamp import Clamp
 
 __all__ = ["ACTION_MODES", "TASK_NAMES", "TaskConfig", "TaskConfigError"]
 
@@ -59,6 +60,11 @@ class TaskConfig:
             16 mm handle).
         strike_speed: use task: (m/s) the hammer's strike, as the speed its head loses in the
             blow: an impulse of head mass x strike_speed (0.5 N s on a 0.42 kg head).
+        clamp_spring_torque: use task: (N m) the return spring a clamp without one of its own
+            (``Clamp.spring_torque = 0``) is presented with: its opening torque at shut, half
+            of it at the widest opening. Held open only by its hinge's friction, a clamp
+            carried by its moving handle shuts under its own weight; against the spring, an
+            opening is held by squeezing to it, as a trigger is held at half travel.
         perturb_scale: pulse force in multiples of the tool's weight.
         position_noise: (m) half-width of the uniform random offset of the presented tool,
             per axis of the palm frame.
@@ -91,6 +97,7 @@ class TaskConfig:
     gate_reward_weight: float = 0.3
     twist_force: float = 12.5  # (N)
     strike_speed: float = 1.2  # (m/s)
+    clamp_spring_torque: float = 0.25  # (N m)
     perturb_scale: float = 1.0
     position_noise: float = 0.003  # (m)
     rotation_noise: float = math.radians(5.0)  # (rad)
@@ -119,6 +126,7 @@ class TaskConfig:
         "gate_reward_weight",
         "twist_force",
         "strike_speed",
+        "clamp_spring_torque",
         "perturb_scale",
         "position_noise",
         "rotation_noise",
@@ -147,6 +155,12 @@ class TaskConfig:
             if not ok or value < 0:
                 bound = "> 0" if name in self._POSITIVE else ">= 0"
                 raise TaskConfigError(f"{name} = {value!r}: expected a finite number {bound}")
+        lo, hi = Clamp.BOUNDS["spring_torque"]
+        if not lo <= self.clamp_spring_torque <= hi:
+            raise TaskConfigError(
+                f"clamp_spring_torque = {self.clamp_spring_torque!r}: expected a torque in "
+                f"[{lo}, {hi}] N m (Clamp.BOUNDS['spring_torque'])"
+            )
         if self.rotation_noise > math.pi or self.position_noise > 0.02:
             raise TaskConfigError(
                 f"position_noise = {self.position_noise!r} (at most 0.02 m) and rotation_noise "

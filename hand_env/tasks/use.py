@@ -143,7 +143,10 @@ class UseTask(HoldTask):
 
     def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
         if isinstance(tool, Clamp):
-            return dataclasses.replace(tool, open_angle=target_state * CLAMP_MAX_OPEN)
+            spring = tool.spring_torque or self.config.clamp_spring_torque
+            return dataclasses.replace(
+                tool, open_angle=target_state * CLAMP_MAX_OPEN, spring_torque=spring
+            )
         if isinstance(tool, Gun):
             return dataclasses.replace(tool, trigger=0.0)
         return tool

@@ -37,6 +37,9 @@ class Clamp(ToolSpec):
         handle_length: length of each handle from the hinge (m).
         jaw_length: length of the jaws past the hinge (m).
         hinge_friction: dry friction torque of the hinge (N m).
+        spring_torque: the return spring's opening torque at shut (N m); it falls linearly to
+            half of that at the widest opening, as the leaf or coil spring of spring-loaded
+            pliers does. 0: no spring, a plain friction hinge.
     """
 
     size_x: float = 0.010  # (m)
@@ -45,6 +48,7 @@ class Clamp(ToolSpec):
     handle_length: float = 0.11  # (m)
     jaw_length: float = 0.035  # (m)
     hinge_friction: float = 0.02  # (N m)
+    spring_torque: float = 0.0  # (N m)
     density: float = 2500.0  # (kg/m^3) a light alloy with plastic grips
 
     BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
@@ -54,6 +58,7 @@ class Clamp(ToolSpec):
         "handle_length": (0.05, 0.20),
         "jaw_length": (0.01, 0.08),
         "hinge_friction": (0.0, 1.0),
+        "spring_torque": (0.0, 0.5),
     }
     tool_type: ClassVar[ToolType] = ToolType.CLAMP
     kind: ClassVar[str] = "clamp"
@@ -105,6 +110,9 @@ class Clamp(ToolSpec):
             frictionloss=self.hinge_friction,
             damping=0.002,
             armature=1e-5,
+            # preloaded: the spring's rest angle lies at twice the widest opening
+            stiffness=self.spring_torque / (2 * CLAMP_MAX_OPEN),
+            springref=2 * CLAMP_MAX_OPEN,
         )
         self._geom(moving, "tool/grip_moving", _BOX, (half_l, hy, hx), (-half_l, 0.0, hx))
         self._geom(
