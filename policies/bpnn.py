@@ -3,8 +3,9 @@
 Two networks of the paper's shape (3 inputs, one hidden layer of log-sigmoid nodes, linear
 outputs), trained by the same rule:
 
-- the *membership* network, 3 -> 10 -> 16: the grades of membership of the 15 gesture classes
-  and the open/closed state (the paper's 16 outputs; targets one-hot and the open state);
+- the *membership* network, 3 -> 10 -> 18: the grades of membership of the 17 gesture classes
+  and the open/closed state (the paper's 16 outputs for its 15 classes, and two for the use
+  task's carried gun and switched-on flashlight; targets one-hot and the open state);
 - the *fingertip* network, 3 -> 10 -> 15: the five fingertip positions relative to the wrist,
   expressed in the env's fingertip-action units (each coordinate normalized to its finger's
   workspace box, so +-1 spans the box; the paper does not give its output units, and these
@@ -62,12 +63,13 @@ __all__ = [
     "train_network",
 ]
 
-CHECKPOINT_FORMAT = ("toolgrasp-bpnn", 2)  # 2: per-style training ranges
+CHECKPOINT_FORMAT = ("toolgrasp-bpnn", 3)  # 2: per-style training ranges; 3: 17 gestures
 RANGE_MARGIN = 0.05
 """Features within this fraction of a training range beyond its ends count as inside it."""
 NO_STYLE_THRESHOLD = 0.6
 TIE_TOLERANCE = 0.01
-N_MEMBERSHIP = len(GESTURES) + 1  # 15 gestures + the open/closed state
+N_GESTURES = len(GESTURES)
+N_MEMBERSHIP = N_GESTURES + 1  # the gestures + the open/closed state
 N_FINGERTIP = 3 * len(FINGERS)
 
 
@@ -215,9 +217,9 @@ class BPNNPlan:
     """The network's plan for one tool.
 
     Attributes:
-        gesture: gesture number 1..15 (the largest membership).
-        memberships: (15,) membership grades of the gestures.
-        open_state: the 16th output, the open/closed state (0 closed .. 1 open).
+        gesture: gesture number 1..17 (the largest membership).
+        memberships: (17,) membership grades of the gestures.
+        open_state: the last membership output, the open/closed state (0 closed .. 1 open).
         fingertips: (5, 3) fingertip targets (m, wrist frame), thumb first.
         verdict: ``ok``, ``no style`` (largest membership < 0.6) or ``ambiguous`` (several
             equal maxima).
@@ -244,7 +246,7 @@ class _Weights:
 
     w1: np.ndarray  # (3, 2h): both hidden layers side by side
     b1: np.ndarray  # (2h,)
-    w2_m: np.ndarray  # (h, 16)
+    w2_m: np.ndarray  # (h, 18)
     b2_m: np.ndarray
     w2_f: np.ndarray  # (h, 15)
     b2_f: np.ndarray
@@ -323,7 +325,7 @@ class BPNNPolicy:
 
     @staticmethod
     def membership_targets(gestures: np.ndarray, open_states: np.ndarray) -> np.ndarray:
-        """(n, 16): one-hot gestures (numbers 1..15) and the open state."""
+        """(n, 18): one-hot gestures (numbers 1..17) and the open state."""
         out = np.zeros((len(gestures), N_MEMBERSHIP))
         out[np.arange(len(gestures)), np.asarray(gestures) - 1] = 1.0
         out[:, -1] = open_states
@@ -398,7 +400,7 @@ class BPNNPolicy:
             )
 
     def outputs(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Raw outputs for (n, 3) features: (n, 16) memberships + state, (n, 15) box units."""
+        """Raw outputs for (n, 3) features: (n, 18) memberships + state, (n, 15) box units."""
         w = self._weights
         x = self.scale_inputs(features)
         h = 1.0 / (1.0 + np.exp(-(x @ w.w1 + w.b1)))
@@ -411,7 +413,7 @@ class BPNNPolicy:
         if f.shape != (3,) or not np.all(np.isfinite(f)):
             raise BPNNError(f"features {features!r}: expected 3 finite numbers")
         m, units = self.outputs(f)
-        grades = m[:15]
+        grades = m[:N_GESTURES]
         best = int(np.argmax(grades))
         top = grades[best]
         if top < NO_STYLE_THRESHOLD:
@@ -423,7 +425,7 @@ class BPNNPolicy:
         return BPNNPlan(
             gesture=best + 1,
             memberships=grades.copy(),
-            open_state=float(m[15]),
+            open_state=float(m[N_GESTURES]),
             fingertips=self.units_to_tips(units)[0],
             verdict=verdict,
             in_training_range=bool(self.in_training_range(f)[0]),
@@ -432,7 +434,7 @@ class BPNNPolicy:
     def verdicts(self, features: np.ndarray) -> np.ndarray:
         """(n,) verdict strings of the robustness rules, batched."""
         m, _ = self.outputs(np.asarray(features, dtype=np.float64).reshape(-1, 3))
-        grades = m[:, :15]
+        grades = m[:, :N_GESTURES]
         top = grades.max(axis=1, keepdims=True)
         ties = (grades >= top - TIE_TOLERANCE).sum(axis=1) > 1
         out = np.where(

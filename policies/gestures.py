@@ -1,4 +1,4 @@
-"""The 15 gesture classes, the paper's six human modes, and the rule from tool features to a
+"""The 17 gesture classes, the paper's six human modes, and the rule from tool features to a
 gesture.
 
 The set follows the grasp taxonomy (Cutkosky 1989, Feix et al. 2016) adapted to what the
@@ -17,6 +17,14 @@ separate, and each of the six human modes keeps at least one class:
 could not hold them through the perturbation pulses while the distal-type grasp could, so
 open clamps of any size from 16 mm on are distal type.)
 
+The use task (``task="use"``) commands a state, which the features carry as the open state,
+and two commands need grasps of their own (gestures 16 and 17, both the paper's strong grasp):
+a gun carried with its trigger at rest is wrapped by the thumb and three fingers while the
+index lies straight along the frame, off the trigger (the taxonomy's index finger extension);
+a stick with a state of 1 (only a flashlight switched on has one) is wrapped with the thumb on
+its switch. In the use task, then, a gun commanded below 0.25 is carried, and a stick at
+0.5 or more is switched on; the hold task keeps the original 15.
+
 Thresholds are in millimetres of envelope radius; "open" means open_state >= 0.3 (a clamp
 opened by 9 deg or more, a trigger pulled by 30 % or more).
 """
@@ -30,6 +38,7 @@ from hand_env.hand import FINGERS
 from hand_env.tools.base import ToolFeatures, ToolType
 
 __all__ = [
+    "CARRY_THRESHOLD",
     "GESTURES",
     "OPEN_THRESHOLD",
     "Gesture",
@@ -38,6 +47,8 @@ __all__ = [
 ]
 
 OPEN_THRESHOLD = 0.3
+CARRY_THRESHOLD = 0.25
+"""Use task: a gun commanded below this is carried (the trigger finger off the trigger)."""
 
 
 class HumanMode(enum.Enum):
@@ -231,15 +242,43 @@ GESTURES: tuple[Gesture, ...] = (
         True,
         "gun style, R < 25 mm",
     ),
+    Gesture(
+        16,
+        "gun_carry",
+        ToolType.GUN,
+        HumanMode.STRONG_GRASP,
+        "index finger extension",
+        ("thumb", "middle", "ring", "little"),
+        True,
+        "use task, gun style carried (commanded below 0.25): the index straight along the frame",
+    ),
+    Gesture(
+        17,
+        "stick_switch_wrap",
+        ToolType.STICK,
+        HumanMode.STRONG_GRASP,
+        "medium wrap, thumb on the switch",
+        _ALL,
+        True,
+        "use task, stick style at a state of 0.5 or more (a flashlight switched on)",
+    ),
 )
 """The classes by number - 1."""
 
 
-def gesture_for(features: ToolFeatures) -> Gesture:
-    """The gesture for a tool's features (the rule the knowledge base is built with)."""
+def gesture_for(features: ToolFeatures, task: str = "hold") -> Gesture:
+    """The gesture for a tool's features (the rule the knowledge base is built with); in the
+    ``use`` task the open state is the commanded state (see the module docstring)."""
+    if task not in ("hold", "use"):
+        raise ValueError(f"task = {task!r}: expected 'hold' or 'use'")
     r_mm = 1000.0 * features.envelope_radius
     is_open = features.open_state >= OPEN_THRESHOLD
     number: int
+    if task == "use":
+        if features.tool_type == ToolType.GUN and features.open_state < CARRY_THRESHOLD:
+            return GESTURES[15]
+        if features.tool_type == ToolType.STICK and features.open_state >= 0.5:
+            return GESTURES[16]
     if features.tool_type == ToolType.CLAMP:
         if is_open:
             number = 4 if r_mm < 16 else 2

@@ -345,6 +345,8 @@ _HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])
 def _family(gesture: Gesture) -> str:
     if gesture.name == "stick_hook":
         return "hook"
+    if gesture.name == "gun_carry":  # the gun's wrap, the index straight along the frame
+        return "gun"
     if set(gesture.contacts) != set(FINGERS):
         return "pinch"
     if gesture.name == "clamp_distal":
@@ -362,15 +364,13 @@ USE_VARIANTS = ("", "carry", "switch_on")
 trigger (it rests straight, along the frame), ``switch_on`` puts the thumb on the switch."""
 
 
-def use_variant(tool: ToolSpec, command: float | None) -> str:
-    """The template variant a commanded state asks for (``""`` for none)."""
-    if command is None:
-        return ""
-    if isinstance(tool, Gun) and command < 0.25:
-        return "carry"
-    if isinstance(tool, Stick) and tool.variant == "flashlight" and command >= 0.5:
-        return "switch_on"
-    return ""
+_VARIANTS = {"gun_carry": "carry", "stick_switch_wrap": "switch_on"}
+
+
+def use_variant(gesture: Gesture) -> str:
+    """The template variant of a gesture (``""`` for none): the use task's carried gun and
+    switched-on flashlight (:mod:`policies.gestures`, gestures 16 and 17)."""
+    return _VARIANTS.get(gesture.name, "")
 
 
 def template_targets(
@@ -473,8 +473,8 @@ class Teacher:
         """The template's (5, 3) targets for ``tool`` (default parameters unless given;
         ``target_state``: the use task's command)."""
         tool, command = self._command(tool, target_state)
-        gesture = gesture_for(self._features(tool, command))
-        layout = self._scored_tools(tool, command)[1]
+        gesture = self.gesture(tool, command)
+        layout = self._scored_tools(tool, gesture)[1]
         geometry = _Geometry(layout, self.env.config.clearance, command=command)
         p = template_defaults(gesture) if params is None else params
         return template_targets(
@@ -483,17 +483,19 @@ class Teacher:
             p,
             self.site,
             self.curled_tips,
-            use_variant(tool, command),
+            use_variant(gesture),
             self.straight_tips,
         )
 
-    def _scored_tools(
-        self, tool: ToolSpec, command: float | None = None
-    ) -> tuple[list[ToolSpec], ToolSpec]:
+    def gesture(self, tool: ToolSpec, command: float | None) -> Gesture:
+        """The gesture planned for ``tool`` as presented under ``command``."""
+        return gesture_for(self._features(tool, command), self.env.config.task)
+
+    def _scored_tools(self, tool: ToolSpec, gesture: Gesture) -> tuple[list[ToolSpec], ToolSpec]:
         """The tools a plan for ``tool`` is scored on, and the one its template is laid out
         on (the nearest the palm). A switched-on flashlight has none: no other tool has a
         stick's features with a state of 1."""
-        alone = use_variant(tool, command) == "switch_on" or not self.config.siblings
+        alone = use_variant(gesture) == "switch_on" or not self.config.siblings
         family = [tool] if alone else [tool, *feature_siblings(tool)]
         return family, min(family, key=palm_side_extent)
 
@@ -543,9 +545,9 @@ class Teacher:
         base_seed = c.seed if seed is None else seed
         rng = np.random.default_rng(base_seed)
         tool, command = self._command(tool, target_state)
-        gesture = gesture_for(self._features(tool, command))
-        variant = use_variant(tool, command)
-        scored_on, layout = self._scored_tools(tool, command)
+        gesture = self.gesture(tool, command)
+        variant = use_variant(gesture)
+        scored_on, layout = self._scored_tools(tool, gesture)
         geometry = _Geometry(layout, self.env.config.clearance, command=command)
         # presentation k: one of the scored tools (the tool first) on planning seed k
         shown = [

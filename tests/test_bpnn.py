@@ -47,7 +47,7 @@ def policy() -> BPNNPolicy:
 
 def test_architecture(policy: BPNNPolicy) -> None:
     m, f = policy.membership, policy.fingertip
-    assert (m.hidden.in_features, m.hidden.out_features, m.output.out_features) == (3, 10, 16)
+    assert (m.hidden.in_features, m.hidden.out_features, m.output.out_features) == (3, 10, 18)
     assert (f.hidden.in_features, f.hidden.out_features, f.output.out_features) == (3, 10, 15)
     x = torch.zeros(1, 3, dtype=torch.float64)
     h = torch.sigmoid(m.hidden(x))
@@ -94,7 +94,7 @@ def test_plan_says_when_the_features_leave_the_training_ranges(policy: BPNNPolic
 def test_plan_and_the_robustness_rules(policy: BPNNPolicy) -> None:
     plan = policy.plan(np.array([2.0, 0.0, 0.012]))
     assert plan.gesture == 7 and plan.verdict == "ok" and plan.in_training_range
-    assert plan.fingertips.shape == (5, 3) and plan.memberships.shape == (15,)
+    assert plan.fingertips.shape == (5, 3) and plan.memberships.shape == (17,)
     # force the rules: all memberships low, then two equal maxima
     with torch.no_grad():
         saved = policy.membership.output.bias.clone()
@@ -166,6 +166,10 @@ def test_checkpoint_round_trip_and_bad_files(policy: BPNNPolicy, tmp_path: Path)
     torch.save(payload, tmp_path / "future.pt")
     with pytest.raises(BPNNError, match="checkpoint version 99"):
         BPNNPolicy.load(tmp_path / "future.pt")
+    payload["version"] = 2  # the 15 gestures before the use task's two
+    torch.save(payload, tmp_path / "old.pt")
+    with pytest.raises(BPNNError, match="version 2; this ToolGrasp reads version 3 \\(train"):
+        BPNNPolicy.load(tmp_path / "old.pt")
     # a network trained for another fingertip workspace would command other positions here
     foreign = torch.load(path, weights_only=True)
     foreign["workspace"] = foreign["workspace"] * 1.1

@@ -12,13 +12,14 @@ def features(style: ToolType, state: float, r_mm: float) -> ToolFeatures:
     return ToolFeatures(style, state, r_mm / 1000.0)
 
 
-def test_fifteen_gestures_over_the_six_modes() -> None:
-    assert [g.number for g in GESTURES] == list(range(1, 16))
+def test_seventeen_gestures_over_the_six_modes() -> None:
+    assert [g.number for g in GESTURES] == list(range(1, 18))
     assert {g.mode for g in GESTURES} == set(HumanMode)
-    assert len({g.name for g in GESTURES}) == 15
+    assert len({g.name for g in GESTURES}) == 17
     for g in GESTURES:
         assert g.contacts and set(g.contacts) <= {"thumb", "index", "middle", "ring", "little"}
     assert "thumb" not in GESTURES[9].contacts  # the hook
+    assert "index" not in GESTURES[15].contacts  # the carried gun
 
 
 @pytest.mark.parametrize(
@@ -45,6 +46,25 @@ def test_fifteen_gestures_over_the_six_modes() -> None:
 def test_rule(style: ToolType, state: float, r_mm: float, number: int) -> None:
     gesture = gesture_for(features(style, state, r_mm))
     assert gesture.number == number and gesture.style == style
+
+
+@pytest.mark.parametrize(
+    ("style", "state", "r_mm", "number"),
+    [
+        (ToolType.GUN, 0.0, 28.0, 16),  # carried
+        (ToolType.GUN, 0.0, 22.0, 16),
+        (ToolType.GUN, 0.5, 28.0, 14),
+        (ToolType.GUN, 1.0, 22.0, 15),
+        (ToolType.STICK, 1.0, 15.0, 17),  # a flashlight switched on
+        (ToolType.STICK, 1.0, 6.0, 17),
+        (ToolType.STICK, 0.0, 15.0, 7),
+        (ToolType.CLAMP, 0.7, 20.0, 2),
+    ],
+)
+def test_use_task_rule(style: ToolType, state: float, r_mm: float, number: int) -> None:
+    assert gesture_for(features(style, state, r_mm), "use").number == number
+    with pytest.raises(ValueError, match="task = 'lift': expected 'hold' or 'use'"):
+        gesture_for(features(style, state, r_mm), "lift")
 
 
 def test_open_threshold_splits_clamps() -> None:

@@ -182,10 +182,19 @@ def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> No
         teacher.plan(Cylinder(), target_state=0.5)
 
 
-def test_use_variants() -> None:
+def test_the_use_task_commands_choose_the_gesture_and_its_variant() -> None:
     from policies.teacher import use_variant
 
-    assert use_variant(Gun(), None) == ""  # the hold task
-    assert use_variant(Gun(), 0.0) == "carry" and use_variant(Gun(), 0.5) == ""
-    assert use_variant(Stick(variant="flashlight"), 1.0) == "switch_on"
-    assert use_variant(Stick(variant="flashlight"), 0.0) == ""
+    use = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
+    hold = Teacher(env=ToolGraspEnv(tools="paper"))
+    light = Stick(variant="flashlight")
+    cases = [
+        (hold, Gun(), None, "gun_trigger_released", ""),  # the hold task: the original 15
+        (use, Gun(), 0.0, "gun_carry", "carry"),
+        (use, Gun(), 0.5, "gun_trigger_pulled", ""),
+        (use, light, 1.0, "stick_switch_wrap", "switch_on"),
+        (use, light, 0.0, "stick_medium_wrap", ""),
+    ]
+    for teacher, tool, command, name, variant in cases:
+        gesture = teacher.gesture(tool, command)
+        assert (gesture.name, use_variant(gesture)) == (name, variant), (tool, command)
