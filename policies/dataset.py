@@ -1,12 +1,17 @@
-"""The grasp knowledge base on disk: one ``.npz`` per split, built by the planner.
+"""The grasp knowledge base on disk: one ``.npz`` per split and task, built by the planner.
 
-Arrays (N samples, in tool-index order):
+In the hold task a sample is a tool; in the use task it is a tool under one of its
+knowledge-base commands (:func:`knowledge_base_commands`: clamps at six openings from shut
+to the widest, guns carried, half and fully pulled, flashlights off and on, every other tool
+once), so that the network learns the grasp as a function of (type, target state, envelope
+radius). Arrays (N samples, in the order of tool index, then target state):
 
 | key | shape | meaning |
 |---|---|---|
 | ``index`` | (N,) int64 | the tool's index in ``tool_split(split, n, seed)`` |
-| ``features`` | (N, 3) float32 | tool type (1-3), open state (0-1), envelope radius (m) |
-| ``gesture`` | (N,) int64 | gesture number 1..15 |
+| ``target_state`` | (N,) float64 | the use task's command (NaN: none, or the hold task) |
+| ``features`` | (N, 3) float32 | tool type (1-3), open state (0-1; use task: the target), R (m) |
+| ``gesture`` | (N,) int64 | gesture number 1..17 |
 | ``fingertips`` | (N, 5, 3) float64 | planned fingertip targets (m, wrist frame), thumb first |
 | ``joint_targets`` | (N, 21) float64 | the IK's joint angles (rad) |
 | ``success`` | (N,) bool | the plan succeeded on every search and validation seed |
@@ -14,7 +19,7 @@ Arrays (N samples, in tool-index order):
 | ``params`` | (N, 5) float64 | the template parameters |
 | ``seconds`` | (N,) float64 | wall time of the plan |
 | ``tools`` | (N,) str | each tool as JSON (``ToolSpec.to_dict``) |
-| ``meta`` | () str | JSON: format version, split, n, seed |
+| ``meta`` | () str | JSON: format version, task, split, n, seed |
 
 Writes are atomic (a temporary file, then ``os.replace``): an interrupted build keeps every
 sample saved before the interruption, and resuming adds the missing ones only.
@@ -32,17 +37,29 @@ from typing import Any
 
 import numpy as np
 
+from hand_env.tasks import SWITCH_TARGETS, TASK_NAMES, TRIGGER_TARGETS, commanded_states
 from hand_env.tools import ToolSpec, from_dict, tool_split
 from policies.executors import Executor, LocalExecutor
 
-__all__ = ["FORMAT_VERSION", "DatasetError", "GraspDataset", "build_dataset"]
+__all__ = [
+    "CLAMP_COMMANDS",
+    "FORMAT_VERSION",
+    "DatasetError",
+    "GraspDataset",
+    "build_dataset",
+    "knowledge_base_commands",
+]
 
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 """Raised whenever the planner changes what it plans (2: feature siblings, planning seeds
 apart from evaluation seeds; 3: narrow plates get a shut-clamp sibling; 4: template defaults
-chosen per gesture family), so that a stale knowledge base is refused, not reused."""
+chosen per gesture family; 5: a task and a target state per sample, 17 gestures), so that a
+stale knowledge base is refused, not reused."""
+CLAMP_COMMANDS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+"""The openings a clamp is planned at in the use task's knowledge base (1 = 30 deg)."""
 _ARRAYS = (
     "index",
+    "target_state",
     "features",
     "gesture",
     "fingertips",
@@ -79,6 +96,7 @@ class GraspDataset:
     def empty(cls, meta: dict[str, Any]) -> GraspDataset:
         arrays: dict[str, np.ndarray] = {
             "index": np.zeros(0, np.int64),
+            "target_state": np.zeros(0),
             "features": np.zeros((0, 3), np.float32),
             "gesture": np.zeros(0, np.int64),
             "fingertips": np.zeros((0, 5, 3)),
@@ -115,10 +133,10 @@ class GraspDataset:
         return cls(arrays, meta)
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write atomically, samples sorted by tool index."""
+        """Write atomically, samples sorted by tool index, then target state."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        order = np.argsort(self.arrays["index"], kind="stable")
+        order = np.lexsort((_command_key(self.arrays["target_state"]), self.arrays["index"]))
         arrays = {k: v[order] for k, v in self.arrays.items()}
         tmp = path.with_name(path.name + ".tmp.npz")
         arrays["meta"] = np.array(json.dumps(self.meta))
@@ -139,23 +157,47 @@ class GraspDataset:
 
 # -- building ------------------------------------------------------------------------------
 
-_TEACHER: Any = None
+
+def knowledge_base_commands(tool: ToolSpec, task: str) -> tuple[float | None, ...]:
+    """The commands ``tool`` is planned under in ``task``'s knowledge base (None: none)."""
+    if task not in TASK_NAMES:
+        raise DatasetError(f"task = {task!r}: expected one of {TASK_NAMES}")
+    states = commanded_states(tool) if task == "use" else ""
+    if states == "opening":
+        return CLAMP_COMMANDS
+    if states == "trigger":
+        return TRIGGER_TARGETS
+    if states == "switch":
+        return SWITCH_TARGETS
+    return (None,)
+
+
+def _command_key(target_states: np.ndarray) -> np.ndarray:
+    """Target states as sort and lookup keys (no command, NaN, first)."""
+    return np.where(np.isnan(target_states), -1.0, np.round(target_states, 9))
+
+
+_TEACHERS: dict[str, Any] = {}
 
 
 def _init_worker() -> None:
-    global _TEACHER
-    from policies.teacher import Teacher
-
-    _TEACHER = Teacher()
+    _TEACHERS.clear()
 
 
-def _plan_one(job: tuple[int, dict[str, Any], int]) -> dict[str, Any]:
-    index, tool_dict, seed = job
+def _plan_one(job: tuple[int, dict[str, Any], int, str, float | None]) -> dict[str, Any]:
+    index, tool_dict, seed, task, command = job
+    teacher = _TEACHERS.get(task)
+    if teacher is None:
+        from hand_env import ToolGraspEnv
+        from policies.teacher import Teacher
+
+        teacher = _TEACHERS[task] = Teacher(env=ToolGraspEnv(tools="paper", task=task))
     tool = from_dict(tool_dict)
-    plan = _TEACHER.plan(tool, seed=seed)
+    plan = teacher.plan(tool, seed=seed, target_state=command)
     return {
         "index": index,
-        "features": tool.features().as_array(),
+        "target_state": np.nan if command is None else command,
+        "features": teacher.observed_features(tool, command).as_array(),
         "gesture": plan.gesture.number,
         "fingertips": plan.fingertips,
         "joint_targets": plan.joint_targets,
@@ -176,10 +218,12 @@ def build_dataset(
     save_every: int = 10,
     progress: Callable[[int, int], None] | None = None,
     executor: Executor | None = None,
+    task: str = "hold",
 ) -> GraspDataset:
-    """Plan every tool of ``tool_split(split, n, seed)`` into ``out``, resuming what is there.
+    """Plan every tool of ``tool_split(split, n, seed)`` (in the use task, under each of its
+    :func:`knowledge_base_commands`) into ``out``, resuming what is there.
 
-    A sample depends on its tool and seed alone, and the file is sorted by tool index, so a
+    A sample depends on its tool, command and seed alone, and the file is sorted by tool index, so a
     build gives the same arrays whatever the executor and the number of workers (but the
     ``seconds`` each plan took).
 
@@ -191,12 +235,20 @@ def build_dataset(
         progress: called with (done, total) after each sample.
         executor: where to plan (default: ``LocalExecutor(workers)``; ``RayExecutor`` for a
             cluster); results stream into ``out`` as they arrive.
+        task: ``hold`` or ``use``: the task the plans are made and scored in.
     """
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise DatasetError(f"workers = {workers!r}: expected a positive integer")
     executor = executor or LocalExecutor(workers)
     tools = tool_split(split, n=n, seed=seed)
-    meta = {"format_version": FORMAT_VERSION, "split": split, "n": len(tools), "seed": seed}
+    commands = [knowledge_base_commands(t, task) for t in tools]
+    meta = {
+        "format_version": FORMAT_VERSION,
+        "task": task,
+        "split": split,
+        "n": len(tools),
+        "seed": seed,
+    }
     out = Path(out)
     if out.exists():
         data = GraspDataset.load(out)
@@ -208,9 +260,15 @@ def build_dataset(
             )
     else:
         data = GraspDataset.empty(meta)
-    done = set(data["index"].tolist())
-    jobs = [(i, t.to_dict(), seed * 100_003 + i) for i, t in enumerate(tools) if i not in done]
-    total = len(tools)
+    keys = _command_key(data["target_state"]).tolist()
+    done = set(zip(data["index"].tolist(), keys, strict=True))
+    jobs = [
+        (i, t.to_dict(), seed * 100_003 + i, task, command)
+        for i, t in enumerate(tools)
+        for command in commands[i]
+        if (i, -1.0 if command is None else round(command, 9)) not in done
+    ]
+    total = sum(len(c) for c in commands)
     if progress:
         progress(len(done), total)
     unsaved = 0

@@ -12,14 +12,23 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["TABLE_MARKER", "readme_tables", "render", "seed_spread", "seed_table", "table"]
+__all__ = [
+    "TABLE_MARKER",
+    "condition_table",
+    "readme_tables",
+    "render",
+    "seed_spread",
+    "seed_table",
+    "table",
+]
 
 TABLE_MARKER = re.compile(
     r"<!-- table: (?P<source>[\w./-]+) (?P<which>[\w-]+) -->\n(?P<body>.*?)\n<!-- end table -->",
     re.DOTALL,
 )
 """A rendered table in a Markdown file: ``<!-- table: docs/benchmark.json test -->``, the
-table, ``<!-- end table -->``; ``which`` is a split name or ``seeds``."""
+table, ``<!-- end table -->``; ``which`` is a split name (per tool kind), ``use-`` and a split
+name (per use condition), or ``seeds``."""
 
 
 def _cell(summary: dict[str, Any], kind: str) -> str:
@@ -72,10 +81,43 @@ def table(report: dict[str, Any], split: str) -> str:
     return "\n".join(lines)
 
 
+def condition_table(conditions: dict[str, Any], split: str) -> str:
+    """Success per use condition on ``split``: the headline mean over conditions (each counts
+    once), the pooled rate with its interval, then each condition (episodes in brackets)."""
+    from hand_env.tasks import USE_CONDITIONS
+
+    present = {c for p in conditions.values() for c in p.get(split, {}).get("groups", {})}
+    names = [c for c in USE_CONDITIONS if c in present]
+    lines = [
+        "| policy | mean over conditions | pooled | " + " | ".join(names) + " |",
+        "|" + "---|" * (len(names) + 3),
+    ]
+    for policy, per_split in conditions.items():
+        s = per_split.get(split)
+        if not s:
+            continue
+        groups = s["groups"]
+        cells = [
+            f"{100 * groups[c]['success_rate']:.0f}% ({groups[c]['episodes']})"
+            if c in groups
+            else "-"
+            for c in names
+        ]
+        lines.append(
+            f"| {policy} | **{100 * s['mean_over_conditions']:.1f}%** | {_cell(groups, 'all')} | "
+            + " | ".join(cells)
+            + " |"
+        )
+    return "\n".join(lines)
+
+
 def render(report: dict[str, Any], which: str) -> str:
-    """The table ``which`` (a split, or ``seeds``) of a ``benchmark.json`` dict."""
+    """The table ``which`` (a split, ``use-`` and a split, or ``seeds``) of a
+    ``benchmark.json`` dict."""
     if which == "seeds":
         return seed_table(report["rl_seeds"])
+    if which.startswith("use-"):
+        return condition_table(report["conditions"], which.removeprefix("use-"))
     return table(report["policies"], which)
 
 

@@ -150,9 +150,12 @@ def run_evaluation(job: EvaluationJob) -> tuple[tuple[str, ...], list[EpisodeRes
     policy, env = build_policy(job.spec, job.episodes_per_tool)
     tools = [from_dict(t) for t in job.tools]
     results = evaluate(policy, env, tools, seed=job.seed, episodes_per_tool=job.episodes_per_tool)
-    plans = getattr(policy, "plans", None)
-    if plans is not None:  # later episodes of a tool reuse its plan
-        results = with_plan_times(results, np.array([p.seconds for p in plans]))
+    per_episode = getattr(policy, "episode_plan_seconds", None)
+    if per_episode is not None:  # the live planner; later episodes may reuse a plan
+        results = [
+            dataclasses.replace(r, seconds_per_plan=float(t))
+            for r, t in zip(results, per_episode, strict=True)
+        ]
     elif job.spec.kind == "stored_plans":
         from policies.dataset import GraspDataset
 

@@ -467,6 +467,14 @@ class Teacher:
     def _features(self, tool: ToolSpec, command: float | None) -> ToolFeatures:
         return tool.features() if command is None else self.env.task.features(tool, command)
 
+    def observed_features(self, tool: ToolSpec, target_state: float | None = None) -> ToolFeatures:
+        """The features the env observes for ``tool`` under ``target_state`` (the network's
+        inputs): in the use task the open state is the command (0 for a tool without one)."""
+        presented, command = self._command(tool, target_state)
+        if self.use and command is None:
+            return self.env.task.features(presented, 0.0)
+        return self._features(presented, command)
+
     def targets(
         self, tool: ToolSpec, params: np.ndarray | None = None, target_state: float | None = None
     ) -> np.ndarray:
@@ -626,7 +634,8 @@ class PlannerPolicy:
     (privileged access to the ToolSpec, which only the knowledge-base builder has; the plan
     depends on the tool alone, so further episodes of the same tool reuse it) and holds the
     plan's joint action (in the use task, a plan per tool and command). Use it with a
-    joint-mode env. ``plans`` lists every plan made, in order."""
+    joint-mode env. ``plans`` lists every plan made, in order; ``episode_plan_seconds`` the
+    planning time of the plan each episode held, episode by episode."""
 
     def __init__(self, teacher: Teacher, env: ToolGraspEnv) -> None:
         self.teacher = teacher
@@ -634,6 +643,7 @@ class PlannerPolicy:
         self._action: np.ndarray | None = None
         self._planned_for: tuple[ToolSpec, float | None] | None = None
         self.plans: list[Plan] = []
+        self.episode_plan_seconds: list[float] = []
 
     @property
     def last_plan(self) -> Plan | None:
@@ -655,4 +665,6 @@ class PlannerPolicy:
             plan = self.teacher.plan(tool, target_state=command)
             self.plans.append(plan)
             self._action = plan.action
+        if float(np.asarray(observation).reshape(-1)[-1]) == 0.0:  # an episode's first step
+            self.episode_plan_seconds.append(self.plans[-1].seconds)
         return self._action.copy(), None

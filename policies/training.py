@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
+from hand_env.tasks import TASK_NAMES
 from hand_env.tools.splits import SPLITS
 from policies.files import write_json
 from policies.provenance import provenance
@@ -88,6 +89,8 @@ class RunConfig:
     learning_rate: float | None = None
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
+    task: str = "hold"
+    """the env's task (``hold`` or ``use``, :data:`hand_env.tasks.TASK_NAMES`)."""
     train_tools: str = "train"
     """the split the agent trains on."""
     eval_tools: str = "test"
@@ -118,6 +121,8 @@ class RunConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise TrainingError(f"RunConfig.{name} = {value!r}: expected a positive integer")
+        if self.task not in TASK_NAMES:
+            raise TrainingError(f"RunConfig.task = {self.task!r}: expected one of {TASK_NAMES}")
         for name in ("train_tools", "eval_tools"):
             if getattr(self, name) not in SPLITS:
                 raise TrainingError(
@@ -210,7 +215,7 @@ def make_env(
         from policies.residual import BPNNResidualWrapper
 
         action_mode = "joint" if config.mode == "joint" else "fingertip"
-        env = gym.make("ToolGrasp-v0", tools=tools, action_mode=action_mode)
+        env = gym.make("ToolGrasp-v0", tools=tools, action_mode=action_mode, task=config.task)
         if monitor_dir is not None:
             monitor_dir.mkdir(parents=True, exist_ok=True)
         filename = str(monitor_dir / f"env{rank}") if monitor_dir is not None else None

@@ -2,6 +2,11 @@
 
     MUJOCO_GL=egl python scripts/benchmark.py --out results
 
+The task is the use task (``--task hold``: the hold task), where the tool's use commands the
+grasp: success is reported per use condition (clamp shut / half / open, trigger carry / half /
+full, switch off / on, twist, strike, hold), with the mean over conditions as the headline
+(each counts once however many episodes it has) beside the pooled rate, and per tool kind.
+
 Builds what is missing (the knowledge-base datasets, the BPNN checkpoint), trains the RL agents
 with a small budget (``--full``: the 200k-step budget of the headline numbers; ``--use-saved``:
 keep agents already trained in --out; an interrupted agent's run resumes from its checkpoint,
@@ -9,7 +14,8 @@ and a saved run with other settings is refused, not overwritten), then evaluates
 scripted, planner, BPNN, BPNN + PPO residual and PPO from scratch (fingertip mode),
 ``--episodes-per-tool`` (3) presentations of each tool, and writes into --out:
 ``benchmark.md`` (the tables), ``benchmark.json`` (every number: per policy, split and tool
-kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``),
+kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``; in
+the use task ``conditions`` holds the same per use condition and ``mean_over_conditions``),
 ``success_per_kind.png`` and ``learning_curves.png``.
 """
 
@@ -28,9 +34,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from hand_env import tool_split  # noqa: E402
+from hand_env.tasks import TASK_NAMES  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import build_dataset, describe  # noqa: E402
-from policies.evaluation import EpisodeResult, summarise  # noqa: E402
+from policies.evaluation import EpisodeResult, mean_over_groups, summarise  # noqa: E402
 from policies.executors import (
     ExecutorError,
     LocalExecutor,
@@ -40,7 +47,7 @@ from policies.executors import (
 from policies.files import save_figure, write_json, write_text  # noqa: E402
 from policies.progress import Progress
 from policies.provenance import git_state, markdown_footer, provenance
-from policies.reporting import seed_spread, seed_table, table
+from policies.reporting import condition_table, seed_spread, seed_table, table
 from policies.roster import EvaluationJob, PolicySpec, no_setup, run_evaluation, train_run
 from policies.training import (  # noqa: E402
     RunConfig,
@@ -119,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--data", type=Path, default=Path("data"), help="dataset folder")
+    parser.add_argument(
+        "--task", choices=TASK_NAMES, default="use", help="the env's task (default: use)"
+    )
     parser.add_argument("--full", action="store_true", help="200k RL steps per agent")
     parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")
     parser.add_argument("--use-saved", action="store_true", help="keep trained agents in --out")
@@ -166,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     datasets = {}
     dataset_paths = {}
     for split, n in (("train", args.train_tools), ("test", args.test_tools)):
-        path = args.data / (f"{split}.npz" if n is None else f"{split}_{n}.npz")
+        path = args.data / args.task / (f"{split}.npz" if n is None else f"{split}_{n}.npz")
         data = build_dataset(
             split,
             n,
@@ -175,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             progress=Progress(f"{split}: plans"),
             executor=executor,
+            task=args.task,
         )
         print(f"  {path}: {describe(data)}")
         datasets[split] = data
@@ -245,16 +256,20 @@ def main(argv: list[str] | None = None) -> int:
         for split, n in split_sizes.items()
     }
 
+    task = args.task
+
     def spec(name: str, seed: int, split: str) -> PolicySpec:
-        if name == "planner" and split == "test":  # its own plans, from the knowledge base
-            return PolicySpec("stored_plans", dataset=str(dataset_paths["test"]))
+        # the hold task's test plans are the knowledge base's; the use task's commands are
+        # drawn per episode, so there the planner plans each one
+        if name == "planner" and split == "test" and task == "hold":
+            return PolicySpec("stored_plans", dataset=str(dataset_paths["test"]), task=task)
         if name in ("random", "scripted", "planner"):
-            return PolicySpec(name, seed=args.seed)
+            return PolicySpec(name, seed=args.seed, task=task)
         if name == "bpnn":
-            return PolicySpec(name, bpnn=str(checkpoint))
+            return PolicySpec(name, bpnn=str(checkpoint), task=task)
         agent = str(Path(runs[(name, seed)].out) / "model.zip")
         scale = residual_scale[seed] if name == "bpnn+ppo" else 0.0
-        return PolicySpec(name, bpnn=str(checkpoint), agent=agent, residual_scale=scale)
+        return PolicySpec(name, bpnn=str(checkpoint), agent=agent, residual_scale=scale, task=task)
 
     jobs = [
         EvaluationJob(
@@ -273,22 +288,37 @@ def main(argv: list[str] | None = None) -> int:
     for key, results in executor.map_unordered(run_evaluation, jobs, no_setup):
         evaluated[key] = results
         rate = summarise(results)["all"].success_rate
+        headline = mean_over_groups(summarise(results, by="use_condition"))
         print(
-            f"  {key[0]:9s} seed {key[1]} {key[2]:5s}: {100 * rate:5.1f}% of {len(results)} "
-            f"({time.perf_counter() - t0:.0f} s)",
+            f"  {key[0]:9s} seed {key[1]} {key[2]:5s}: {100 * rate:5.1f}% of {len(results)}"
+            + (f", {100 * headline:5.1f}% over conditions" if task == "use" else "")
+            + f" ({time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
     report: dict[str, Any] = {}
+    conditions: dict[str, Any] = {}
     across_seeds: dict[str, Any] = {}
     for name in POLICIES:
         seeds = rl_seeds if name in RL_POLICIES else [args.seed]
         report[name] = {}
         for split in split_sizes:
             per_seed = [evaluated[(name, str(seed), split)] for seed in seeds]
-            summary = summarise([r for results in per_seed for r in results])
+            pooled = [r for results in per_seed for r in results]
+            summary = summarise(pooled)
             report[name][split] = {k: v.as_dict() for k, v in summary.items()}
+            by_condition = summarise(pooled, by="use_condition")
+            if task == "use":
+                conditions.setdefault(name, {})[split] = {
+                    "mean_over_conditions": mean_over_groups(by_condition),
+                    "groups": {k: v.as_dict() for k, v in by_condition.items()},
+                }
             if name in RL_POLICIES:
-                rates = [summarise(results)["all"].success_rate for results in per_seed]
+                rates = [
+                    mean_over_groups(summarise(results, by="use_condition"))
+                    if task == "use"
+                    else summarise(results)["all"].success_rate
+                    for results in per_seed
+                ]
                 across_seeds.setdefault(name, {})[split] = seed_spread(rl_seeds, rates)
 
     stage("writing results")
@@ -307,11 +337,19 @@ def main(argv: list[str] | None = None) -> int:
     md = [
         "# ToolGrasp benchmark",
         "",
-        f"RL budget: {steps} steps per agent; seed {args.seed}; "
+        f"Task: {task}; RL budget: {steps} steps per agent; seed {args.seed}; "
         f"{args.episodes_per_tool} presentations per tool; "
         f"{time.perf_counter() - t_start:.0f} s in all.",
         "",
     ]
+    if task == "use":
+        for split in split_sizes:
+            md += [
+                f"## {split} split: success per use condition (episodes)",
+                "",
+                condition_table(conditions, split),
+                "",
+            ]
     for split in split_sizes:
         md += [
             f"## {split} split: success (95% Wilson interval) per tool kind",
@@ -320,7 +358,9 @@ def main(argv: list[str] | None = None) -> int:
             "",
         ]
     md += [
-        f"## RL agents across seeds {rl_seeds} (the tables above pool their episodes)",
+        f"## RL agents across seeds {rl_seeds} (the tables above pool their episodes; "
+        + ("success: the mean over use conditions" if task == "use" else "success: pooled")
+        + ")",
         "",
         seed_table(across_seeds),
         "",
@@ -331,9 +371,11 @@ def main(argv: list[str] | None = None) -> int:
     write_json(
         json_path,
         {
+            "task": task,
             "steps": steps,
             "seed": args.seed,
             "policies": report,
+            "conditions": conditions,
             "rl_seeds": across_seeds,
             "provenance": record,
         },

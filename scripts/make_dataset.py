@@ -14,6 +14,7 @@ import os
 import sys
 from pathlib import Path
 
+from hand_env.tasks import TASK_NAMES
 from hand_env.tools import SPLITS
 from policies.dataset import DatasetError, build_dataset, describe
 from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
@@ -27,6 +28,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="the .npz to write or resume")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--task",
+        choices=TASK_NAMES,
+        default="hold",
+        help="the task planned for (use: each tool under each of its commands)",
+    )
     add_executor_arguments(parser)
     args = parser.parse_args(argv)
     if args.n is not None and args.n < 1:
@@ -50,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             progress=Progress(f"planning {args.split}: plans"),
             executor=executor,
+            task=args.task,
         )
     except DatasetError as err:
         print(f"error: {err}", file=sys.stderr)

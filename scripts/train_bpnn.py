@@ -16,10 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from hand_env.tasks import TASKS, TaskConfig
 from hand_env.tools import tool_split
 from policies.bpnn import BPNNError, BPNNPolicy, TrainConfig, TrainResult
 from policies.cli import add_config_arguments, config_from_arguments
-from policies.dataset import DatasetError, GraspDataset
+from policies.dataset import DatasetError, GraspDataset, knowledge_base_commands
 from policies.files import save_figure
 from policies.gestures import GESTURES, gesture_for
 
@@ -41,23 +42,29 @@ def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
     }
 
 
-def rules_report(policy: BPNNPolicy, split: str) -> dict[str, float]:
-    """The paper's robustness rules on a split's tools (features only, no plans needed):
-    how many are flagged "no style" or "ambiguous", and the gesture accuracy against the
-    knowledge base's rule, over all tools and over the unflagged ones; beside them, how many
-    lie outside their style's training ranges, and how many wrong judgements neither check
-    flags."""
-    tools = tool_split(split)
-    features = np.array([t.features().as_array() for t in tools], dtype=np.float64)
+def rules_report(policy: BPNNPolicy, split: str, task: str = "hold") -> dict[str, float]:
+    """The paper's robustness rules on a split's tools (features only, no plans needed; in
+    the use task each tool under each of its knowledge-base commands): how many are flagged
+    "no style" or "ambiguous", and the gesture accuracy against the knowledge base's rule,
+    over all of them and over the unflagged ones; beside them, how many lie outside their
+    style's training ranges, and how many wrong judgements neither check flags."""
+    rules = TASKS[task](TaskConfig(task=task), 0.04)
+    rows = [
+        (tool, 0.0 if command is None else command)
+        for tool in tool_split(split)
+        for command in knowledge_base_commands(tool, task)
+    ]
+    observed = [rules.features(rules.presented_tool(t, c), c) for t, c in rows]
+    features = np.array([f.as_array() for f in observed], dtype=np.float64)
     verdicts = policy.verdicts(features)
     grades = policy.outputs(features)[0][:, : len(GESTURES)]
     predicted = grades.argmax(axis=1) + 1  # gesture numbers
-    truth = np.array([gesture_for(t.features()).number for t in tools])
+    truth = np.array([gesture_for(f, task).number for f in observed])
     right = predicted == truth
     ok = verdicts == "ok"
     inside = policy.in_training_range(features)
     return {
-        "tools": len(tools),
+        "samples": len(rows),
         "no_style": int(np.sum(verdicts == "no style")),
         "ambiguous": int(np.sum(verdicts == "ambiguous")),
         "gesture_accuracy": float(right.mean()),
@@ -119,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     if test is not None:
         print("test: ", {k: round(v, 4) for k, v in errors(policy, test).items()})
     for split in ("test", "ood"):
-        report = rules_report(policy, split)
+        report = rules_report(policy, split, str(train.meta.get("task", "hold")))
         print(f"0.6 rule on {split}:", {k: round(v, 3) for k, v in report.items()})
     policy.save(args.out)
     curve = args.out.with_suffix(".loss.png")

@@ -181,12 +181,13 @@ def test_checkpoint_round_trip_and_bad_files(policy: BPNNPolicy, tmp_path: Path)
 def test_train_script_fails_clearly(tmp_path: Path) -> None:
     features, gestures, tips = synthetic(20)
     data = GraspDataset.empty(
-        {"format_version": FORMAT_VERSION, "split": "train", "n": 20, "seed": 0}
+        {"format_version": FORMAT_VERSION, "task": "hold", "split": "train", "n": 20, "seed": 0}
     )
     for i in range(20):
         data.append(
             {
                 "index": i,
+                "target_state": np.nan,
                 "features": features[i].astype(np.float32),
                 "gesture": gestures[i],
                 "fingertips": tips[i],
@@ -219,7 +220,7 @@ def test_train_script_fails_clearly(tmp_path: Path) -> None:
     # the 0.6 rule's report on the test and ood tools comes before the verdict
     for split in ("test", "ood"):
         line = next(s for s in result.stdout.splitlines() if s.startswith(f"0.6 rule on {split}"))
-        assert "'tools': 60" in line and "'no_style': " in line and "wrong_but_unflagged" in line
+        assert "'samples': 60" in line and "'no_style': " in line and "wrong_but_unflagged" in line
     result = subprocess.run(
         [sys.executable, script, "--data", str(tmp_path / "nope.npz"), "--out", str(out)],
         capture_output=True,

@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from hand_env.tools import tool_split
-from policies.dataset import FORMAT_VERSION, DatasetError, GraspDataset, build_dataset
+from policies.dataset import (
+    CLAMP_COMMANDS,
+    FORMAT_VERSION,
+    DatasetError,
+    GraspDataset,
+    build_dataset,
+    knowledge_base_commands,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,8 +44,42 @@ def test_schema_and_resume(tmp_path: Path) -> None:
     assert data["joint_targets"].shape == (4, 21)
     assert data["gesture"].min() >= 1 and data["gesture"].max() <= 15
     assert data["success"].dtype == bool
+    assert np.isnan(data["target_state"]).all()  # the hold task commands nothing
     assert data.tools() == tool_split("paper", 4)
-    assert data.meta == {"format_version": FORMAT_VERSION, "split": "paper", "n": 4, "seed": 0}
+    assert data.meta == {
+        "format_version": FORMAT_VERSION,
+        "task": "hold",
+        "split": "paper",
+        "n": 4,
+        "seed": 0,
+    }
+
+
+def test_the_use_tasks_knowledge_base_plans_each_command(tmp_path: Path) -> None:
+    # paper tools 2 and 3: a plate (no command) and a clamp (six openings)
+    out = tmp_path / "use.npz"
+
+    def stop_after_three(done: int, total: int) -> None:
+        if done == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_dataset("paper", 4, out, save_every=1, progress=stop_after_three, task="use")
+    data = build_dataset("paper", 4, out, task="use")
+    commands = [knowledge_base_commands(t, "use") for t in tool_split("paper", 4)]
+    assert commands[3] == CLAMP_COMMANDS and commands[2] == (None,)
+    assert data["index"].tolist() == [0, 1, 2] + [3] * len(CLAMP_COMMANDS)
+    np.testing.assert_array_equal(data["target_state"][3:], CLAMP_COMMANDS)
+    assert np.isnan(data["target_state"][:3]).all()
+    # the network's second input is the command
+    np.testing.assert_allclose(data["features"][3:, 1], CLAMP_COMMANDS)
+    assert (data["features"][:3, 1] == 0).all()
+    assert data["gesture"][3] != data["gesture"][-1]  # a shut clamp and an open one
+    assert data.meta["task"] == "use"
+    with pytest.raises(DatasetError, match="holds a dataset made with"):
+        build_dataset("paper", 4, out)  # the hold task's settings
+    with pytest.raises(DatasetError, match="task = 'lift': expected one of"):
+        knowledge_base_commands(tool_split("paper", 1)[0], "lift")
 
 
 def test_bad_files_and_settings(tmp_path: Path) -> None:
@@ -92,4 +133,4 @@ def test_a_parallel_build_equals_a_serial_one(tmp_path: Path) -> None:
         if name != "seconds":  # wall times differ from run to run
             np.testing.assert_array_equal(parallel[name], serial[name], err_msg=name)
     stored = GraspDataset.load(tmp_path / "par.npz").meta
-    assert stored == {"format_version": FORMAT_VERSION, "split": "paper", "n": 4, "seed": 0}
+    assert stored["split"] == "paper" and stored["n"] == 4 and stored["task"] == "hold"

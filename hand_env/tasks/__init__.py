@@ -10,7 +10,14 @@ from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.config import ACTION_MODES, TASK_NAMES, TaskConfig, TaskConfigError
 from hand_env.tasks.hold import HoldTask, default_target_state, is_operable
 from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, Schedule
-from hand_env.tasks.use import TRIGGER_TARGETS, UseTask, commanded_states, use_condition
+from hand_env.tasks.use import (
+    SWITCH_TARGETS,
+    TRIGGER_TARGETS,
+    USE_CONDITIONS,
+    UseTask,
+    commanded_states,
+    use_condition,
+)
 
 __all__ = [
     "ACTION_MODES",
@@ -18,10 +25,12 @@ __all__ = [
     "TASKS",
     "TASK_NAMES",
     "TRIGGER_TARGETS",
+    "USE_CONDITIONS",
     "HoldTask",
     "Phase",
     "RewardTerms",
     "Schedule",
+    "SWITCH_TARGETS",
     "StepOutcome",
     "Task",
     "TaskConfig",

@@ -56,12 +56,33 @@ from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
 from hand_env.tools.gun import Gun
 from hand_env.tools.stick import Stick
 
-__all__ = ["TRIGGER_TARGETS", "UseTask", "commanded_states", "use_condition"]
+__all__ = [
+    "SWITCH_TARGETS",
+    "TRIGGER_TARGETS",
+    "USE_CONDITIONS",
+    "UseTask",
+    "commanded_states",
+    "use_condition",
+]
 
 TRIGGER_TARGETS = (0.0, 0.5, 1.0)
 """A gun's commanded trigger states: carry, half, full."""
 SWITCH_TARGETS = (0.0, 1.0)
 """A flashlight's commanded switch states: off, on."""
+USE_CONDITIONS = (
+    "clamp shut",
+    "clamp half",
+    "clamp open",
+    "trigger carry",
+    "trigger half",
+    "trigger full",
+    "switch off",
+    "switch on",
+    "twist",
+    "strike",
+    "hold",
+)
+"""The benchmark's use conditions (:func:`use_condition`), in the order it reports them."""
 _THUMB, _INDEX, _PALM = 0, 1, 5  # columns of Readouts.part_contacts
 
 
