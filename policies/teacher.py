@@ -90,6 +90,10 @@ class TeacherConfig:
         all of them).
     validation_seeds: further seeds the best candidate must also pass.
     seed: base seed of the search.
+    command_population, command_iterations: the same, for a tool under a use-task command (a
+        clamp's opening, a trigger's, a switch's), whose state must also stay within its
+        tolerance: a longer search (measured on 4 test tools per condition, plans then held
+        on 3 fresh presentations each: clamp half 7 -> 10 of 12, trigger half 3 -> 6).
     siblings: spread the presentations over the tool and its :func:`feature_siblings`, and
         lay the template out on the one nearest the palm, so that the knowledge base is a
         function of the features (what the network can learn).
@@ -104,6 +108,8 @@ class TeacherConfig:
     search_seeds: int = 2
     validation_seeds: int = 2
     seed: int = 0
+    command_population: int = 12
+    command_iterations: int = 10
     siblings: bool = True
 
     def __post_init__(self) -> None:
@@ -111,6 +117,11 @@ class TeacherConfig:
             raise ValueError(
                 f"TeacherConfig search_seeds = {self.search_seeds}, validation_seeds = "
                 f"{self.validation_seeds}: expected >= 1 and >= 0"
+            )
+        if self.command_population < 2 or self.command_iterations < 1:
+            raise ValueError(
+                f"TeacherConfig command_population = {self.command_population}, "
+                f"command_iterations = {self.command_iterations}: expected >= 2 and >= 1"
             )
         if self.search_seeds + self.validation_seeds > 10:
             raise ValueError("TeacherConfig: at most 10 presentation seeds per plan")
@@ -514,19 +525,23 @@ class Teacher:
     def score(
         self, tool: ToolSpec, seed: int, action: np.ndarray, command: float | None = None
     ) -> tuple[float, bool]:
-        """Run one episode holding ``action`` (under the use task's ``command`` when the tool
-        has one); (score, success)."""
+        """Run one episode holding ``action`` (in the use task, a tool with a commanded state
+        under ``command``, 0 when None); (score, success)."""
         env = self.env
         options: dict[str, object] = {"tool": tool}
-        if command is not None and commanded_states(tool):
-            options["target_state"] = command
+        if self.use and commanded_states(tool):
+            # a tool's own command, or, for a feature sibling of a tool without one (the shut
+            # clamp of a plate), the state its features say: 0
+            options["target_state"] = 0.0 if command is None else command
         env.reset(seed=seed, options=options)
-        max_disp = max_rot = 0.0
+        max_disp = max_rot = max_state_error = 0.0
         while True:
             _, _, terminated, truncated, info = env.step(action)
             if info["phase"] in ("release", "perturb"):
                 max_disp = max(max_disp, info["displacement"])
                 max_rot = max(max_rot, info["rotation"])
+            if info["phase"] != "close":
+                max_state_error = max(max_state_error, info.get("state_error", 0.0))
             if terminated or truncated:
                 break
         c = env.config
@@ -539,8 +554,11 @@ class Teacher:
             - min(max_disp / c.position_tolerance, 3.0)
             - min(max_rot / c.rotation_tolerance, 3.0)
         )
-        if self.use:  # the commanded state and the gates, held from release on
+        if self.use:  # the commanded state and the gates, held from release on; the state's
+            # worst error graded, so that the search can tell a near miss from a far one
+            tolerance = getattr(env.task, "state_tolerance", 1.0)
             score += 2.0 * info["state_held"] + 2.0 * info["gates_held"]
+            score -= min(max_state_error / tolerance, 3.0)
         return score, success
 
     def plan(
@@ -566,9 +584,12 @@ class Teacher:
         mean, std = default.copy(), _STD.copy()
         episodes = 0
         best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
-        for _ in range(c.iterations):
+        commanded = command is not None
+        iterations = c.command_iterations if commanded else c.iterations
+        population = c.command_population if commanded else c.population
+        for _ in range(iterations):
             samples = [mean] + [
-                np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(c.population - 1)
+                np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(population - 1)
             ]
             scored = []
             for p in samples:

@@ -251,8 +251,10 @@ def main(argv: list[str] | None = None) -> int:
 
     stage("evaluation")
     per_tool = args.episodes_per_tool
+    # the test tools are the test knowledge base's (in the use task it holds a tool once per
+    # command)
     split_tools = {
-        split: datasets["test"].tools() if split == "test" else tool_split(split, n=n)
+        split: tool_split(split, n=n, seed=args.seed if split == "test" else 0)
         for split, n in split_sizes.items()
     }
 

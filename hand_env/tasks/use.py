@@ -197,7 +197,7 @@ class UseTask(HoldTask):
             self._load_size = head_mass * self.config.strike_speed
         outcome = super().initialize_episode(world, readouts, target_state, rng)
         self._gates = self._gate_values(readouts, tool)
-        outcome.info.update(self._use_info(True))
+        outcome.info.update(self._use_info(True, 0.0))
         return outcome
 
     def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
@@ -250,7 +250,7 @@ class UseTask(HoldTask):
                 error = abs(state - self._target) / self._state_scale()
                 terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
         info = self._info(displacement, rotation, state_ok)
-        info.update(self._use_info(state_ok))
+        info.update(self._use_info(state_ok, abs(state - self._target) if self._states else 0.0))
         return StepOutcome(phase, success, dropped, terms, info)
 
     @property
@@ -260,6 +260,11 @@ class UseTask(HoldTask):
         return self._load_size
 
     # -- judgements -----------------------------------------------------------------------
+
+    @property
+    def state_tolerance(self) -> float:
+        """The accepted error of this episode's commanded state (0..1 units)."""
+        return self._tolerance()
 
     def _tolerance(self) -> float:
         """The accepted state error (0..1 units) of the commanded state."""
@@ -299,11 +304,12 @@ class UseTask(HoldTask):
             gates["thumb_on_switch"] = bool(part["switch"][_THUMB])
         return gates
 
-    def _use_info(self, state_ok: bool) -> dict[str, object]:
+    def _use_info(self, state_ok: bool, state_error: float) -> dict[str, object]:
         return {
             "use_condition": self._condition,
             "gates": dict(self._gates),
             "state_ok": state_ok,
+            "state_error": state_error,
             "state_held": self._state_held,
             "gates_held": self._gates_held,
         }
