@@ -36,30 +36,36 @@ _RESET_OPTIONS = ("tool", "target_state")
 
 class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     """A human-sized five-finger hand grasps a tool, holds it through release and
-    perturbation, and operates it (clamps, guns).
+    perturbation, and uses it: the use commands the tool's state, its loads and which finger
+    may touch which part.
 
     ## Tasks (``task=``)
-    - ``"hold"`` (the default, also ``ToolGraspHold-v0``): the rules below; clamps end squeezed
-      shut and triggers pulled fully by default.
-    - ``"use"``: the tool's use commands its state and loads and decides which finger may
-      touch which part (:mod:`hand_env.tasks.use`): a clamp held at a commanded opening
-      (presented at it), a trigger held at 0 (carry), 0.5 or 1, a flashlight's push switch
-      held off or on, a screwdriver twisted both ways and a hammer struck in the operate
-      phase, with contact gates (the thumb or palm against two fingers across a clamp's
-      handles, the index on a pulled trigger, the thumb on a pressed switch, no hand on a
-      lens, a hammer's head or a screwdriver's shaft); the state, the gates and the pose at
-      release must hold at every step from the end of the close phase. ``info`` adds
-      ``use_condition``, ``gates`` (this step's, by name), ``state_ok``, ``state_held``,
-      ``gates_held``; the reward adds ``reward_gate`` (``gate_reward_weight`` x the fraction
-      of gates holding) and ``reward_operation`` acts from the first step. The observation's
-      ``open_state`` is the command (the BPNN's second input).
+    - ``"use"`` (the default of ``ToolGrasp-v0``): the tool's use commands its state and
+      loads and decides which finger may touch which part (:mod:`hand_env.tasks.use`): a
+      clamp held at a commanded opening (presented at it, with a return spring:
+      ``clamp_spring_torque``), a trigger held at 0 (carry), 0.5 or 1, a flashlight's push
+      switch held off or on, a screwdriver twisted both ways and a hammer struck in the
+      operate phase, with contact gates (the thumb or palm against two fingers across a
+      clamp's handles, the index on a pulled trigger, the thumb on a pressed switch, no hand
+      on a lens, a hammer's head or a screwdriver's shaft); the state, the gates and the pose
+      at release must hold at every step from the end of the close phase. ``info`` adds
+      ``use_condition``, ``gates`` (this step's, by name), ``state_ok``, ``state_error``,
+      ``state_held``, ``gates_held``; the reward adds ``reward_gate`` (``gate_reward_weight``
+      x the fraction of gates holding) and ``reward_operation`` acts from the first step.
+      The observation's ``open_state`` is the command (the BPNN's second input).
+    - ``"hold"`` (``ToolGraspHold-v0``, the default of ToolGrasp 0.1.0): grasp, hold through
+      release and the pulses, then squeeze clamps shut and pull triggers fully (by default);
+      the pose is checked through release and the pulses. In it a fist is a good grasp.
+
+    The sections below give the rules both tasks share, and where they differ.
 
     ## Description
     A right hand on a fixed wrist mount, palm facing down, is presented a tool at the palm's
     grasp site (with small seeded random offsets: ``position_noise`` per axis,
     ``rotation_noise`` in angle). The tool hangs on a support while the policy closes the
-    fingers; then the support lets go, six force pulses push the tool, and clamps must be
-    squeezed / triggers pulled. Tools are procedural (:mod:`hand_env.tools`): clamps, sticks
+    fingers; then the support lets go, six force pulses push the tool, and in the operate
+    phase the use acts (the use task) or clamps must be squeezed / triggers pulled (the hold
+    task). Tools are procedural (:mod:`hand_env.tools`): clamps, sticks
     (handle, flashlight, screwdriver, hammer), guns, cylinders, square boxes and plates.
 
     ## Episode phases (control steps at ``1 / dt`` Hz; ``dt = frame_skip * 0.004`` s)
@@ -68,7 +74,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``close`` | 1.0 s (25 steps) | the tool hangs on the support; the fingers close |
     | ``release`` | 0.4 s (10 steps) | the support lets go; gravity acts |
     | ``perturb`` | 6 x 0.2 s (30 steps) | pulses of the tool's weight, palm +x -x +y -y +z -z |
-    | ``operate`` | 1.0 s (25 steps) | squeeze the clamp / pull the trigger; others: hold |
+    | ``operate`` | 1.0 s (25 steps) | use: the twist, the strike; hold: squeeze, pull |
 
     ## Action space
     ``action_mode="joint"``: ``Box(-1, 1, (21,), float32)``, absolute position targets of the
@@ -112,9 +118,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``tool_quat`` | 4 | tool orientation in the palm frame (w, x, y, z) | +- 1 |
     | ``touch`` | 6 | normal force on the distal phalanges and the palm (N) | 0 .. 200 (clipped) |
     | ``tool_state`` | 1 | clamp opening / 30 deg, or trigger travel fraction | 0 .. 1 (clipped) |
-    | ``target_state`` | 1 | the operation's target state | 0 .. 1 |
+    | ``target_state`` | 1 | the commanded (use) or the operation's target state (hold) | 0 .. 1 |
     | ``tool_type`` | 3 | one-hot clamp, stick, gun | 0 .. 1 |
-    | ``open_state`` | 1 | the tool's initial open state (BPNN input) | 0 .. 1 |
+    | ``open_state`` | 1 | BPNN input: the command (use), the initial open state (hold) | 0 .. 1 |
     | ``envelope_radius`` | 1 | minimum envelope radius (m) | 0 .. 0.1 |
     | ``phase`` | 4 | one-hot close, release, perturb, operate | 0 .. 1 |
     | ``phase_progress`` | 1 | fraction of the current phase elapsed | 0 .. 1 |
@@ -133,19 +139,28 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``reward_stability``: after release, ``stability_reward_weight`` x
       ``(1 - d / position_tolerance)+ * (1 - a / rotation_tolerance)+`` for displacement ``d``
       and rotation ``a`` relative to the pose at release;
-    - ``reward_operation``: in the operate phase of clamps and guns,
-      ``operation_reward_weight`` x ``(1 - |tool_state - target_state|)``;
+    - ``reward_operation``: hold task: in the operate phase of clamps and guns,
+      ``operation_reward_weight`` x ``(1 - |tool_state - target_state|)``; use task: from the
+      first step for tools with a commanded state, ``operation_reward_weight`` x
+      ``(1 - |tool_state - target_state| / (5 x tolerance))+``;
+    - ``reward_gate`` (use task): after close, ``gate_reward_weight`` x the fraction of the
+      tool's contact gates that hold;
     - ``reward_success``: ``success_reward_weight`` on every step that counts as a success;
     - ``reward_drop``: ``-drop_penalty_weight`` on the step the tool drops.
 
     ``reward_type="sparse"`` gives ``reward_success`` alone (the other terms are reported 0).
 
     ## Success (``info["is_success"]``, every step)
-    True once the perturb phase is over, when through release and perturb the tool stayed
-    within ``position_tolerance`` (2 cm) and ``rotation_tolerance`` (15 deg) of its pose
-    relative to the palm at the moment of release, it has not dropped, and, for clamps and
-    guns, the operation is at its target now (clamp opening within ``clamp_tolerance`` of
-    the target, trigger state within ``trigger_tolerance``).
+    Use task: true on each step of the operate phase while, at every step from the end of the
+    close phase, the tool stayed within ``position_tolerance`` (2 cm) and
+    ``rotation_tolerance`` (15 deg) of its pose relative to the palm at the moment of
+    release, it has not dropped, its state stayed at the command (a clamp within
+    ``clamp_tolerance``, a trigger within ``trigger_tolerance``, a switch within
+    ``switch_tolerance``) and every contact gate of the tool held. Hold task: true once the
+    perturb phase is over, when through release and perturb the tool stayed within the same
+    tolerances, it has not dropped, and, for clamps and guns, the operation is at its target
+    now (clamp opening within ``clamp_tolerance`` of the target, trigger state within
+    ``trigger_tolerance``).
 
     ## Starting state
     The hand in its open posture (:data:`hand_env.hand.OPEN_POSTURE_DEG`) at rest, the
@@ -177,7 +192,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
-    :class:`hand_env.tasks.TaskConfig` as a keyword: ``task`` (``"hold"``), ``tools`` (split
+    :class:`hand_env.tasks.TaskConfig` as a keyword: ``task`` (``"use"``), ``tools`` (split
     name or list of ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or
     ``"fingertip"``), ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (10),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),

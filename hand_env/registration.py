@@ -12,7 +12,7 @@ MAX_EPISODE_STEPS = 90
 """Control steps of the default schedule: close 25 + release 10 + perturb 30 + operate 25."""
 
 ENV_IDS: dict[str, dict[str, str]] = {
-    ENV_ID: {},  # the default task
+    ENV_ID: {},  # the default task (use)
     HOLD_ENV_ID: {"task": "hold"},
 }
 """Each registered id and the keywords it fixes."""

@@ -218,7 +218,7 @@ def build_dataset(
     save_every: int = 10,
     progress: Callable[[int, int], None] | None = None,
     executor: Executor | None = None,
-    task: str = "hold",
+    task: str = "use",
 ) -> GraspDataset:
     """Plan every tool of ``tool_split(split, n, seed)`` (in the use task, under each of its
     :func:`knowledge_base_commands`) into ``out``, resuming what is there.
@@ -235,7 +235,7 @@ def build_dataset(
         progress: called with (done, total) after each sample.
         executor: where to plan (default: ``LocalExecutor(workers)``; ``RayExecutor`` for a
             cluster); results stream into ``out`` as they arrive.
-        task: ``hold`` or ``use``: the task the plans are made and scored in.
+        task: ``use`` (the default) or ``hold``: the task the plans are made and scored in.
     """
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise DatasetError(f"workers = {workers!r}: expected a positive integer")

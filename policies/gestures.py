@@ -266,7 +266,7 @@ GESTURES: tuple[Gesture, ...] = (
 """The classes by number - 1."""
 
 
-def gesture_for(features: ToolFeatures, task: str = "hold") -> Gesture:
+def gesture_for(features: ToolFeatures, task: str = "use") -> Gesture:
     """The gesture for a tool's features (the rule the knowledge base is built with); in the
     ``use`` task the open state is the commanded state (see the module docstring)."""
     if task not in ("hold", "use"):

@@ -58,7 +58,7 @@ class PolicySpec:
     agent: str = ""
     residual_scale: float = 0.0
     dataset: str = ""
-    task: str = "hold"
+    task: str = "use"
 
     def __post_init__(self) -> None:
         if self.kind not in POLICY_KINDS:

@@ -89,8 +89,8 @@ class RunConfig:
     learning_rate: float | None = None
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
-    task: str = "hold"
-    """the env's task (``hold`` or ``use``, :data:`hand_env.tasks.TASK_NAMES`)."""
+    task: str = "use"
+    """the env's task (``use`` or ``hold``, :data:`hand_env.tasks.TASK_NAMES`)."""
     train_tools: str = "train"
     """the split the agent trains on."""
     eval_tools: str = "test"

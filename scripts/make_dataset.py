@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--task",
         choices=TASK_NAMES,
-        default="hold",
+        default="use",
         help="the task planned for (use: each tool under each of its commands)",
     )
     add_executor_arguments(parser)

@@ -5,10 +5,12 @@
 For each scenario of the paper (a cylinder, a square box, a plate; the clamp closed at 0.9 deg
 with Table 1's sizes and open at 21 deg with Table 3's) the BPNN plans fingertip targets, the
 IK turns them into joint angles, and the hand grasps the tool in ToolGrasp-v0 (fingertip
-mode). Prints the joint angles of joints 1-3 of fingers 1-5 (finger 1 = thumb), beside the
-paper's tables for the clamps, then the change from the closed clamp's grasp to the open one's,
-joint by joint, beside the paper's (differences cancel the joint zeros, which the paper does
-not give), and writes a PNG of each grasp at the end of the close phase.
+mode; the use task, where each clamp's opening is its commanded state, 0.03 and 0.7 of the
+widest; ``--task hold``: the hold task, where it is only the clamp's starting opening).
+Prints the joint angles of joints 1-3 of fingers 1-5 (finger 1 = thumb), beside the paper's
+tables for the clamps, then the change from the closed clamp's grasp to the open one's, joint
+by joint, beside the paper's (differences cancel the joint zeros, which the paper does not
+give), and writes a PNG of each grasp at the end of the close phase.
 
 Joint correspondence. The paper's fingers have three flexion joints; ours have an abduction
 joint besides. Fingers 2-5 (index to little): joints 1-3 = MCP flexion, PIP, DIP. Finger 1
@@ -31,6 +33,7 @@ import numpy as np
 
 from hand_env import ToolGraspEnv, tool_split
 from hand_env.hand import FINGERS
+from hand_env.tasks import TASK_NAMES, commanded_states
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.files import write_text
 from policies.provenance import markdown_footer, provenance
@@ -98,6 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--checkpoint", type=Path, required=True, help="BPNN checkpoint")
     parser.add_argument("--out", type=Path, default=Path("results/paper"))
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--task", choices=TASK_NAMES, default="use", help="the env's task")
     args = parser.parse_args(argv)
     started = time.time()
     try:
@@ -106,7 +110,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     env = ToolGraspEnv(
-        tools="paper", action_mode="fingertip", render_mode="rgb_array", width=480, height=360
+        tools="paper",
+        action_mode="fingertip",
+        render_mode="rgb_array",
+        width=480,
+        height=360,
+        task=args.task,
     )
     args.out.mkdir(parents=True, exist_ok=True)
     lines = [
@@ -115,11 +124,14 @@ def main(argv: list[str] | None = None) -> int:
     ]
     planned: dict[str, np.ndarray] = {}
     for name, tool in zip(SCENARIOS, tool_split("paper"), strict=True):
-        features = tool.features()
+        options: dict[str, object] = {"tool": tool}
+        if args.task == "use" and commanded_states(tool):
+            options["target_state"] = tool.open_state()  # the scenario's opening, commanded
+        obs, _ = env.reset(seed=args.seed, options=options)
+        features = env.task.features(env.tool, env.target_state)  # what the network reads
         plan = policy.plan(features.as_array().astype(np.float64))
         solved = env._ik.solve(plan.fingertips)
         angles = planned[name] = paper_angles(env.joint_names, solved.qpos)
-        obs, _ = env.reset(seed=args.seed, options={"tool": tool})
         action, _ = policy.predict(obs)
         image = None
         success = False

@@ -42,7 +42,7 @@ def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:
     }
 
 
-def rules_report(policy: BPNNPolicy, split: str, task: str = "hold") -> dict[str, float]:
+def rules_report(policy: BPNNPolicy, split: str, task: str = "use") -> dict[str, float]:
     """The paper's robustness rules on a split's tools (features only, no plans needed; in
     the use task each tool under each of its knowledge-base commands): how many are flagged
     "no style" or "ambiguous", and the gesture accuracy against the knowledge base's rule,

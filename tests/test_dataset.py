@@ -32,10 +32,12 @@ def test_schema_and_resume(tmp_path: Path) -> None:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        build_dataset("paper", 4, out, workers=1, save_every=1, progress=stop_after_two)
+        build_dataset(
+            "paper", 4, out, workers=1, save_every=1, progress=stop_after_two, task="hold"
+        )
     partial = GraspDataset.load(out)
     assert len(partial) == 2  # nothing planned is lost
-    data = build_dataset("paper", 4, out, workers=1)
+    data = build_dataset("paper", 4, out, workers=1, task="hold")
     assert len(data) == 4
     assert data["index"].tolist() == [0, 1, 2, 3]  # nothing duplicated, in order
     np.testing.assert_array_equal(data["features"][:2], partial["features"])
@@ -77,7 +79,7 @@ def test_the_use_tasks_knowledge_base_plans_each_command(tmp_path: Path) -> None
     assert data["gesture"][3] != data["gesture"][-1]  # a shut clamp and an open one
     assert data.meta["task"] == "use"
     with pytest.raises(DatasetError, match="holds a dataset made with"):
-        build_dataset("paper", 4, out)  # the hold task's settings
+        build_dataset("paper", 4, out, task="hold")  # the hold task's settings
     with pytest.raises(DatasetError, match="task = 'lift': expected one of"):
         knowledge_base_commands(tool_split("paper", 1)[0], "lift")
 
@@ -133,4 +135,4 @@ def test_a_parallel_build_equals_a_serial_one(tmp_path: Path) -> None:
         if name != "seconds":  # wall times differ from run to run
             np.testing.assert_array_equal(parallel[name], serial[name], err_msg=name)
     stored = GraspDataset.load(tmp_path / "par.npz").meta
-    assert stored["split"] == "paper" and stored["n"] == 4 and stored["task"] == "hold"
+    assert stored["split"] == "paper" and stored["n"] == 4 and stored["task"] == "use"

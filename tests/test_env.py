@@ -20,7 +20,9 @@ from policies.scripted import ScriptedClosePolicy, closed_hand_action
 
 
 def make(**kwargs: object) -> ToolGraspEnv:
-    return ToolGraspEnv(**kwargs)  # type: ignore[arg-type]
+    """An env of the hold task unless told (these tests are the hold task's and the env's
+    shared ones; tests/test_use_task.py has the use task's)."""
+    return ToolGraspEnv(**{"task": "hold", **kwargs})  # type: ignore[arg-type]
 
 
 def run_episode(env: ToolGraspEnv, action: np.ndarray, seed: int = 0, **options: object) -> dict:
@@ -37,6 +39,7 @@ def test_registration() -> None:
     assert env.spec is not None and env.spec.max_episode_steps == MAX_EPISODE_STEPS
     assert env.unwrapped.schedule.length == MAX_EPISODE_STEPS
     assert env.unwrapped.dt == pytest.approx(0.04)
+    assert env.unwrapped.config.task == "use"  # the default task
     env.close()
     prefixed = gym.make(f"hand_env:{ENV_ID}", tools="paper")
     assert isinstance(prefixed.unwrapped, ToolGraspEnv)

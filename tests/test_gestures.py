@@ -44,7 +44,7 @@ def test_seventeen_gestures_over_the_six_modes() -> None:
     ],
 )
 def test_rule(style: ToolType, state: float, r_mm: float, number: int) -> None:
-    gesture = gesture_for(features(style, state, r_mm))
+    gesture = gesture_for(features(style, state, r_mm), "hold")
     assert gesture.number == number and gesture.style == style
 
 

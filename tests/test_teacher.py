@@ -28,7 +28,7 @@ from policies.teacher import (
 
 @pytest.fixture(scope="module")
 def teacher() -> Teacher:
-    return Teacher()
+    return Teacher(env=ToolGraspEnv(tools="paper", task="hold"))  # the hold task's planner
 
 
 def test_ray_distance_to_a_square_hull() -> None:
@@ -149,7 +149,7 @@ def test_planner_succeeds_on_every_kind(teacher: Teacher, tool: ToolSpec) -> Non
 
 def test_planner_policy_plans_once_per_tool(teacher: Teacher) -> None:
     tools = [Cylinder(radius=0.012), Cylinder(radius=0.02)]
-    env = ToolGraspEnv(tools="paper")  # the teacher scores its candidates in its own env
+    env = ToolGraspEnv(tools="paper", task="hold")  # the teacher scores in its own env
     policy = PlannerPolicy(teacher, env)
     results = evaluate(policy, env, tools, seed=0, episodes_per_tool=2)
     assert len(results) == 4
@@ -186,7 +186,7 @@ def test_the_use_task_commands_choose_the_gesture_and_its_variant() -> None:
     from policies.teacher import use_variant
 
     use = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
-    hold = Teacher(env=ToolGraspEnv(tools="paper"))
+    hold = Teacher(env=ToolGraspEnv(tools="paper", task="hold"))
     light = Stick(variant="flashlight")
     cases = [
         (hold, Gun(), None, "gun_trigger_released", ""),  # the hold task: the original 15

@@ -149,7 +149,7 @@ def test_the_use_task_presents_clamps_with_a_return_spring() -> None:
     assert use.tool.spring_torque == 0.1  # a clamp's own spring is kept, in the same world
     hinge_id = use.model.joint("tool/hinge").id
     assert use.model.jnt_stiffness[hinge_id] == pytest.approx(0.1 / (2 * CLAMP_MAX_OPEN))
-    hold = ToolGraspEnv(tools=[Clamp()])
+    hold = ToolGraspEnv(tools=[Clamp()], task="hold")
     hold.reset(seed=0)
     assert hold.model.jnt_stiffness[hold.model.joint("tool/hinge").id] == 0.0
 

@@ -25,11 +25,12 @@ class TaskConfig:
     """Everything that defines a ToolGrasp episode; every field is an env keyword.
 
     Attributes:
-        task: which episode's rules apply (:data:`TASK_NAMES`); ``hold``: grasp, hold through
-            release and six pulses, operate clamps and guns to their default targets;
-            ``use``: the tool's use commands the state (a clamp's opening, a trigger's travel,
+        task: which episode's rules apply (:data:`TASK_NAMES`); ``use`` (the default): the
+            tool's use commands the state (a clamp's opening, a trigger's travel,
             a flashlight's switch) and loads (a screwdriver's twist, a hammer's strike), held
-            with contact gates from the end of the close phase on (:mod:`hand_env.tasks.use`).
+            with contact gates from the end of the close phase on (:mod:`hand_env.tasks.use`);
+            ``hold``: grasp, hold through release and six pulses, operate clamps and guns to
+            their default targets.
         tools: a split name (``train``, ``test``, ``ood``, ``paper``) or a sequence of
             ToolSpec; each reset draws one uniformly (unless ``options["tool"]`` says).
         action_mode: ``joint``: normalized absolute joint position targets; ``fingertip``:
@@ -73,7 +74,7 @@ class TaskConfig:
         width, height: rgb_array image size (px).
     """
 
-    task: str = "hold"
+    task: str = "use"
     tools: str | Sequence[ToolSpec] = "train"
     action_mode: str = "joint"
     ik_iterations: int = 1
