@@ -90,12 +90,11 @@ class TeacherConfig:
         all of them).
     validation_seeds: further seeds the best candidate must also pass.
     seed: base seed of the search.
-    command_population, command_iterations, command_validation_seeds: the same, for a tool
-        under a use-task command (a clamp's opening, a trigger's, a switch's), whose state
-        must also stay within its tolerance: a longer search, validated on more
-        presentations (measured on 4 test tools per condition, plans then held on 3 fresh
-        presentations each: clamp half 7 -> 10 of 12, trigger half 3 -> 6 with the longer
-        search).
+    command_population, command_iterations: the same, for a tool under a use-task command (a
+        clamp's opening, a trigger's, a switch's), whose state must also stay within its
+        tolerance: a longer search (measured on 4 test tools per condition, plans then held
+        on 3 fresh presentations each: clamp half 7 -> 10 of 12, trigger half 3 -> 6;
+        validating on 4 presentations instead of 2 changed nothing, 42 against 41 of 60).
     siblings: spread the presentations over the tool and its :func:`feature_siblings`, and
         lay the template out on the one nearest the palm, so that the knowledge base is a
         function of the features (what the network can learn).
@@ -112,7 +111,6 @@ class TeacherConfig:
     seed: int = 0
     command_population: int = 12
     command_iterations: int = 10
-    command_validation_seeds: int = 4
     siblings: bool = True
 
     def __post_init__(self) -> None:
@@ -126,7 +124,7 @@ class TeacherConfig:
                 f"TeacherConfig command_population = {self.command_population}, "
                 f"command_iterations = {self.command_iterations}: expected >= 2 and >= 1"
             )
-        if self.search_seeds + max(self.validation_seeds, self.command_validation_seeds) > 10:
+        if self.search_seeds + self.validation_seeds > 10:
             raise ValueError("TeacherConfig: at most 10 presentation seeds per plan")
 
 
@@ -516,9 +514,21 @@ class Teacher:
     def _scored_tools(self, tool: ToolSpec, gesture: Gesture) -> tuple[list[ToolSpec], ToolSpec]:
         """The tools a plan for ``tool`` is scored on, and the one its template is laid out
         on (the nearest the palm). A switched-on flashlight has none: no other tool has a
-        stick's features with a state of 1."""
+        stick's features with a state of 1. In the use task a stick-style tool's family also
+        holds a flashlight of its envelope radius, switched off: the features cannot tell a
+        flashlight from a handle, so a handle's grasp must also keep off the switch."""
         alone = use_variant(gesture) == "switch_on" or not self.config.siblings
         family = [tool] if alone else [tool, *feature_siblings(tool)]
+        if self.use and not alone and tool.tool_type == ToolType.STICK:
+            radius = tool.features().envelope_radius
+            lo, hi = Stick.CHOICE_BOUNDS[("variant", "flashlight")]["radius"]
+            is_light = isinstance(tool, Stick) and tool.variant == "flashlight"
+            if not is_light and lo <= radius <= hi:
+                length = float(getattr(tool, "length", 0.14))
+                light = Stick(
+                    variant="flashlight", radius=radius, length=length, density=tool.density
+                )
+                family.append(light)
         return family, min(family, key=palm_side_extent)
 
     def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -581,7 +591,7 @@ class Teacher:
         # presentation k: one of the scored tools (the tool first) on planning seed k
         shown = [
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
-            for k in range(c.search_seeds + max(c.validation_seeds, c.command_validation_seeds))
+            for k in range(c.search_seeds + c.validation_seeds)
         ]
         default = template_defaults(gesture)
         mean, std = default.copy(), _STD.copy()
@@ -590,7 +600,6 @@ class Teacher:
         commanded = command is not None
         iterations = c.command_iterations if commanded else c.iterations
         population = c.command_population if commanded else c.population
-        validation_seeds = c.command_validation_seeds if commanded else c.validation_seeds
         for _ in range(iterations):
             samples = [mean] + [
                 np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(population - 1)
@@ -622,7 +631,7 @@ class Teacher:
                 if not item[1]:
                     break  # successes are sorted first
                 passed = True
-                for k in range(validation_seeds):
+                for k in range(c.validation_seeds):
                     _, ok = self.score(*shown[c.search_seeds + k], action=item[5], command=command)
                     episodes += 1
                     passed = passed and ok
