@@ -514,21 +514,9 @@ class Teacher:
     def _scored_tools(self, tool: ToolSpec, gesture: Gesture) -> tuple[list[ToolSpec], ToolSpec]:
         """The tools a plan for ``tool`` is scored on, and the one its template is laid out
         on (the nearest the palm). A switched-on flashlight has none: no other tool has a
-        stick's features with a state of 1. In the use task a stick-style tool's family also
-        holds a flashlight of its envelope radius, switched off: the features cannot tell a
-        flashlight from a handle, so a handle's grasp must also keep off the switch."""
+        stick's features with a state of 1."""
         alone = use_variant(gesture) == "switch_on" or not self.config.siblings
         family = [tool] if alone else [tool, *feature_siblings(tool)]
-        if self.use and not alone and tool.tool_type == ToolType.STICK:
-            radius = tool.features().envelope_radius
-            lo, hi = Stick.CHOICE_BOUNDS[("variant", "flashlight")]["radius"]
-            is_light = isinstance(tool, Stick) and tool.variant == "flashlight"
-            if not is_light and lo <= radius <= hi:
-                length = float(getattr(tool, "length", 0.14))
-                light = Stick(
-                    variant="flashlight", radius=radius, length=length, density=tool.density
-                )
-                family.append(light)
         return family, min(family, key=palm_side_extent)
 
     def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
