@@ -184,6 +184,14 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
             entry = report["policies"][policy][split]["all"]
             assert set(entry) >= {"success_rate", "ci95", "episodes"}
             assert entry["episodes"] == seeds * 2 * tools
+    assert report["task"] == "use"  # the default; every condition of every split is reported
+    for policy, per_split in report["conditions"].items():
+        for split, entry in per_split.items():
+            groups = {k: v for k, v in entry["groups"].items() if k != "all"}
+            rates = [g["success_rate"] for g in groups.values()]
+            assert entry["mean_over_conditions"] == pytest.approx(sum(rates) / len(rates))
+            total = report["policies"][policy][split]["all"]["episodes"]
+            assert sum(g["episodes"] for g in groups.values()) == total
     spread = report["rl_seeds"]["ppo"]["test"]
     assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
     assert spread["min"] <= spread["mean"] <= spread["max"]
