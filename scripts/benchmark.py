@@ -211,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = {
         (name, seed): RunConfig(
             mode=mode,
+            task=args.task,
             steps=steps,
             seed=seed,
             bpnn=str(checkpoint),

@@ -199,7 +199,9 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
     assert set(report["provenance"]["stage_seconds"]) >= {"knowledge base", "evaluation"}
     for agent in ("bpnn_ppo", "ppo"):
         for seed in (0, 1):
-            assert (tmp_path / "results" / "runs" / agent / f"seed{seed}" / "model.zip").is_file()
+            run_dir = tmp_path / "results" / "runs" / agent / f"seed{seed}"
+            assert (run_dir / "model.zip").is_file()
+            assert json.loads((run_dir / "config.json").read_text())["task"] == "use"
     for name in ("benchmark.md", "success_per_kind.png", "learning_curves.png", "bpnn.pt"):
         assert (tmp_path / "results" / name).is_file()
 
