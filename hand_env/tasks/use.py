@@ -45,7 +45,7 @@ import dataclasses
 
 import numpy as np
 
-from hand_env.readouts import Readouts
+from hand_env.readouts import N_CONTACT_GROUPS, Readouts
 from hand_env.scene import ToolWorld
 from hand_env.tasks.base import StepOutcome
 from hand_env.tasks.config import TaskConfig
@@ -283,25 +283,28 @@ class UseTask(HoldTask):
         return not self._states or abs(state - self._target) <= self._tolerance()
 
     def _gate_values(self, readouts: Readouts, tool: ToolSpec) -> dict[str, bool]:
-        """This step's contact gates of ``tool``, by name."""
-        touching = readouts.part_contacts() > 0  # (parts, 6)
-        part = dict(zip(readouts.part_names, touching, strict=True))
+        """This step's contact gates of ``tool``, by name (every step: plain Python over the
+        few contact counts, which costs less than array operations on them)."""
+        # contacts of each gated part with the thumb, index..little, palm: 6 per part
+        counts = readouts.data.sensordata[readouts.parts].tolist()
+        row = {name: N_CONTACT_GROUPS * i for i, name in enumerate(readouts.part_names)}
         if isinstance(tool, Clamp):
-            fixed, moving = part["fixed_handle"], part["moving_handle"]
+            fixed, moving = row["fixed_handle"], row["moving_handle"]
 
-            def holds(one: np.ndarray, other: np.ndarray) -> bool:
-                return bool(one[_THUMB] or one[_PALM]) and int(other[_INDEX:_PALM].sum()) >= 2
+            def holds(one: int, other: int) -> bool:
+                fingers = sum(1 for n in counts[other + _INDEX : other + _PALM] if n > 0)
+                return (counts[one + _THUMB] > 0 or counts[one + _PALM] > 0) and fingers >= 2
 
             return {"opposition": holds(fixed, moving) or holds(moving, fixed)}
         if isinstance(tool, Gun):
-            return {"index_on_trigger": bool(part["trigger"][_INDEX])} if self._target else {}
+            return {"index_on_trigger": counts[row["trigger"] + _INDEX] > 0} if self._target else {}
         gates = {
-            f"{name}_free": not bool(part[name].any())
+            f"{name}_free": not any(n > 0 for n in counts[row[name] : row[name] + N_CONTACT_GROUPS])
             for name in ("lens", "head", "shaft")
-            if name in part
+            if name in row
         }
         if self._states == "switch" and self._target:
-            gates["thumb_on_switch"] = bool(part["switch"][_THUMB])
+            gates["thumb_on_switch"] = counts[row["switch"] + _THUMB] > 0
         return gates
 
     def _use_info(self, state_ok: bool, state_error: float) -> dict[str, object]:
