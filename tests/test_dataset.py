@@ -130,7 +130,7 @@ def test_script_rejects_bad_arguments(tmp_path: Path) -> None:
 def test_a_parallel_build_equals_a_serial_one(tmp_path: Path) -> None:
     parallel = build_dataset("paper", 4, tmp_path / "par.npz", workers=2)
     serial = build_dataset("paper", 4, tmp_path / "ser.npz", workers=1)
-    assert parallel["index"].tolist() == [0, 1, 2, 3]
+    assert parallel["index"].tolist() == [0, 1, 2] + [3] * len(CLAMP_COMMANDS)  # the use task
     for name in serial.arrays:
         if name != "seconds":  # wall times differ from run to run
             np.testing.assert_array_equal(parallel[name], serial[name], err_msg=name)
