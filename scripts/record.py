@@ -1,4 +1,4 @@
-"""Record one ToolGrasp episode as a video (MP4, or GIF), with the phase and the gates on it.
+"""Record ToolGrasp episodes as a video (MP4, or GIF), with the phase and the gates on them.
 
     MUJOCO_GL=egl python scripts/record.py --policy planner --task use --tool gun \\
         --target-state 0 --out gun_carry.mp4
@@ -7,7 +7,9 @@
 
 Needs the ``video`` extra (``pip install ".[video]"``: moviepy, which also makes Gymnasium's
 ``RecordVideo`` work). ``--tool`` is a kind (``clamp``, ``gun``, ``stick/flashlight``, ...,
-with its default sizes) or ``SPLIT:INDEX`` (a tool of a named split). Each frame shows the
+with its default sizes) or ``SPLIT:INDEX`` (a tool of a named split); ``--then TOOL=STATE``
+(repeatable) appends a further episode of that tool under that command (``TOOL=`` for
+the default), one after the other in the same file. Each frame shows the
 phase and time, the tool's state against the command, every contact gate of the use task
 and whether the episode counts as a success so far. The file is written atomically.
 """
@@ -115,6 +117,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--target-state", type=float, default=None, help="the command")
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint (bpnn, residual)")
     parser.add_argument("--agent", type=Path, help="residual run folder (residual)")
+    parser.add_argument(
+        "--then",
+        action="append",
+        default=[],
+        metavar="TOOL=STATE",
+        help="a further episode: its tool and command (repeatable)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--width", type=int, default=320)
     parser.add_argument("--height", type=int, default=240)
@@ -130,25 +139,38 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print('error: recording needs the video extra: pip install ".[video]"', file=sys.stderr)
         return 2
+    episodes: list[tuple[str, float | None]] = [(args.tool, args.target_state)]
+    for text in args.then:
+        name, sep, state = text.rpartition("=")
+        try:
+            episodes.append((name, float(state) if state else None))
+        except ValueError:
+            sep = ""
+        if not sep or not name:
+            parser.error(f"--then {text!r}: expected TOOL=STATE, e.g. test:5=0 (or test:5=)")
     try:
-        tool = tool_from_text(args.tool)
+        tools = [tool_from_text(text) for text, _ in episodes]
         policy, env = make_policy(args)
-        options: dict[str, Any] = {"tool": tool}
-        if args.target_state is not None:
-            options["target_state"] = args.target_state
-        obs, info = env.reset(seed=args.seed, options=options)
+        base: Any = env.unwrapped
+        frames: list[np.ndarray] = []
+        conditions: list[str] = []
+        for tool, (_, target) in zip(tools, episodes, strict=True):
+            options: dict[str, Any] = {"tool": tool}
+            if target is not None:
+                options["target_state"] = target
+            obs, info = env.reset(seed=args.seed, options=options)
+            frames.append(overlay(base.render(), caption(base, info, 0)))
+            step = 0
+            while True:
+                action, _ = policy.predict(obs, deterministic=True)
+                obs, _, terminated, truncated, info = env.step(action)
+                step += 1
+                frames.append(overlay(base.render(), caption(base, info, step)))
+                if terminated or truncated:
+                    break
+            conditions.append(f"{info.get('use_condition', '')} success {info['is_success']}")
     except ValueError as err:
         parser.error(str(err))
-    base: Any = env.unwrapped
-    frames = [overlay(base.render(), caption(base, info, 0))]
-    step = 0
-    while True:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(action)
-        step += 1
-        frames.append(overlay(base.render(), caption(base, info, step)))
-        if terminated or truncated:
-            break
     frames = frames[:: args.frame_step]
     fps = 1.0 / (base.dt * args.frame_step)
     clip = ImageSequenceClip(frames, fps=fps)
@@ -159,10 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         clip.write_videofile(str(tmp), fps=fps, codec="libx264", audio=False, logger=None)
     os.replace(tmp, args.out)
-    print(
-        f"{args.out}: {len(frames)} frames at {fps:g} Hz; {info.get('use_condition', '')} "
-        f"success {info['is_success']}"
-    )
+    print(f"{args.out}: {len(frames)} frames at {fps:g} Hz; " + "; ".join(conditions))
     return 0
 
 

@@ -251,6 +251,21 @@ def test_record_writes_an_episode_with_its_overlay(tmp_path: Path, suffix: str) 
             assert gif.size == (160, 120) and gif.n_frames > 10  # (the writer may merge)
 
 
+def test_record_appends_further_episodes(tmp_path: Path) -> None:
+    out = tmp_path / "two.gif"
+    args = ["--policy", "scripted", "--tool", "gun", "--target-state", "0", "--then", "gun=1"]
+    size = ["--width", "80", "--height", "60", "--frame-step", "6", "--out", str(out)]
+    result = run(str(ROOT / "scripts" / "record.py"), *args, *size)
+    if "could not create an OpenGL context" in result.stderr:
+        pytest.skip("no OpenGL here: the picture cannot be rendered")
+    assert result.returncode == 0, result.stderr[-2000:]
+    # two episodes of 91 frames (the reset's and 90 steps), every sixth kept
+    assert "31 frames" in result.stdout
+    assert "trigger carry success False; trigger full success True" in result.stdout
+    bad = run(str(ROOT / "scripts" / "record.py"), *args[:6], "--then", "gun", *size)
+    assert bad.returncode == 2 and "--then 'gun': expected TOOL=STATE" in bad.stderr
+
+
 def test_record_refuses_bad_arguments(tmp_path: Path) -> None:
     script = str(ROOT / "scripts" / "record.py")
     result = run(script, "--policy", "bpnn", "--out", str(tmp_path / "x.mp4"))

@@ -1,5 +1,5 @@
-"""The use task (``task="use"``): the tool's use commands its state and loads, and decides
-which fingers may touch which part.
+"""The use task (``task="use"``, the default of ``ToolGrasp-v0``): the tool's use commands its
+state and loads, and decides which fingers may touch which part.
 
 Each episode commands a use condition, sampled at reset (seeded; ``options["target_state"]``
 fixes the state) and observed as ``target_state`` (and, as the BPNN's second input, as
@@ -7,7 +7,7 @@ fixes the state) and observed as ``target_state`` (and, as the BPNN's second inp
 
 | tool | command (target state) | the tool starts | what acts in the operate phase |
 |---|---|---|---|
-| clamp | an opening drawn uniformly from shut (0) to its widest (1 = 30 deg) | at that opening | |
+| clamp | an opening drawn uniformly from shut (0) to its widest (1 = 30 deg) | at it, sprung | |
 | gun | the trigger at 0 (carry), 0.5 or 1 | released | |
 | flashlight | the switch off (0) or on (1) | released | |
 | screwdriver | | | a twist about the shaft, one way then the other (``twist_force``) |
