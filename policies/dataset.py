@@ -28,6 +28,7 @@ sample saved before the interruption, and resuming adds the missing ones only.
 from __future__ import annotations
 
 import json
+import math
 import os
 import zipfile
 from collections.abc import Callable
@@ -136,7 +137,8 @@ class GraspDataset:
         """Write atomically, samples sorted by tool index, then target state."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        order = np.lexsort((_command_key(self.arrays["target_state"]), self.arrays["index"]))
+        keys = np.array([_command_key(t) for t in self.arrays["target_state"]])
+        order = np.lexsort((keys, self.arrays["index"]))
         arrays = {k: v[order] for k, v in self.arrays.items()}
         tmp = path.with_name(path.name + ".tmp.npz")
         arrays["meta"] = np.array(json.dumps(self.meta))
@@ -172,9 +174,11 @@ def knowledge_base_commands(tool: ToolSpec, task: str) -> tuple[float | None, ..
     return (None,)
 
 
-def _command_key(target_states: np.ndarray) -> np.ndarray:
-    """Target states as sort and lookup keys (no command, NaN, first)."""
-    return np.where(np.isnan(target_states), -1.0, np.round(target_states, 9))
+def _command_key(target_state: float | None) -> float:
+    """A sample's target state as its sort and lookup key (no command, None or NaN, first)."""
+    if target_state is None or math.isnan(target_state):
+        return -1.0
+    return round(float(target_state), 9)
 
 
 _TEACHERS: dict[str, Any] = {}
@@ -197,7 +201,7 @@ def _plan_one(job: tuple[int, dict[str, Any], int, str, float | None]) -> dict[s
     return {
         "index": index,
         "target_state": np.nan if command is None else command,
-        "features": teacher.observed_features(tool, command).as_array(),
+        "features": teacher.env.task.observed_features(tool, command).as_array(),
         "gesture": plan.gesture.number,
         "fingertips": plan.fingertips,
         "joint_targets": plan.joint_targets,
@@ -260,13 +264,13 @@ def build_dataset(
             )
     else:
         data = GraspDataset.empty(meta)
-    keys = _command_key(data["target_state"]).tolist()
+    keys = [_command_key(t) for t in data["target_state"]]
     done = set(zip(data["index"].tolist(), keys, strict=True))
     jobs = [
         (i, t.to_dict(), seed * 100_003 + i, task, command)
         for i, t in enumerate(tools)
         for command in commands[i]
-        if (i, -1.0 if command is None else round(command, 9)) not in done
+        if (i, _command_key(command)) not in done
     ]
     total = sum(len(c) for c in commands)
     if progress:

@@ -35,10 +35,10 @@ import enum
 from dataclasses import dataclass
 
 from hand_env.hand import FINGERS
+from hand_env.tasks import CARRY_BELOW, TASK_NAMES
 from hand_env.tools.base import ToolFeatures, ToolType
 
 __all__ = [
-    "CARRY_THRESHOLD",
     "GESTURES",
     "OPEN_THRESHOLD",
     "Gesture",
@@ -47,8 +47,6 @@ __all__ = [
 ]
 
 OPEN_THRESHOLD = 0.3
-CARRY_THRESHOLD = 0.25
-"""Use task: a gun commanded below this is carried (the trigger finger off the trigger)."""
 
 
 class HumanMode(enum.Enum):
@@ -269,13 +267,13 @@ GESTURES: tuple[Gesture, ...] = (
 def gesture_for(features: ToolFeatures, task: str = "use") -> Gesture:
     """The gesture for a tool's features (the rule the knowledge base is built with); in the
     ``use`` task the open state is the commanded state (see the module docstring)."""
-    if task not in ("hold", "use"):
-        raise ValueError(f"task = {task!r}: expected 'hold' or 'use'")
+    if task not in TASK_NAMES:
+        raise ValueError(f"task = {task!r}: expected one of {TASK_NAMES}")
     r_mm = 1000.0 * features.envelope_radius
     is_open = features.open_state >= OPEN_THRESHOLD
     number: int
     if task == "use":
-        if features.tool_type == ToolType.GUN and features.open_state < CARRY_THRESHOLD:
+        if features.tool_type == ToolType.GUN and features.open_state < CARRY_BELOW:
             return GESTURES[15]
         if features.tool_type == ToolType.STICK and features.open_state >= 0.5:
             return GESTURES[16]

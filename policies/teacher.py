@@ -279,7 +279,8 @@ class _Geometry:
         # the hold task lays the template out where the operation leaves the tool (clamps
         # shut); a commanded state (the use task) is where the tool must stay
         self.command = command
-        section = grip_section(_target_state_tool(tool) if command is None else tool)
+        laid_out = _target_state_tool(tool) if command is None else tool
+        section = grip_section(laid_out)
         self.centre, self.radius = smallest_enclosing_circle(section)
         self.hull = _hull(section) if surface == "hull" else None
         self.kind = surface
@@ -288,7 +289,6 @@ class _Geometry:
         self.tool = tool
         # an open clamp's moving handle slopes away from the palm toward its far end: the
         # fingers on it follow its face at their own x, not the section's circle at x = 0
-        laid_out = _target_state_tool(tool) if command is None else tool
         self.handle_slope = math.tan(laid_out.open_angle) if isinstance(laid_out, Clamp) else 0.0
 
     def surface(self, phi: float, x: float, press: float, moving: bool = False) -> np.ndarray:
@@ -478,14 +478,6 @@ class Teacher:
 
     def _features(self, tool: ToolSpec, command: float | None) -> ToolFeatures:
         return tool.features() if command is None else self.env.task.features(tool, command)
-
-    def observed_features(self, tool: ToolSpec, target_state: float | None = None) -> ToolFeatures:
-        """The features the env observes for ``tool`` under ``target_state`` (the network's
-        inputs): in the use task the open state is the command (0 for a tool without one)."""
-        presented, command = self._command(tool, target_state)
-        if self.use and command is None:
-            return self.env.task.features(presented, 0.0)
-        return self._features(presented, command)
 
     def targets(
         self, tool: ToolSpec, params: np.ndarray | None = None, target_state: float | None = None

@@ -309,8 +309,8 @@ def main(argv: list[str] | None = None) -> int:
             pooled = [r for results in per_seed for r in results]
             summary = summarise(pooled)
             report[name][split] = {k: v.as_dict() for k, v in summary.items()}
-            by_condition = summarise(pooled, by="use_condition")
             if task == "use":
+                by_condition = summarise(pooled, by="use_condition")
                 conditions.setdefault(name, {})[split] = {
                     "mean_over_conditions": mean_over_groups(by_condition),
                     "groups": {k: v.as_dict() for k, v in by_condition.items()},

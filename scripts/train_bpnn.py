@@ -50,11 +50,11 @@ def rules_report(policy: BPNNPolicy, split: str, task: str = "use") -> dict[str,
     style's training ranges, and how many wrong judgements neither check flags."""
     rules = TASKS[task](TaskConfig(task=task), 0.04)
     rows = [
-        (tool, 0.0 if command is None else command)
+        (tool, command)
         for tool in tool_split(split)
         for command in knowledge_base_commands(tool, task)
     ]
-    observed = [rules.features(rules.presented_tool(t, c), c) for t, c in rows]
+    observed = [rules.observed_features(t, c) for t, c in rows]
     features = np.array([f.as_array() for f in observed], dtype=np.float64)
     verdicts = policy.verdicts(features)
     grades = policy.outputs(features)[0][:, : len(GESTURES)]

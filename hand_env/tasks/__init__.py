@@ -11,6 +11,7 @@ from hand_env.tasks.config import ACTION_MODES, TASK_NAMES, TaskConfig, TaskConf
 from hand_env.tasks.hold import HoldTask, default_target_state, is_operable
 from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, Schedule
 from hand_env.tasks.use import (
+    CARRY_BELOW,
     SWITCH_TARGETS,
     TRIGGER_TARGETS,
     USE_CONDITIONS,
@@ -20,6 +21,7 @@ from hand_env.tasks.use import (
 )
 
 __all__ = [
+    "CARRY_BELOW",
     "ACTION_MODES",
     "PERTURB_DIRECTIONS",
     "TASKS",

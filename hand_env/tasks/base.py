@@ -102,6 +102,12 @@ class Task:
         ``envelope_radius``)."""
         return presented.features()
 
+    def observed_features(self, tool: ToolSpec, target_state: float | None) -> ToolFeatures:
+        """The features an episode of ``tool`` under ``target_state`` observes, before it is
+        presented (None: a tool without a commanded state, observed as 0)."""
+        state = 0.0 if target_state is None else target_state
+        return self.features(self.presented_tool(tool, state), state)
+
     def initialize_episode(
         self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
     ) -> StepOutcome:

@@ -57,6 +57,7 @@ from hand_env.tools.gun import Gun
 from hand_env.tools.stick import Stick
 
 __all__ = [
+    "CARRY_BELOW",
     "SWITCH_TARGETS",
     "TRIGGER_TARGETS",
     "USE_CONDITIONS",
@@ -67,6 +68,8 @@ __all__ = [
 
 TRIGGER_TARGETS = (0.0, 0.5, 1.0)
 """A gun's commanded trigger states: carry, half, full."""
+CARRY_BELOW = 0.25
+"""A gun commanded below this is carried: the trigger finger off the trigger."""
 SWITCH_TARGETS = (0.0, 1.0)
 """A flashlight's commanded switch states: off, on."""
 USE_CONDITIONS = (
@@ -109,7 +112,7 @@ def use_condition(tool: ToolSpec, target_state: float) -> str:
             "shut" if target_state < 1 / 3 else "half" if target_state < 2 / 3 else "open"
         )
     if states == "trigger":
-        label = "carry" if target_state < 0.25 else "half" if target_state < 0.75 else "full"
+        label = "carry" if target_state < CARRY_BELOW else "half" if target_state < 0.75 else "full"
         return "trigger " + label
     if states == "switch":
         return "switch " + ("on" if target_state >= 0.5 else "off")
@@ -134,6 +137,7 @@ class UseTask(HoldTask):
         self._state_held = True
         self._gates_held = True
         self._load_size = 0.0
+        self._part_row: dict[str, int] = {}
 
     # -- the command ----------------------------------------------------------------------
 
@@ -196,6 +200,8 @@ class UseTask(HoldTask):
             head_mass = float(m.geom_size[head].prod()) * 8.0 * tool.head_density  # (kg)
             self._load_size = head_mass * self.config.strike_speed
         outcome = super().initialize_episode(world, readouts, target_state, rng)
+        # where each gated part's contact counts start in the readouts' block (6 per part)
+        self._part_row = {n: N_CONTACT_GROUPS * i for i, n in enumerate(readouts.part_names)}
         self._gates = self._gate_values(readouts, tool)
         outcome.info.update(self._use_info(True, 0.0))
         return outcome
@@ -229,7 +235,8 @@ class UseTask(HoldTask):
         c = self.config
         phase = self.phases[step]
         displacement, rotation, dropped = self._track_pose(readouts, phase)
-        state_ok = self._state_ok(state)
+        state_error = abs(state - self._target) if self._states else 0.0
+        state_ok = state_error <= self.state_tolerance
         self._gates = self._gate_values(readouts, world.tool)
         if phase != Phase.CLOSE:
             self._state_held = self._state_held and state_ok
@@ -246,11 +253,12 @@ class UseTask(HoldTask):
             if phase != Phase.CLOSE and self._gates:
                 held = sum(self._gates.values()) / len(self._gates)
                 terms.gate = c.gate_reward_weight * held
-            if self._states:  # every step, so that the close phase learns the command
-                error = abs(state - self._target) / self._state_scale()
-                terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
+            if self._states:  # every step, so that the close phase learns the command; 0 at
+                # five tolerances
+                scaled = state_error / (5.0 * self.state_tolerance)
+                terms.operation = c.operation_reward_weight * max(0.0, 1.0 - scaled)
         info = self._info(displacement, rotation, state_ok)
-        info.update(self._use_info(state_ok, abs(state - self._target) if self._states else 0.0))
+        info.update(self._use_info(state_ok, state_error))
         return StepOutcome(phase, success, dropped, terms, info)
 
     @property
@@ -264,10 +272,6 @@ class UseTask(HoldTask):
     @property
     def state_tolerance(self) -> float:
         """The accepted error of this episode's commanded state (0..1 units)."""
-        return self._tolerance()
-
-    def _tolerance(self) -> float:
-        """The accepted state error (0..1 units) of the commanded state."""
         c = self.config
         if self._states == "opening":
             return c.clamp_tolerance / CLAMP_MAX_OPEN
@@ -275,19 +279,12 @@ class UseTask(HoldTask):
             return c.trigger_tolerance
         return c.switch_tolerance
 
-    def _state_scale(self) -> float:
-        """The state error at which the operation reward reaches 0: five tolerances."""
-        return 5.0 * self._tolerance()
-
-    def _state_ok(self, state: float) -> bool:
-        return not self._states or abs(state - self._target) <= self._tolerance()
-
     def _gate_values(self, readouts: Readouts, tool: ToolSpec) -> dict[str, bool]:
         """This step's contact gates of ``tool``, by name (every step: plain Python over the
         few contact counts, which costs less than array operations on them)."""
         # contacts of each gated part with the thumb, index..little, palm: 6 per part
         counts = readouts.data.sensordata[readouts.parts].tolist()
-        row = {name: N_CONTACT_GROUPS * i for i, name in enumerate(readouts.part_names)}
+        row = self._part_row
         if isinstance(tool, Clamp):
             fixed, moving = row["fixed_handle"], row["moving_handle"]
 
