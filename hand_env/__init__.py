@@ -5,6 +5,7 @@ from __future__ import annotations
 from hand_env.diagnostics import PhysicsWarning
 from hand_env.env import ToolGraspEnv
 from hand_env.registration import register_envs
+from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import (
     Box,
     Clamp,
@@ -31,6 +32,7 @@ __all__ = [
     "ToolSpec",
     "ToolSpecError",
     "ToolGraspEnv",
+    "ToolGraspTableEnv",
     "ToolType",
     "tool_split",
 ]

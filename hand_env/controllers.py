@@ -19,10 +19,17 @@ from functools import cache
 
 import numpy as np
 
+from hand_env.arm import WristController
 from hand_env.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
 
-__all__ = ["ActionCodec", "Controller", "FingertipController", "JointController"]
+__all__ = [
+    "ActionCodec",
+    "ArmController",
+    "Controller",
+    "FingertipController",
+    "JointController",
+]
 
 N_JOINTS = 21
 N_FINGERTIP = 3 * len(FINGERS)
@@ -108,6 +115,10 @@ class Controller:
     def reset(self) -> None:
         """Forget the previous episode's command."""
 
+    def start(self, arm_positions: np.ndarray) -> None:
+        """The episode's starting state is set: ``arm_positions`` are the arm's joint positions
+        (none without an arm)."""
+
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         """Actuator targets for ``action`` (clipped to [-1, 1], float64); ``commit`` False
         leaves the controller's state as it was. The result may be an internal buffer."""
@@ -177,3 +188,31 @@ class FingertipController(Controller):
             self.joint_command = q
             self._settled = settled
         return q
+
+
+class ArmController(Controller):
+    """The table task's action: the wrist's motion, then the fingers in either mode.
+
+    The first six action values move the wrist's target (:class:`~hand_env.arm.WristController`);
+    the rest go to ``fingers``. :meth:`command` returns the fingers' 21 targets followed by
+    the arm's six (the env's actuators in that order).
+    """
+
+    def __init__(self, fingers: Controller, wrist: WristController) -> None:
+        self.fingers = fingers
+        self.wrist = wrist
+        self.action_dim = wrist.action_dim + fingers.action_dim
+        self.what = f"wrist motion (6) and {fingers.what}"
+        self._ctrl = np.zeros(N_JOINTS + wrist.action_dim)
+
+    def reset(self) -> None:
+        self.fingers.reset()
+
+    def start(self, arm_positions: np.ndarray) -> None:
+        self.wrist.reset(arm_positions)
+
+    def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
+        n = self.wrist.action_dim
+        self._ctrl[:N_JOINTS] = self.fingers.command(action[n:], commit)
+        self._ctrl[N_JOINTS:] = self.wrist.command(action[:n], commit)
+        return self._ctrl

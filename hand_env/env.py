@@ -13,7 +13,14 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from hand_env.controllers import ActionCodec, Controller, FingertipController, JointController
+from hand_env.arm import WristController
+from hand_env.controllers import (
+    ActionCodec,
+    ArmController,
+    Controller,
+    FingertipController,
+    JointController,
+)
 from hand_env.diagnostics import (
     PhysicsWarning,
     install_mujoco_warning_handler,
@@ -21,7 +28,7 @@ from hand_env.diagnostics import (
 )
 from hand_env.hand import load_hand_model
 from hand_env.ik import FingertipIK
-from hand_env.observation import OBSERVATION_STRUCTURE, ObservationBuilder
+from hand_env.observation import ObservationBuilder
 from hand_env.readouts import Readouts
 from hand_env.rendering import WorldRenderer
 from hand_env.scene import ToolWorld, WorldCache
@@ -205,7 +212,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``strike_speed`` (1.2 m/s, use task), ``clamp_spring_torque`` (0.25 N m, use task: the
     return spring of a clamp without one), ``perturb_scale`` (1.0),
     ``position_noise`` (0.003 m), ``rotation_noise`` (5 deg), ``clearance`` (0.002 m),
-    ``width`` / ``height`` (480 x 360 px).
+    ``width`` / ``height`` (480 x 360 px). The table task's keywords (``grasp_time``,
+    ``lift_time``, ``hold_time``, ``lift_height``, ``table_position_range``,
+    ``table_position_tolerance``, ``wrist_speed``, ``wrist_turn_speed``,
+    ``reach_reward_weight``, ``lift_reward_weight``) are
+    :class:`~hand_env.table_env.ToolGraspTableEnv`'s; the tasks here ignore them.
 
     ``env.unwrapped.model`` / ``data`` are the ``MjModel`` / ``MjData`` being stepped. One
     world is compiled per tool topology (kind and variant) and reused, so these objects change
@@ -213,6 +224,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    _on_table = False  # ToolGraspTableEnv: the table task's worlds and action
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         unknown = sorted(set(kwargs) - set(TaskConfig.field_names()))
@@ -227,6 +239,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"{self.metadata['render_modes']}"
             )
         self.config = c = TaskConfig(**kwargs)
+        task_type = TASKS[c.task]
+        if task_type.on_table != self._on_table:
+            raise TaskConfigError(
+                f"task = {c.task!r} in {type(self).__name__}: the table task runs in "
+                "ToolGraspTableEnv (gym.make('ToolGraspTable-v0')), the others in ToolGraspEnv"
+            )
         self.render_mode = render_mode
         install_mujoco_warning_handler()  # MuJoCo's warnings reach info and PhysicsWarning
         self._tools = _resolve_tools(c.tools)
@@ -236,7 +254,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             compiled_tool(tool)
             tool.features()
         self._split_cache: dict[str, list[ToolSpec]] = {}
-        self._worlds = WorldCache()
+        self._worlds = WorldCache(table=self._on_table)
         self._readouts: dict[str, Readouts] = {}
         self._renderer = WorldRenderer(c.width, c.height)
         self._world = self._worlds.get(self._tools[0])
@@ -245,27 +263,36 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.frame_skip = c.frame_skip
         self.dt = c.frame_skip * float(self._world.model.opt.timestep)  # (s) control period
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
-        self.task = TASKS[c.task](c, self.dt)
+        self.task = task_type(c, self.dt)
         self.schedule = self.task.schedule
 
         hand = self._world.hand
         self.joint_names: tuple[str, ...] = hand.joint_names
-        self._actuators = hand.actuator_ids
+        # the fingers' actuators, then (on the table) the arm's
+        self._actuators = np.concatenate([hand.actuator_ids, self._world.arm_actuators])
         self._open_posture = hand.open_posture
         self.codec = ActionCodec.for_hand()
         self.fingertip_workspace = self.codec.workspace  # (5, 2, 3) (m, wrist frame)
         # the IK runs on the hand alone: the fingers' kinematics are the same in every world
         self._ik = FingertipIK(load_hand_model())
-        self.controller: Controller = (
+        fingers: Controller = (
             FingertipController(self.codec, self._ik, self._open_posture, c.ik_iterations)
             if c.action_mode == "fingertip"
             else JointController(self.codec)
         )
+        self.finger_controller = fingers
+        self.controller: Controller = (
+            ArmController(
+                fingers, WristController(c.wrist_speed * self.dt, c.wrist_turn_speed * self.dt)
+            )
+            if self._on_table
+            else fingers
+        )
         dim = self.controller.action_dim
         self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
         self._action_buffer = np.zeros(dim)
-        self._obs = ObservationBuilder(hand.joint_range)
-        self.observation_structure: dict[str, slice] = dict(OBSERVATION_STRUCTURE)
+        self._obs = ObservationBuilder(hand.joint_range, table=self._on_table)
+        self.observation_structure: dict[str, slice] = dict(self._obs.structure)
         self.observation_space = spaces.Box(
             self._obs.low.astype(np.float32), self._obs.high.astype(np.float32)
         )
@@ -318,16 +345,17 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         return np.clip(a, -1.0, 1.0, out=self._action_buffer)
 
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
-        """The actuator targets (rad, in ``joint_names`` order) that ``action`` would command
-        now (in fingertip mode: the IK step from the last solution; nothing is changed)."""
+        """The actuator targets (rad, in ``joint_names`` order; on the table followed by the
+        arm's six, m and rad) that ``action`` would command now (in fingertip mode: the IK
+        step from the last solution; nothing is changed)."""
         return self.controller.command(self._check_action(action), commit=False).copy()
 
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:
         """(5, 3) fingertip targets (m, wrist frame) that ``action`` commands: the workspace
         box point in fingertip mode, the forward kinematics of the joint targets in joint
-        mode."""
-        a = self._check_action(action).copy()
-        if isinstance(self.controller, FingertipController):
+        mode (on the table: of the action's finger part)."""
+        a = self._check_action(action)[-self.finger_controller.action_dim :].copy()
+        if isinstance(self.finger_controller, FingertipController):
             return self.codec.units_to_targets(a)
         return self._ik.fingertips(self.codec.action_to_joints(a))
 
@@ -336,16 +364,21 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
         Fingertip mode: the targets' normalized box coordinates (a target outside its
         finger's box gives values outside [-1, 1], which ``step`` clips to the box). Joint
-        mode: the normalized joint angles of the IK solution from the relaxed posture."""
+        mode: the normalized joint angles of the IK solution from the relaxed posture. On the
+        table the action's wrist part is 0 (the wrist's target stays where it is)."""
         t = np.asarray(targets, dtype=np.float64)
         if t.shape != (5, 3) or not np.all(np.isfinite(t)):
             raise ValueError(
                 f"targets of shape {t.shape}: expected finite (5, 3) fingertip positions (m, "
                 "wrist frame), thumb first"
             )
-        if isinstance(self.controller, FingertipController):
-            return self.codec.targets_to_units(t).astype(np.float32)
-        return self.codec.joints_to_action(self._ik.solve_command(t).qpos)
+        if isinstance(self.finger_controller, FingertipController):
+            fingers = self.codec.targets_to_units(t).astype(np.float32)
+        else:
+            fingers = self.codec.joints_to_action(self._ik.solve_command(t).qpos)
+        if self._on_table:
+            return np.concatenate([np.zeros(WristController.action_dim, np.float32), fingers])
+        return fingers
 
     # -- reset and step ---------------------------------------------------------------------
 
@@ -396,8 +429,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         m, d = world.model, world.data
         mujoco.mj_resetData(m, d)
         d.qpos[world.hand.qpos_adr] = self._open_posture
-        d.ctrl[self._actuators] = self._open_posture
+        d.ctrl[world.hand.actuator_ids] = self._open_posture
         outcome = self.task.initialize_episode(world, read, self._target_state, self.np_random)
+        self.controller.start(d.qpos[world.arm_qpos])
         self._step = 0
         self._needs_reset = False
         self._warning_counts = d.warning.number  # a live view of mjData.warning[].number

@@ -3,6 +3,9 @@
 The first six slices are MuJoCo sensors of the world (read by index from ``sensordata``); the
 rest are the tool's state, the episode's command and constants, and the phase clock. Every
 observation is clipped to its bounds and returned as a fresh float32 array.
+
+The table task's observation (:data:`TABLE_OBSERVATION_STRUCTURE`) adds four sensed slices
+after ``touch`` (the wrist's and the tool's pose in the table frame) and has five phases.
 """
 
 from __future__ import annotations
@@ -10,10 +13,15 @@ from __future__ import annotations
 import numpy as np
 
 from hand_env.hand import FINGERS
-from hand_env.tasks.schedule import Phase
+from hand_env.tasks.schedule import Phase, TablePhase
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX, ToolFeatures
 
-__all__ = ["OBSERVATION_STRUCTURE", "ObservationBuilder", "features_from_observation"]
+__all__ = [
+    "OBSERVATION_STRUCTURE",
+    "TABLE_OBSERVATION_STRUCTURE",
+    "ObservationBuilder",
+    "features_from_observation",
+]
 
 _N_JOINTS = 21
 _QPOS_MARGIN = 0.1  # (rad) contacts can push a joint slightly past its limit
@@ -21,6 +29,7 @@ _FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the 
 _TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
 _QVEL_BOUND = 100.0  # (rad/s) far above what the damped finger servos reach; clipped
 _TOUCH_BOUND = 200.0  # (N) ten times a fingertip's force; clipped
+_TABLE_POS_BOUND = 0.5  # (m) positions in the table frame are clipped to this box
 
 LAYOUT: dict[str, int] = {
     "qpos": _N_JOINTS,
@@ -42,6 +51,22 @@ LAYOUT: dict[str, int] = {
 SENSED = ("qpos", "qvel", "fingertips", "tool_pos", "tool_quat", "touch")
 """The slices that come straight from MuJoCo sensors, in order."""
 
+TABLE_SENSED = (*SENSED, "wrist_pos", "wrist_quat", "tool_table_pos", "tool_table_quat")
+"""The table observation's sensed slices, in order."""
+_TABLE_EXTRA = {"wrist_pos": 3, "wrist_quat": 4, "tool_table_pos": 3, "tool_table_quat": 4}
+
+
+def _table_layout() -> dict[str, int]:
+    layout: dict[str, int] = {}
+    for name, size in LAYOUT.items():
+        layout[name] = len(TablePhase) if name == "phase" else size
+        if name == "touch":
+            layout.update(_TABLE_EXTRA)
+    return layout
+
+
+TABLE_LAYOUT = _table_layout()
+
 
 def _slices(layout: dict[str, int]) -> dict[str, slice]:
     out, start = {}, 0
@@ -55,16 +80,23 @@ OBSERVATION_STRUCTURE: dict[str, slice] = _slices(LAYOUT)
 """Slices of the ToolGrasp observation by name (the same as each env's
 ``observation_structure``)."""
 OBSERVATION_SIZE = OBSERVATION_STRUCTURE["phase_progress"].stop
+TABLE_OBSERVATION_STRUCTURE: dict[str, slice] = _slices(TABLE_LAYOUT)
+"""Slices of the table task's observation (``ToolGraspTable-v0``) by name."""
 
 
 def features_from_observation(observation: np.ndarray) -> np.ndarray:
-    """(n, 3) or (3,) [tool type 1-3, open state, envelope radius] read from observations."""
+    """(n, 3) or (3,) [tool type 1-3, open state, envelope radius] read from observations
+    (of ``ToolGrasp-v0`` / ``ToolGraspHold-v0``, or of ``ToolGraspTable-v0``: told apart by
+    their size)."""
     obs = np.asarray(observation, dtype=np.float64)
-    s = OBSERVATION_STRUCTURE
-    if obs.shape[-1] != OBSERVATION_SIZE:
+    sizes = {OBSERVATION_SIZE: OBSERVATION_STRUCTURE}
+    sizes[TABLE_OBSERVATION_STRUCTURE["phase_progress"].stop] = TABLE_OBSERVATION_STRUCTURE
+    s = sizes.get(obs.shape[-1]) if obs.ndim else None
+    if s is None:
         raise ValueError(
             f"observation of shape {obs.shape}: expected (..., {OBSERVATION_SIZE}) "
-            "ToolGrasp-v0 observations"
+            f"ToolGrasp-v0 or (..., {TABLE_OBSERVATION_STRUCTURE['phase_progress'].stop}) "
+            "ToolGraspTable-v0 observations"
         )
     tool_type = obs[..., s["tool_type"]].argmax(axis=-1) + 1.0
     return np.stack(
@@ -74,13 +106,16 @@ def features_from_observation(observation: np.ndarray) -> np.ndarray:
 
 
 class ObservationBuilder:
-    """Assembles observations into one buffer; ``low`` / ``high`` are the bounds."""
+    """Assembles observations into one buffer; ``low`` / ``high`` are the bounds (``table``:
+    the table task's layout)."""
 
-    def __init__(self, joint_range: np.ndarray) -> None:
-        s = self.structure = dict(OBSERVATION_STRUCTURE)
-        self._obs = np.zeros(OBSERVATION_SIZE)
-        self._clipped = np.zeros(OBSERVATION_SIZE)
-        self._n_sensed = sum(LAYOUT[name] for name in SENSED)
+    def __init__(self, joint_range: np.ndarray, table: bool = False) -> None:
+        layout = TABLE_LAYOUT if table else LAYOUT
+        s = self.structure = dict(TABLE_OBSERVATION_STRUCTURE if table else OBSERVATION_STRUCTURE)
+        self.size = size = s["phase_progress"].stop
+        self._obs = np.zeros(size)
+        self._clipped = np.zeros(size)
+        self._n_sensed = sum(layout[name] for name in (TABLE_SENSED if table else SENSED))
         self._i_tool_state = s["tool_state"].start
         self._i_progress = s["phase_progress"].start
         self._phase = s["phase"]
@@ -88,8 +123,8 @@ class ObservationBuilder:
 
     def _bounds(self, joint_range: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s = self.structure
-        lo = np.zeros(OBSERVATION_SIZE)
-        hi = np.zeros(OBSERVATION_SIZE)
+        lo = np.zeros(self.size)
+        hi = np.zeros(self.size)
         lo[s["qpos"]] = joint_range[:, 0] - _QPOS_MARGIN
         hi[s["qpos"]] = joint_range[:, 1] + _QPOS_MARGIN
         lo[s["fingertips"]], hi[s["fingertips"]] = -_FINGERTIP_BOUND, _FINGERTIP_BOUND
@@ -107,6 +142,12 @@ class ObservationBuilder:
         lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, ENVELOPE_RADIUS_MAX
         lo[s["qvel"]], hi[s["qvel"]] = -_QVEL_BOUND, _QVEL_BOUND
         lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
+        for name in ("wrist_pos", "tool_table_pos"):
+            if name in s:
+                lo[s[name]], hi[s[name]] = -_TABLE_POS_BOUND, _TABLE_POS_BOUND
+        for name in ("wrist_quat", "tool_table_quat"):
+            if name in s:
+                lo[s[name]], hi[s[name]] = -1.0, 1.0
         return lo, hi
 
     def set_episode_constants(self, features: ToolFeatures, target_state: float) -> None:
@@ -123,7 +164,7 @@ class ObservationBuilder:
         sensordata: np.ndarray,
         sensor_index: np.ndarray,
         tool_state: float,
-        phase: Phase,
+        phase: Phase | TablePhase,
         progress: float,
     ) -> np.ndarray:
         """A fresh float32 observation (never a view of an internal buffer)."""

@@ -49,14 +49,19 @@ class Readouts:
         touch = world.hand.touch_sensor_adr
         self.touch_slice = slice(int(touch[0]), int(touch[-1]) + 1)
         self.state_adr = adr["tool_state"].start if "tool_state" in adr else -1
+        table_groups = ("wrist_pos", "wrist_quat", "tool_table_pos", "tool_table_quat")
         self.observation_index = np.concatenate(
             [
                 np.arange(adr[g].start, adr[g].stop)
                 for g in ("qpos", "qvel", "tip", "tool_pos", "tool_quat")
             ]
             + [np.arange(self.touch_slice.start, self.touch_slice.stop)]
+            + [np.arange(adr[g].start, adr[g].stop) for g in table_groups if world.table]
         )
         """sensordata indices of the env observation's sensed slices, in order."""
+        self.tool_table_pos = adr.get("tool_table_pos", slice(0, 0))
+        """Table worlds: the tool frame's origin in the table frame (m; world axes, origin at
+        the table top's centre)."""
         self.part_names: tuple[str, ...] = tuple(world.tool.part_geoms())
         """The tool's gated parts, the rows of :meth:`part_contacts`."""
         self.parts = adr.get("part", slice(0, 0))
@@ -100,6 +105,10 @@ class Readouts:
     def tool_pose_list(self) -> list[float]:
         """``[x, y, z, qw, qx, qy, qz]`` of :meth:`tool_pose_in_palm` as Python floats."""
         return self.data.sensordata[self.tool_pos.start : self.tool_quat.stop].tolist()
+
+    def tool_height(self) -> float:
+        """Table worlds: (m) the tool frame's origin above the table top."""
+        return float(self.data.sensordata[self.tool_table_pos.start + 2])
 
     def touch(self) -> np.ndarray:
         """(6,) normal force (N) on the distal phalanges (thumb first) and on the palm."""

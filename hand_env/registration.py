@@ -4,18 +4,33 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-__all__ = ["ENV_ID", "ENV_IDS", "HOLD_ENV_ID", "MAX_EPISODE_STEPS", "register_envs"]
+__all__ = [
+    "ENV_ID",
+    "ENV_IDS",
+    "HOLD_ENV_ID",
+    "MAX_EPISODE_STEPS",
+    "TABLE_ENV_ID",
+    "TABLE_MAX_EPISODE_STEPS",
+    "register_envs",
+]
 
 ENV_ID = "ToolGrasp-v0"
 HOLD_ENV_ID = "ToolGraspHold-v0"
+TABLE_ENV_ID = "ToolGraspTable-v0"
 MAX_EPISODE_STEPS = 90
 """Control steps of the default schedule: close 25 + release 10 + perturb 30 + operate 25."""
+TABLE_MAX_EPISODE_STEPS = 180
+"""Control steps of the table task's default schedule: grasp 75 + lift 25 + hold 25 +
+perturb 30 + operate 25."""
 
 ENV_IDS: dict[str, dict[str, str]] = {
     ENV_ID: {},  # the default task (use)
     HOLD_ENV_ID: {"task": "hold"},
+    TABLE_ENV_ID: {"task": "table"},
 }
 """Each registered id and the keywords it fixes."""
+_ENTRY_POINTS = {TABLE_ENV_ID: "hand_env.table_env:ToolGraspTableEnv"}
+_MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS}
 
 
 def register_envs() -> None:
@@ -25,7 +40,7 @@ def register_envs() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point="hand_env.env:ToolGraspEnv",
-            max_episode_steps=MAX_EPISODE_STEPS,
+            entry_point=_ENTRY_POINTS.get(env_id, "hand_env.env:ToolGraspEnv"),
+            max_episode_steps=_MAX_STEPS.get(env_id, MAX_EPISODE_STEPS),
             kwargs=dict(kwargs),
         )

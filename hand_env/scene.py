@@ -9,6 +9,10 @@ XML is parsed and the world is not recompiled.
 The support is a mocap body ``tool_support`` welded to the tool (equality ``tool_support``):
 while the weld is active the tool hangs where the support is; deactivating it
 (``data.eq_active``) lets gravity act.
+
+A *table world* (``build_world(tool, table=True)``, the table task's) adds a table under the
+hand, its top :data:`TABLE_TOP` above the floor and centred on :data:`TABLE_CENTRE`, and puts
+the wrist on the six-joint servoed arm of :mod:`hand_env.arm` instead of the fixed mount.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from hand_env.arm import ARM_JOINTS, add_arm
 from hand_env.hand import (
     FINGER_JOINTS,
     FINGERS,
@@ -38,6 +43,12 @@ from hand_env.tools.base import (
 __all__ = [
     "CAMERA",
     "SUPPORT_BODY",
+    "TABLE_CENTRE",
+    "TABLE_FRICTION",
+    "TABLE_GEOM",
+    "TABLE_HALF_SIZE",
+    "TABLE_SITE",
+    "TABLE_TOP",
     "SUPPORT_WELD",
     "ToolWorld",
     "WorldCache",
@@ -47,6 +58,16 @@ __all__ = [
 SUPPORT_BODY = "tool_support"
 SUPPORT_WELD = "tool_support"
 CAMERA = "closeup"
+TABLE_GEOM = "table"
+TABLE_SITE = "table_centre"
+TABLE_TOP = 0.10
+"""(m, world) height of the table's top face above the floor."""
+TABLE_CENTRE = (0.06, 0.0)
+"""(m, world) the table top's centre: under the palm's grasp site when the arm is at home."""
+TABLE_HALF_SIZE = (0.30, 0.30, 0.05)
+"""(m) half-sizes of the table's box: a 60 x 60 cm top, 10 cm thick, standing on the floor."""
+TABLE_FRICTION = (0.8, 0.005, 0.002)
+"""The table top's friction: sliding, torsional (m), rolling (m)."""
 
 _BODY_FIELDS = ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia")
 _GEOM_FIELDS = (
@@ -75,8 +96,10 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
     return [*right.tolist(), *up.tolist()]
 
 
-def _world_spec(tool: ToolSpec) -> mujoco.MjSpec:
+def _world_spec(tool: ToolSpec, table: bool = False) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(assets_dir() / HAND_XML))
+    if table:
+        add_arm(spec)
     spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
     spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
@@ -92,8 +115,29 @@ def _world_spec(tool: ToolSpec) -> mujoco.MjSpec:
         conaffinity=3,
         rgba=[0.25, 0.35, 0.45, 1.0],
     )
-    cam_pos = np.array([0.26, -0.22, 0.12])  # (m, world): below, ulnar and distal of the hand
-    world.add_camera(name=CAMERA, pos=cam_pos.tolist(), xyaxes=_look_at(cam_pos, _VIEW_TARGET))
+    if table:
+        centre = [TABLE_CENTRE[0], TABLE_CENTRE[1], TABLE_TOP]
+        world.add_geom(
+            name=TABLE_GEOM,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=list(TABLE_HALF_SIZE),
+            pos=[TABLE_CENTRE[0], TABLE_CENTRE[1], TABLE_TOP - TABLE_HALF_SIZE[2]],
+            contype=2,
+            conaffinity=3,
+            solref=[0.004, 1.0],  # as stiff as the hand's own contacts
+            # rolling resistance (condim 6) stops a round tool from rolling for ever: a
+            # flashlight's wider head would roll it round in circles on a frictionless top
+            condim=6,
+            friction=list(TABLE_FRICTION),
+            rgba=[0.55, 0.42, 0.3, 1.0],
+        )
+        world.add_site(name=TABLE_SITE, pos=centre, size=[0.005, 0.005, 0.005])
+        cam_pos = np.array([0.45, -0.40, 0.40])  # (m, world): in front of the table, above
+        view = np.array(centre) + [0.0, 0.0, 0.08]
+    else:
+        cam_pos = np.array([0.26, -0.22, 0.12])  # (m, world): below, ulnar and distal of the hand
+        view = _VIEW_TARGET
+    world.add_camera(name=CAMERA, pos=cam_pos.tolist(), xyaxes=_look_at(cam_pos, view))
     spec.add_texture(
         name="sky",
         type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
@@ -120,6 +164,8 @@ def _world_spec(tool: ToolSpec) -> mujoco.MjSpec:
     weld.data = data
     weld.solref = [0.01, 1.0]
     _add_sensors(spec, tool)
+    if table:
+        _add_table_sensors(spec)
     return spec
 
 
@@ -191,6 +237,29 @@ def _add_sensors(spec: mujoco.MjSpec, tool: ToolSpec) -> None:
         )
 
 
+def _add_table_sensors(spec: mujoco.MjSpec) -> None:
+    """The table world's extra readouts: the wrist's position and orientation in the table
+    frame (the world's axes, its origin at the table top's centre: ``toolgrasp/wrist_pos``,
+    ``toolgrasp/wrist_quat``) and the tool's (``toolgrasp/tool_table_pos``,
+    ``toolgrasp/tool_table_quat``)."""
+    for name, objtype, objname in (
+        ("wrist", mujoco.mjtObj.mjOBJ_XBODY, WRIST_BODY),
+        ("tool_table", mujoco.mjtObj.mjOBJ_XBODY, TOOL_BODY),
+    ):
+        for suffix, kind in (
+            ("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+            ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+        ):
+            spec.add_sensor(
+                name=f"{SENSOR_PREFIX}{name}_{suffix}",
+                type=kind,
+                objtype=objtype,
+                objname=objname,
+                reftype=mujoco.mjtObj.mjOBJ_SITE,
+                refname=TABLE_SITE,
+            )
+
+
 def _add_contact_sensors(
     spec: mujoco.MjSpec, group: str, reftype: mujoco.mjtObj, refname: str
 ) -> None:
@@ -228,6 +297,8 @@ class ToolWorld:
     data: mujoco.MjData
     topology: str
     tool: ToolSpec
+    table: bool = False
+    """A table world: the table, and the wrist on the servoed arm (:mod:`hand_env.arm`)."""
     hand: HandIndex = field(init=False)
     tool_body: int = field(init=False)
     tool_qpos: int = field(init=False)  # qpos address of the tool's free joint (7 values)
@@ -235,6 +306,10 @@ class ToolWorld:
     state_qpos: int = field(init=False)  # qpos address of the clamp hinge / trigger, or -1
     support_mocap: int = field(init=False)
     support_eq: int = field(init=False)
+    arm_qpos: np.ndarray = field(init=False)  # qpos addresses of the arm's 6 joints (or none)
+    arm_dof: np.ndarray = field(init=False)  # their qvel addresses
+    arm_actuators: np.ndarray = field(init=False)  # their servos' actuator ids
+    table_geom: int = field(init=False)  # the table's geom id, or -1
     tool_geoms: np.ndarray = field(init=False)  # world ids of the tool's geoms
     sensor_adr: dict[str, slice] = field(init=False)  # sensordata slices of the readouts
     _maps: dict[str, tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False)
@@ -249,6 +324,19 @@ class ToolWorld:
         support = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, SUPPORT_BODY))
         self.support_mocap = int(m.body_mocapid[support])
         self.support_eq = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, SUPPORT_WELD))
+        arm = (
+            _ids(m, mujoco.mjtObj.mjOBJ_JOINT, list(ARM_JOINTS))
+            if self.table
+            else np.zeros(0, dtype=np.int64)
+        )
+        self.arm_qpos = np.asarray(m.jnt_qposadr[arm], dtype=np.int64)
+        self.arm_dof = np.asarray(m.jnt_dofadr[arm], dtype=np.int64)
+        self.arm_actuators = (
+            _ids(m, mujoco.mjtObj.mjOBJ_ACTUATOR, list(ARM_JOINTS))
+            if self.table
+            else np.zeros(0, dtype=np.int64)
+        )
+        self.table_geom = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM))
         is_tool_body = self._is_tool_body()
         self.tool_geoms = np.flatnonzero(is_tool_body[m.geom_bodyid])
         self.state_qpos = -1
@@ -381,23 +469,26 @@ class ToolWorld:
         return float(self.model.body_subtreemass[self.tool_body])
 
 
-def build_world(tool: ToolSpec) -> ToolWorld:
-    """Compile a world for ``tool``'s topology, with ``tool`` loaded."""
-    model = _world_spec(tool).compile()
-    return ToolWorld(model, mujoco.MjData(model), tool.topology, tool)
+def build_world(tool: ToolSpec, table: bool = False) -> ToolWorld:
+    """Compile a world for ``tool``'s topology, with ``tool`` loaded (``table``: a table
+    world)."""
+    model = _world_spec(tool, table).compile()
+    return ToolWorld(model, mujoco.MjData(model), tool.topology, tool, table)
 
 
 class WorldCache:
-    """Compiled worlds by topology; ``get`` loads the asked-for tool into its world."""
+    """Compiled worlds by topology; ``get`` loads the asked-for tool into its world
+    (``table``: every world of the cache is a table world)."""
 
-    def __init__(self, max_worlds: int = 16) -> None:
+    def __init__(self, max_worlds: int = 16, table: bool = False) -> None:
         self._worlds: OrderedDict[str, ToolWorld] = OrderedDict()
         self._max = max_worlds
+        self._table = table
 
     def get(self, tool: ToolSpec) -> ToolWorld:
         world = self._worlds.get(tool.topology)
         if world is None:
-            world = build_world(tool)
+            world = build_world(tool, self._table)
             self._worlds[tool.topology] = world
             if len(self._worlds) > self._max:
                 self._worlds.popitem(last=False)

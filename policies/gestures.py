@@ -266,13 +266,14 @@ GESTURES: tuple[Gesture, ...] = (
 
 def gesture_for(features: ToolFeatures, task: str = "use") -> Gesture:
     """The gesture for a tool's features (the rule the knowledge base is built with); in the
-    ``use`` task the open state is the commanded state (see the module docstring)."""
+    ``use`` and ``table`` tasks the open state is the commanded state (see the module
+    docstring)."""
     if task not in TASK_NAMES:
         raise ValueError(f"task = {task!r}: expected one of {TASK_NAMES}")
     r_mm = 1000.0 * features.envelope_radius
     is_open = features.open_state >= OPEN_THRESHOLD
     number: int
-    if task == "use":
+    if task != "hold":  # the use task's commands (the table task's too)
         if features.tool_type == ToolType.GUN and features.open_state < CARRY_BELOW:
             return GESTURES[15]
         if features.tool_type == ToolType.STICK and features.open_state >= 0.5:

@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         success = False
         for step in range(env.schedule.length):
             obs, _, terminated, truncated, info = env.step(action)
-            if step == env.schedule.close - 1:
+            if step == env.schedule.reference_step - 1:
                 image = env.render()
             if terminated or truncated:
                 success = bool(info["is_success"])

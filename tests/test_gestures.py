@@ -63,7 +63,9 @@ def test_rule(style: ToolType, state: float, r_mm: float, number: int) -> None:
 )
 def test_use_task_rule(style: ToolType, state: float, r_mm: float, number: int) -> None:
     assert gesture_for(features(style, state, r_mm), "use").number == number
-    with pytest.raises(ValueError, match=r"task = 'lift': expected one of \('hold', 'use'\)"):
+    with pytest.raises(
+        ValueError, match=r"task = 'lift': expected one of \('hold', 'use', 'table'\)"
+    ):
         gesture_for(features(style, state, r_mm), "lift")
 
 

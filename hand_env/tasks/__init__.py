@@ -9,7 +9,14 @@ from __future__ import annotations
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.config import ACTION_MODES, TASK_NAMES, TaskConfig, TaskConfigError
 from hand_env.tasks.hold import HoldTask, default_target_state, is_operable
-from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, Schedule
+from hand_env.tasks.schedule import (
+    PERTURB_DIRECTIONS,
+    Phase,
+    Schedule,
+    TablePhase,
+    TableSchedule,
+)
+from hand_env.tasks.table import TableRewardTerms, TableTask
 from hand_env.tasks.use import (
     CARRY_BELOW,
     SWITCH_TARGETS,
@@ -32,6 +39,10 @@ __all__ = [
     "Phase",
     "RewardTerms",
     "Schedule",
+    "TablePhase",
+    "TableRewardTerms",
+    "TableSchedule",
+    "TableTask",
     "SWITCH_TARGETS",
     "StepOutcome",
     "Task",
@@ -44,6 +55,6 @@ __all__ = [
     "use_condition",
 ]
 
-TASKS: dict[str, type[Task]] = {task.name: task for task in (HoldTask, UseTask)}
+TASKS: dict[str, type[Task]] = {task.name: task for task in (HoldTask, UseTask, TableTask)}
 if tuple(TASKS) != TASK_NAMES:
     raise RuntimeError(f"task classes {tuple(TASKS)} do not match TASK_NAMES {TASK_NAMES}")

@@ -16,7 +16,7 @@ import numpy as np
 from hand_env.readouts import Readouts
 from hand_env.scene import ToolWorld
 from hand_env.tasks.config import TaskConfig
-from hand_env.tasks.schedule import Phase, Schedule
+from hand_env.tasks.schedule import Phase, PhaseSchedule, Schedule, TablePhase
 from hand_env.tools.base import ToolFeatures, ToolSpec
 
 __all__ = ["RewardTerms", "StepOutcome", "Task"]
@@ -52,7 +52,7 @@ class RewardTerms:
 class StepOutcome:
     """What a task judged about one control step (or the start of an episode)."""
 
-    phase: Phase
+    phase: Phase | TablePhase
     success: bool = False
     terminated: bool = False
     terms: RewardTerms = field(default_factory=RewardTerms)
@@ -70,15 +70,20 @@ class Task:
 
     name: str = ""
     """The ``task=`` name this task is registered under."""
+    on_table: bool = False
+    """Whether the task's worlds are table worlds (the table, the wrist on the arm)."""
 
     def __init__(self, config: TaskConfig, dt: float) -> None:
         self.config = config
         self.dt = dt
-        self.schedule = Schedule.from_config(config, dt)
+        self.schedule: PhaseSchedule = self._make_schedule(config, dt)
         steps = range(self.schedule.length)
         # per control step: its phase and the fraction of the phase done after it
         self.phases = [self.schedule.phase(t) for t in steps]
         self.progress = [self.schedule.progress(t) for t in steps]
+
+    def _make_schedule(self, config: TaskConfig, dt: float) -> PhaseSchedule:
+        return Schedule.from_config(config, dt)
 
     @property
     def length(self) -> int:

@@ -12,7 +12,7 @@ from hand_env.tools.clamp import Clamp
 __all__ = ["ACTION_MODES", "TASK_NAMES", "TaskConfig", "TaskConfigError"]
 
 ACTION_MODES = ("joint", "fingertip")
-TASK_NAMES = ("hold", "use")
+TASK_NAMES = ("hold", "use", "table")
 """The ``task=`` names (:data:`hand_env.tasks.TASKS` maps each to its task object)."""
 
 
@@ -30,7 +30,9 @@ class TaskConfig:
             a flashlight's switch) and loads (a screwdriver's twist, a hammer's strike), held
             with contact gates from the end of the close phase on (:mod:`hand_env.tasks.use`);
             ``hold``: grasp, hold through release and six pulses, operate clamps and guns to
-            their default targets.
+            their default targets; ``table`` (``ToolGraspTable-v0`` only): reach the tool
+            lying on a table, pick it up, hold it lifted and use it
+            (:mod:`hand_env.tasks.table`).
         tools: a split name (``train``, ``test``, ``ood``, ``paper``) or a sequence of
             ToolSpec; each reset draws one uniformly (unless ``options["tool"]`` says).
         action_mode: ``joint``: normalized absolute joint position targets; ``fingertip``:
@@ -41,6 +43,8 @@ class TaskConfig:
         frame_skip: physics steps (4 ms) per control step; 10 gives 25 Hz control.
         close_time, release_time, pulse_time, operate_time: phase durations (s); the
             perturb phase lasts 6 x pulse_time.
+        grasp_time, lift_time, hold_time: table task: durations (s) of its first three
+            phases (reach and grasp, lift, hold lifted); pulses and operate follow.
         reward_type: ``dense`` (shaping terms + success bonus) or ``sparse`` (success alone).
         contact_reward_weight: per step, times the fraction of fingers touching the tool.
         stability_reward_weight: per step after release, times how well the tool keeps its
@@ -61,6 +65,21 @@ class TaskConfig:
             16 mm handle).
         strike_speed: use task: (m/s) the hammer's strike, as the speed its head loses in the
             blow: an impulse of head mass x strike_speed (0.5 N s on a 0.42 kg head).
+        lift_height: table task: (m) how far above its rest height the tool must be held
+            from the hold phase on.
+        table_position_range: table task: (m) half-width of the uniform random placement of
+            the tool's centre of mass about the table's centre, per horizontal axis.
+        table_position_tolerance: table task: (m) allowed displacement of the lifted tool
+            relative to the palm (its pose at the start of the hold phase).
+        wrist_speed: table task: (m/s) largest speed of the wrist's position target per axis:
+            a wrist action of 1 moves it ``wrist_speed x dt`` in one control step.
+        wrist_turn_speed: table task: (rad/s) largest turning rate of the wrist's orientation
+            target per axis.
+        reach_reward_weight: table task: per step, times ``1 - tanh(10 d)`` for the distance
+            ``d`` (m) from the palm's grasp site to the tool's centre of mass.
+        lift_reward_weight: table task: per step while the hand touches the tool with at least
+            two of its fingers and palm, times the lift as a fraction of ``lift_height``
+            (capped at 1).
         clamp_spring_torque: use task: (N m) the return spring a clamp without one of its own
             (``Clamp.spring_torque = 0``) is presented with: its opening torque at shut, half
             of it at the widest opening. Held open only by its hinge's friction, a clamp
@@ -83,6 +102,9 @@ class TaskConfig:
     release_time: float = 0.4  # (s)
     pulse_time: float = 0.2  # (s)
     operate_time: float = 1.0  # (s)
+    grasp_time: float = 3.0  # (s)
+    lift_time: float = 1.0  # (s)
+    hold_time: float = 1.0  # (s)
     reward_type: str = "dense"
     contact_reward_weight: float = 0.2
     stability_reward_weight: float = 0.5
@@ -99,6 +121,13 @@ class TaskConfig:
     twist_force: float = 12.5  # (N)
     strike_speed: float = 1.2  # (m/s)
     clamp_spring_torque: float = 0.25  # (N m)
+    lift_height: float = 0.10  # (m)
+    table_position_range: float = 0.05  # (m)
+    table_position_tolerance: float = 0.05  # (m)
+    wrist_speed: float = 0.25  # (m/s)
+    wrist_turn_speed: float = 2.5  # (rad/s)
+    reach_reward_weight: float = 0.2
+    lift_reward_weight: float = 0.5
     perturb_scale: float = 1.0
     position_noise: float = 0.003  # (m)
     rotation_noise: float = math.radians(5.0)  # (rad)
@@ -111,6 +140,13 @@ class TaskConfig:
         "release_time",
         "pulse_time",
         "operate_time",
+        "grasp_time",
+        "lift_time",
+        "hold_time",
+        "lift_height",
+        "table_position_tolerance",
+        "wrist_speed",
+        "wrist_turn_speed",
         "position_tolerance",
         "rotation_tolerance",
         "drop_distance",
@@ -128,6 +164,9 @@ class TaskConfig:
         "twist_force",
         "strike_speed",
         "clamp_spring_torque",
+        "table_position_range",
+        "reach_reward_weight",
+        "lift_reward_weight",
         "perturb_scale",
         "position_noise",
         "rotation_noise",
@@ -166,6 +205,12 @@ class TaskConfig:
             raise TaskConfigError(
                 f"position_noise = {self.position_noise!r} (at most 0.02 m) and rotation_noise "
                 f"= {self.rotation_noise!r} (at most pi) keep the tool inside the hand"
+            )
+        if self.table_position_range > 0.15 or self.lift_height > 0.25:
+            raise TaskConfigError(
+                f"table_position_range = {self.table_position_range!r} (at most 0.15 m) and "
+                f"lift_height = {self.lift_height!r} (at most 0.25 m) keep the tool on the "
+                "table and the lift within the arm's reach"
             )
 
     @classmethod

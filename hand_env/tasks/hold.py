@@ -21,7 +21,7 @@ from hand_env.readouts import Readouts, quat_angle_between
 from hand_env.scene import ToolWorld
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.config import TaskConfig
-from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase
+from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, TablePhase
 from hand_env.tools.base import ToolSpec, ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 
@@ -63,14 +63,23 @@ class HoldTask(Task):
     def initialize_episode(
         self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
     ) -> StepOutcome:
+        self._place(world, rng)
+        mujoco.mj_forward(world.model, world.data)
+        return self._begin(world, readouts, target_state)
+
+    def _place(self, world: ToolWorld, rng: np.random.Generator) -> None:
+        """Put the tool where the episode starts: at the palm, on its support, with the
+        seeded random offset."""
         c = self.config
         offset = rng.uniform(-c.position_noise, c.position_noise, 3)
         axis = rng.normal(size=3)
         norm = float(np.linalg.norm(axis))
         axis *= rng.uniform(0.0, c.rotation_noise) / max(norm, 1e-12)
         world.present_tool(c.clearance, offset, axis)
-        mujoco.mj_forward(world.model, world.data)
 
+    def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
+        """Start the episode's judgement (the world is in its starting state)."""
+        c = self.config
         tool = world.tool
         self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
         self._held = True
@@ -81,13 +90,12 @@ class HoldTask(Task):
         weight = world.tool_mass * float(np.linalg.norm(world.model.opt.gravity))  # (N)
         self._pulse_force = weight * c.perturb_scale
         state = readouts.tool_state()
-        return StepOutcome(
-            Phase.CLOSE, info=self._info(0.0, 0.0, self._operation_done(Phase.CLOSE, state))
-        )
+        first = self.phases[0]
+        return StepOutcome(first, info=self._info(0.0, 0.0, self._operation_done(first, state)))
 
     def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
         d, sched = world.data, self.schedule
-        if step == sched.release_start:
+        if step == sched.reference_step:
             # the moment of release: the reference pose, then the support lets go
             self._ref_pose = readouts.tool_pose_list()
             d.eq_active[world.support_eq] = 0
@@ -102,7 +110,9 @@ class HoldTask(Task):
     POSE_CHECKED: tuple[Phase, ...] = (Phase.RELEASE, Phase.PERTURB)
     """The phases through which the tool must keep its pose at release."""
 
-    def _track_pose(self, readouts: Readouts, phase: Phase) -> tuple[float, float, bool]:
+    def _track_pose(
+        self, readouts: Readouts, phase: Phase | TablePhase
+    ) -> tuple[float, float, bool]:
         """Displacement (m) and rotation (rad) from the pose at release, and whether the tool
         dropped this step; clears ``_held`` when a checked phase leaves the tolerance."""
         if phase == Phase.CLOSE:
@@ -145,10 +155,10 @@ class HoldTask(Task):
             "operated": operated,
         }
 
-    def _operation_done(self, phase: Phase, state: float) -> bool:
+    def _operation_done(self, phase: Phase | TablePhase, state: float) -> bool:
         if not self._operable:
             return True
-        if phase != Phase.OPERATE:
+        if phase is not Phase.OPERATE:
             return False
         error = abs(state - self._target)
         if self._is_clamp:
@@ -157,7 +167,7 @@ class HoldTask(Task):
 
     def _common_terms(
         self,
-        phase: Phase,
+        phase: Phase | TablePhase,
         contacts: np.ndarray,
         displacement: float,
         rotation: float,
@@ -183,7 +193,7 @@ class HoldTask(Task):
 
     def _reward_terms(
         self,
-        phase: Phase,
+        phase: Phase | TablePhase,
         contacts: np.ndarray,
         displacement: float,
         rotation: float,

@@ -9,18 +9,31 @@ The hold episode runs through four phases, each a whole number of control steps:
    palm frame in turn.
 4. ``operate`` (``operate_time``): clamps must be squeezed to the target opening, triggers
    pulled to the target travel; other tools are just held.
+
+The table episode (:class:`TableSchedule`, :class:`TablePhase`) runs through five:
+``grasp`` (``grasp_time``: reach the tool on the table and close the fingers), ``lift``
+(``lift_time``: raise it), ``hold`` (``hold_time``: keep it lifted), then the same six pulses
+and the operate phase.
 """
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from hand_env.tasks.config import TaskConfig
 
-__all__ = ["PERTURB_DIRECTIONS", "Phase", "Schedule"]
+__all__ = [
+    "PERTURB_DIRECTIONS",
+    "Phase",
+    "PhaseSchedule",
+    "Schedule",
+    "TablePhase",
+    "TableSchedule",
+]
 
 PERTURB_DIRECTIONS = np.array(
     [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float
@@ -28,15 +41,49 @@ PERTURB_DIRECTIONS = np.array(
 """Unit directions of the six pulses, in the palm frame, in the order they are applied."""
 
 
-class Phase(enum.IntEnum):
+class _Labelled(enum.IntEnum):
+    @property
+    def label(self) -> str:
+        return self.name.lower()
+
+
+class Phase(_Labelled):
+    """The phases of the in-hand episode (``ToolGrasp-v0``, ``ToolGraspHold-v0``)."""
+
     CLOSE = 0
     RELEASE = 1
     PERTURB = 2
     OPERATE = 3
 
+
+class TablePhase(_Labelled):
+    """The phases of the table episode (``ToolGraspTable-v0``)."""
+
+    GRASP = 0
+    LIFT = 1
+    HOLD = 2
+    PERTURB = 3
+    OPERATE = 4
+
+
+class PhaseSchedule(Protocol):
+    """What the task objects read of a schedule (both schedules below provide it)."""
+
     @property
-    def label(self) -> str:
-        return self.name.lower()
+    def pulse(self) -> int: ...
+    @property
+    def operate(self) -> int: ...
+    @property
+    def reference_step(self) -> int: ...
+    @property
+    def perturb_start(self) -> int: ...
+    @property
+    def operate_start(self) -> int: ...
+    @property
+    def length(self) -> int: ...
+    def phase(self, step: int) -> Phase | TablePhase: ...
+    def progress(self, step: int) -> float: ...
+    def pulse_index(self, step: int) -> int: ...
 
 
 @dataclass(frozen=True)
@@ -63,6 +110,12 @@ class Schedule:
     @property
     def release_start(self) -> int:
         return self.close
+
+    @property
+    def reference_step(self) -> int:
+        """The control step before whose physics the tool's pose in the palm is taken as the
+        reference it must keep (the moment of release)."""
+        return self.release_start
 
     @property
     def perturb_start(self) -> int:
@@ -96,6 +149,73 @@ class Schedule:
 
     def pulse_index(self, step: int) -> int:
         """Which of the six pulses acts during ``step`` (-1 outside the perturb phase)."""
+        if not self.perturb_start <= step < self.operate_start:
+            return -1
+        return (step - self.perturb_start) // self.pulse
+
+
+@dataclass(frozen=True)
+class TableSchedule:
+    """Phase boundaries of the table episode in control steps: grasp, lift, hold, six
+    pulses, operate."""
+
+    grasp: int
+    lift: int
+    hold: int
+    pulse: int
+    operate: int
+
+    @classmethod
+    def from_config(cls, config: TaskConfig, dt: float) -> TableSchedule:
+        def steps(seconds: float) -> int:
+            return max(1, round(seconds / dt))
+
+        return cls(
+            steps(config.grasp_time),
+            steps(config.lift_time),
+            steps(config.hold_time),
+            steps(config.pulse_time),
+            steps(config.operate_time),
+        )
+
+    @property
+    def hold_start(self) -> int:
+        return self.grasp + self.lift
+
+    @property
+    def reference_step(self) -> int:
+        """The step before whose physics the tool's pose in the palm becomes the reference:
+        the start of the hold phase (the tool lifted)."""
+        return self.hold_start
+
+    @property
+    def perturb_start(self) -> int:
+        return self.hold_start + self.hold
+
+    @property
+    def operate_start(self) -> int:
+        return self.perturb_start + 6 * self.pulse
+
+    @property
+    def length(self) -> int:
+        return self.operate_start + self.operate
+
+    def _starts_lengths(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        starts = (0, self.grasp, self.hold_start, self.perturb_start, self.operate_start)
+        lengths = (self.grasp, self.lift, self.hold, 6 * self.pulse, self.operate)
+        return starts, lengths
+
+    def phase(self, step: int) -> TablePhase:
+        starts, _ = self._starts_lengths()
+        index = sum(1 for start in starts[1:] if step >= start)
+        return TablePhase(index)
+
+    def progress(self, step: int) -> float:
+        starts, lengths = self._starts_lengths()
+        phase = self.phase(step)
+        return (step + 1 - starts[phase]) / lengths[phase]
+
+    def pulse_index(self, step: int) -> int:
         if not self.perturb_start <= step < self.operate_start:
             return -1
         return (step - self.perturb_start) // self.pulse

@@ -181,9 +181,7 @@ class UseTask(HoldTask):
 
     # -- the episode ----------------------------------------------------------------------
 
-    def initialize_episode(
-        self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
-    ) -> StepOutcome:
+    def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
         tool = world.tool
         self._states = commanded_states(tool)
         self._condition = use_condition(tool, target_state)
@@ -199,7 +197,7 @@ class UseTask(HoldTask):
             self._head_offset = m.geom_pos[head].copy()
             head_mass = float(m.geom_size[head].prod()) * 8.0 * tool.head_density  # (kg)
             self._load_size = head_mass * self.config.strike_speed
-        outcome = super().initialize_episode(world, readouts, target_state, rng)
+        outcome = super()._begin(world, readouts, target_state)
         # where each gated part's contact counts start in the readouts' block (6 per part)
         self._part_row = {n: N_CONTACT_GROUPS * i for i, n in enumerate(readouts.part_names)}
         self._gates = self._gate_values(readouts, tool)

@@ -1,0 +1,156 @@
+"""Where a tool lies on the table: its stable rest pose, found by letting it settle.
+
+Each kind of tool is laid down in the pose a person leaves it in (:func:`lying_orientation`),
+just above the table, and simulated until it stops: the pose it comes to rest in, its
+orientation and the height of its frame above the table top, is its rest pose. A table task
+episode places the tool at that pose, turned by a random yaw about the vertical and moved
+about the table. Rest poses are found once per tool (the first episode it appears in) and
+kept.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hand_env.arm import ARM_SERVO
+from hand_env.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
+from hand_env.tools.base import ToolSpec
+from hand_env.tools.clamp import Clamp
+from hand_env.tools.gun import Gun
+from hand_env.tools.stick import Stick
+
+__all__ = ["RestPose", "RestPoseError", "lying_orientation", "rest_pose", "settle"]
+
+_SETTLE_TIME = 1.5  # (s) simulated to let a tool come to rest
+_AT_REST_SPEED = 0.005  # (m/s and rad/s) a tool slower than this has come to rest
+_DROP_GAP = 0.001  # (m) the tool is laid down this far above the table
+
+
+class RestPoseError(RuntimeError):
+    """A tool did not come to rest on the table."""
+
+
+@dataclass(frozen=True)
+class RestPose:
+    """A tool's pose lying on the table, before the episode's yaw and position.
+
+    Attributes:
+        quat: (w, x, y, z) the tool frame's orientation in the world.
+        height: (m) the tool frame's origin above the table top.
+        centre: (m, world x y) where the tool's centre of mass lies relative to its frame's
+            origin, in the world's horizontal plane.
+    """
+
+    quat: tuple[float, float, float, float]
+    height: float
+    centre: tuple[float, float]
+
+
+def lying_orientation(tool: ToolSpec) -> np.ndarray:
+    """(3, 3) the tool frame's orientation as it is laid down (columns: the tool's x y z axes
+    in the world).
+
+    - clamp: flat, its hinge axis (y) vertical;
+    - gun: on its side, its grip's width (z) vertical;
+    - flashlight: along the table, its switch on top;
+    - every other tool (sticks, cylinders, boxes, plates): along the table, its z axis (the
+      palm's normal when held) pointing down, so that the hand's grasps from ``ToolGrasp-v0``
+      are reached from above, palm down.
+    """
+    if isinstance(tool, Clamp):
+        return np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    if isinstance(tool, Gun):
+        return np.diag([1.0, -1.0, -1.0])
+    if isinstance(tool, Stick) and tool.variant == "flashlight":
+        return np.eye(3)  # its switch on top: a light laid on its switch rolls off it
+    return np.diag([1.0, -1.0, -1.0])
+
+
+def _lowest_point(world: ToolWorld) -> float:
+    """(m, world z) the lowest point of the tool's geoms' bounding boxes."""
+    m, d = world.model, world.data
+    lowest = math.inf
+    for g in world.tool_geoms:
+        centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
+        rot = d.geom_xmat[g].reshape(3, 3)
+        z = float(d.geom_xpos[g, 2] + rot[2] @ centre - np.abs(rot[2]) @ half)
+        lowest = min(lowest, z)
+    return lowest
+
+
+def settle(world: ToolWorld) -> RestPose:
+    """Lay the world's tool down on the table, away from the hand, and simulate until it
+    rests; the world's state is left as it ends (reset it before an episode)."""
+    if not world.table:
+        raise ValueError("rest poses are found in a table world (build_world(tool, table=True))")
+    m, d = world.model, world.data
+    mujoco.mj_resetData(m, d)
+    d.qpos[world.arm_qpos[2]] = ARM_SERVO.position_range[2][1]
+    d.ctrl[world.arm_actuators] = d.qpos[world.arm_qpos]  # the hand held high, out of the way
+    d.ctrl[world.hand.actuator_ids] = d.qpos[world.hand.qpos_adr]
+    d.eq_active[world.support_eq] = 0
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, lying_orientation(world.tool).reshape(-1))
+    q = world.tool_qpos
+    d.qpos[q : q + 3] = [TABLE_CENTRE[0], TABLE_CENTRE[1], TABLE_TOP + 0.2]
+    d.qpos[q + 3 : q + 7] = quat
+    state = world.tool.state_qpos()
+    if world.state_qpos >= 0 and state is not None:
+        d.qpos[world.state_qpos] = state
+    mujoco.mj_forward(m, d)
+    d.qpos[q + 2] -= _lowest_point(world) - (TABLE_TOP + _DROP_GAP)
+    mujoco.mj_forward(m, d)
+    steps = round(_SETTLE_TIME / m.opt.timestep)
+    dof = world.tool_dof
+    for _ in range(steps // 25):
+        mujoco.mj_step(m, d, nstep=25)
+        if float(np.abs(d.qvel[dof : dof + 6]).max()) < _AT_REST_SPEED:
+            break
+    else:
+        raise RestPoseError(
+            f"{world.tool!r} did not come to rest on the table within {_SETTLE_TIME} s "
+            f"(largest speed {float(np.abs(d.qvel[dof : dof + 6]).max()):.3g})"
+        )
+    pos = d.qpos[q : q + 3]
+    com = d.xipos[world.tool_body]
+    return RestPose(
+        quat=tuple(float(v) for v in d.qpos[q + 3 : q + 7]),  # type: ignore[arg-type]
+        height=float(pos[2] - TABLE_TOP),
+        centre=(float(com[0] - pos[0]), float(com[1] - pos[1])),
+    )
+
+
+_CACHE: dict[ToolSpec, RestPose] = {}
+
+
+def rest_key(tool: ToolSpec) -> ToolSpec:
+    """The tool a rest pose is found for: ``tool`` with its state (a clamp's opening, a
+    trigger's travel) at its default, since laid down the state does not change how it
+    lies."""
+    if isinstance(tool, Clamp):
+        return dataclasses.replace(tool, open_angle=0.0)
+    if isinstance(tool, Gun):
+        return dataclasses.replace(tool, trigger=0.0)
+    return tool
+
+
+def rest_pose(world: ToolWorld) -> RestPose:
+    """The rest pose of the world's tool (found by :func:`settle` the first time, then
+    kept; the world's state is changed when it is found)."""
+    key = rest_key(world.tool)
+    pose = _CACHE.get(key)
+    if pose is None:
+        loaded = world.tool
+        if key != loaded:
+            world.load_tool(key)
+        try:
+            pose = _CACHE[key] = settle(world)
+        finally:
+            if key != loaded:
+                world.load_tool(loaded)
+    return pose
