@@ -27,6 +27,7 @@ __all__ = [
     "WRIST_BODY",
     "HAND_XML",
     "SCENE_XML",
+    "FLAT_POSTURE_DEG",
     "OPEN_POSTURE_DEG",
     "RELAXED_POSTURE_DEG",
     "HandError",
@@ -66,6 +67,12 @@ OPEN_POSTURE_DEG: dict[str, float] = {
 """The open hand every episode starts from (deg; joints not named are at 0): the thumb turned
 out of the palm, pointing palmar, the fingers straight and slightly extended, so that a tool
 can be presented at the grasp site without touching the hand."""
+
+
+FLAT_POSTURE_DEG: dict[str, float] = {**OPEN_POSTURE_DEG, "thumb_cmc_abd": -40.0}
+"""The flat open hand of the table task's start (deg): the open posture with the thumb swung
+into the palm's plane (radial abduction), so that the palm can come down onto a tool lying on
+the table (the open posture's thumb reaches 11 cm palmar of the wrist, this one's 1 cm)."""
 
 
 RELAXED_POSTURE_DEG: dict[str, float] = {
@@ -191,6 +198,11 @@ class HandIndex:
     def open_posture(self) -> np.ndarray:
         """(21,) joint angles (rad) of :data:`OPEN_POSTURE_DEG`, in joint order."""
         return np.radians([OPEN_POSTURE_DEG.get(n[len(PREFIX) :], 0.0) for n in self.joint_names])
+
+    @cached_property
+    def flat_posture(self) -> np.ndarray:
+        """(21,) joint angles (rad) of :data:`FLAT_POSTURE_DEG`, in joint order."""
+        return np.radians([FLAT_POSTURE_DEG.get(n[len(PREFIX) :], 0.0) for n in self.joint_names])
 
     @cached_property
     def relaxed_posture(self) -> np.ndarray:

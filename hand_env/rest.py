@@ -20,7 +20,7 @@ import numpy as np
 from hand_env.arm import ARM_SERVO
 from hand_env.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
 from hand_env.tools.base import ToolSpec
-from hand_env.tools.clamp import Clamp
+from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
 from hand_env.tools.gun import Gun
 from hand_env.tools.stick import Stick
 
@@ -29,6 +29,17 @@ __all__ = ["RestPose", "RestPoseError", "lying_orientation", "rest_pose", "settl
 _SETTLE_TIME = 1.5  # (s) simulated to let a tool come to rest
 _AT_REST_SPEED = 0.005  # (m/s and rad/s) a tool slower than this has come to rest
 _DROP_GAP = 0.001  # (m) the tool is laid down this far above the table
+_STOPPING_DAMPING = 20.0  # (1/s, per kg of tool) damping that stops a tool still rolling
+
+
+def _run_until_at_rest(world: ToolWorld, steps: int) -> bool:
+    """Step the world up to ``steps`` physics steps; True once the tool is at rest."""
+    m, d, dof = world.model, world.data, world.tool_dof
+    for _ in range(steps // 25):
+        mujoco.mj_step(m, d, nstep=25)
+        if float(np.abs(d.qvel[dof : dof + 6]).max()) < _AT_REST_SPEED:
+            return True
+    return False
 
 
 class RestPoseError(RuntimeError):
@@ -107,15 +118,21 @@ def settle(world: ToolWorld) -> RestPose:
     mujoco.mj_forward(m, d)
     steps = round(_SETTLE_TIME / m.opt.timestep)
     dof = world.tool_dof
-    for _ in range(steps // 25):
-        mujoco.mj_step(m, d, nstep=25)
-        if float(np.abs(d.qvel[dof : dof + 6]).max()) < _AT_REST_SPEED:
-            break
-    else:
-        raise RestPoseError(
-            f"{world.tool!r} did not come to rest on the table within {_SETTLE_TIME} s "
-            f"(largest speed {float(np.abs(d.qvel[dof : dof + 6]).max()):.3g})"
-        )
+    if not _run_until_at_rest(world, steps):
+        # a tool that keeps rolling (a tiny light cone) is stopped by damping its free joint,
+        # as a hand laying it down would hold it until it is still
+        saved = m.dof_damping[dof : dof + 6].copy()
+        m.dof_damping[dof : dof + 6] = _STOPPING_DAMPING * world.tool_mass
+        try:
+            stopped = _run_until_at_rest(world, steps)
+        finally:
+            m.dof_damping[dof : dof + 6] = saved
+        if not stopped:
+            raise RestPoseError(
+                f"{world.tool!r} did not come to rest on the table within "
+                f"{2 * _SETTLE_TIME} s (largest speed "
+                f"{float(np.abs(d.qvel[dof : dof + 6]).max()):.3g})"
+            )
     pos = d.qpos[q : q + 3]
     com = d.xipos[world.tool_body]
     return RestPose(
@@ -129,11 +146,10 @@ _CACHE: dict[ToolSpec, RestPose] = {}
 
 
 def rest_key(tool: ToolSpec) -> ToolSpec:
-    """The tool a rest pose is found for: ``tool`` with its state (a clamp's opening, a
-    trigger's travel) at its default, since laid down the state does not change how it
-    lies."""
+    """The tool a rest pose is found for: ``tool`` with its state at rest (a clamp at its
+    widest, where its return spring holds it; a trigger released)."""
     if isinstance(tool, Clamp):
-        return dataclasses.replace(tool, open_angle=0.0)
+        return dataclasses.replace(tool, open_angle=CLAMP_MAX_OPEN)
     if isinstance(tool, Gun):
         return dataclasses.replace(tool, trigger=0.0)
     return tool

@@ -2,6 +2,7 @@
 
     python scripts/bench_env.py --steps 5000 --json results/bench_env.json
     python scripts/bench_env.py --tasks hold use --modes joint fingertip --rounds 3 --no-compare
+    python scripts/bench_env.py --tasks use table --rounds 5 --no-compare   # ToolGraspTable-v0
 
 Each (task, action mode) is timed in every round, the rounds interleaved, and the medians over
 the rounds are printed, with each task's step cost over the first task's in the same mode.
@@ -25,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
+from hand_env.registration import ENV_ID, TABLE_ENV_ID
 from hand_env.tasks import ACTION_MODES, TASK_NAMES
 from hand_env.timing import time_env_against_physics
 from policies.files import write_json
@@ -73,7 +75,13 @@ def main(argv: list[str] | None = None) -> int:
 
     combos = [(task, mode) for mode in args.modes for task in args.tasks]
     envs = {
-        c: gym.make("ToolGrasp-v0", tools=args.tools, task=c[0], action_mode=c[1]) for c in combos
+        c: gym.make(
+            TABLE_ENV_ID if c[0] == "table" else ENV_ID,
+            tools=args.tools,
+            task=c[0],
+            action_mode=c[1],
+        )
+        for c in combos
     }
     runs: dict[tuple[str, str], list[dict[str, float]]] = {c: [] for c in combos}
     for _ in range(args.rounds):
@@ -98,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|---|")
     for (task, mode), m in medians.items():
-        _print_row(f"ToolGrasp-v0 {task} {mode}", m)
+        _print_row(f"{TABLE_ENV_ID if task == 'table' else ENV_ID} {task} {mode}", m)
     if adroit is not None:
         _print_row("AdroitHandHammer-v1", adroit)
         first = medians[combos[0]]

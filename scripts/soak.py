@@ -1,9 +1,10 @@
-"""Soak ToolGrasp-v0: many random-action steps, or episodes over the whole tool space, counting
-crashes, non-finite states and MuJoCo warnings.
+"""Soak ToolGrasp-v0 or ToolGraspTable-v0: many random-action steps, or episodes over the whole
+tool space, counting crashes, non-finite states and MuJoCo warnings.
 
     python scripts/soak.py --steps 1000000 --workers 2          # random actions, train split
     python scripts/soak.py --corners                            # every corner of every class
     python scripts/soak.py --space 1000                         # 1000 random tools per class
+    python scripts/soak.py --task table --steps 100000          # ToolGraspTable-v0
 
 ``--steps``: each worker steps its own env with uniform random actions (joint mode), resetting
 at each episode end, until the workers together have taken the steps. ``--corners`` and
@@ -12,6 +13,10 @@ actions, in the ``--task`` (default ``use``: commanded states and use loads);
 :mod:`hand_env.tools.space` lists the corners and draws the tools. Every run prints
 one row per tool class and ends with the totals; ``--json`` writes them too. Exit status 1
 when anything went wrong.
+
+``--task table`` runs ``ToolGraspTable-v0`` (random actions move the arm too; the close-all
+episodes keep the wrist still) and also counts the steps on which a contact with the table is
+deeper than 5 mm (``deep``, a failure) and reports the deepest one.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from hand_env import PhysicsWarning, ToolGraspEnv
+from hand_env import PhysicsWarning, ToolGraspEnv, ToolGraspTableEnv
 from hand_env.tasks import TASK_NAMES
 from hand_env.tools import KINDS, SPLITS, ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
@@ -35,20 +40,45 @@ from policies.files import write_json
 from policies.provenance import provenance
 from policies.scripted import closed_hand_action
 
-_COUNTS = ("episodes", "steps", "crashes", "non_finite", "warnings")
+_COUNTS = ("episodes", "steps", "crashes", "non_finite", "warnings", "deep")
+_DEEP = 0.005  # (m) a table contact deeper than this counts as a failure
 
 
 def _empty() -> dict[str, int]:
     return dict.fromkeys(_COUNTS, 0)
 
 
+def _make_env(task: str, tools: str | list[ToolSpec]) -> ToolGraspEnv:
+    if task == "table":
+        return ToolGraspTableEnv(tools=tools)
+    return ToolGraspEnv(tools=tools, task=task)
+
+
+def _table_depth(env: ToolGraspEnv) -> float:
+    """(m) the deepest contact with the table now (0 without a table or a contact)."""
+    table = env._world.table_geom
+    if table < 0:
+        return 0.0
+    d = env.data
+    deepest = 0.0
+    for i in range(d.ncon):
+        contact = d.contact[i]
+        if contact.geom1 == table or contact.geom2 == table:
+            deepest = max(deepest, -float(contact.dist))
+    return deepest
+
+
 def _episode(
     env: ToolGraspEnv, rng: np.random.Generator, tool: ToolSpec | None, close_all: bool
-) -> tuple[dict[str, int], str]:
-    """One episode; returns its counts and a description of the first problem ("" if none)."""
+) -> tuple[dict[str, int], str, float]:
+    """One episode; returns its counts, a description of the first problem ("" if none) and
+    the deepest contact with the table (m)."""
     counts = _empty()
     counts["episodes"] = 1
-    fist = closed_hand_action(env.joint_names)
+    dim = int(env.action_space.shape[0])  # type: ignore[index]
+    fist = np.zeros(dim, np.float32)
+    fist[dim - 21 :] = closed_hand_action(env.joint_names)  # (the wrist still, on the table)
+    deepest = 0.0
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PhysicsWarning)  # counted from info instead
@@ -56,9 +86,13 @@ def _episode(
                 seed=int(rng.integers(2**31)), options=None if tool is None else {"tool": tool}
             )
             while True:
-                action = fist if close_all else rng.uniform(-1.0, 1.0, 21).astype(np.float32)
+                action = fist if close_all else rng.uniform(-1.0, 1.0, dim).astype(np.float32)
                 obs, reward, terminated, truncated, info = env.step(action)
                 counts["steps"] += 1
+                depth = _table_depth(env)
+                deepest = max(deepest, depth)
+                if depth > _DEEP:
+                    counts["deep"] += 1
                 finite = (
                     np.all(np.isfinite(obs))
                     and math.isfinite(reward)
@@ -67,50 +101,61 @@ def _episode(
                 )
                 if not finite:
                     counts["non_finite"] += 1
-                    return counts, f"non-finite state at step {counts['steps']}"
+                    return counts, f"non-finite state at step {counts['steps']}", deepest
                 if info["physics_warning"]:
                     counts["warnings"] += 1
-                    return counts, info["physics_warning"]
+                    return counts, info["physics_warning"], deepest
                 if terminated or truncated:
-                    return counts, ""
+                    return counts, "", deepest
     except Exception as err:  # a crash is what this script counts
         counts["crashes"] += 1
-        return counts, f"{type(err).__name__}: {err}"
+        return counts, f"{type(err).__name__}: {err}", deepest
 
 
 def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
     task, split, steps, seed = job
-    env = ToolGraspEnv(tools=split, task=task)
+    env = _make_env(task, split)
     rng = np.random.default_rng(seed)
-    totals, problems = _empty(), []
+    totals, problems, deepest = _empty(), [], 0.0
     while totals["steps"] < steps:
-        counts, problem = _episode(env, rng, None, close_all=False)
+        counts, problem, depth = _episode(env, rng, None, close_all=False)
+        deepest = max(deepest, depth)
         for key in _COUNTS:
             totals[key] += counts[key]
         if problem:
             problems.append(f"{env.tool!r}: {problem}")
-    return {"counts": totals, "problems": problems}
+    return {"counts": totals, "problems": problems, "deepest_mm": 1000.0 * deepest}
 
 
 def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
     task, kind, tools, seed = job
-    env = ToolGraspEnv(tools=tools[:1], task=task)
+    env = _make_env(task, tools[:1])
     rng = np.random.default_rng(seed)
-    totals, problems = _empty(), []
+    totals, problems, deepest = _empty(), [], 0.0
     for tool in tools:
         for close_all in (True, False):
-            counts, problem = _episode(env, rng, tool, close_all)
+            counts, problem, depth = _episode(env, rng, tool, close_all)
+            deepest = max(deepest, depth)
             for key in _COUNTS:
                 totals[key] += counts[key]
             if problem:
                 policy = "close-all" if close_all else "random"
                 problems.append(f"{tool!r} ({policy}): {problem}")
-    return {"kind": kind, "tools": len(tools), "counts": totals, "problems": problems}
+    return {
+        "kind": kind,
+        "tools": len(tools),
+        "counts": totals,
+        "problems": problems,
+        "deepest_mm": 1000.0 * deepest,
+    }
 
 
 def _print_table(rows: list[dict[str, Any]]) -> dict[str, int]:
-    print("| tools | tool count | episodes | steps | crashes | non-finite | warnings |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| tools | tool count | episodes | steps | crashes | non-finite | warnings | "
+        "deep table contacts | deepest table contact (mm) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     total = _empty()
     for row in rows:
         c = row["counts"]
@@ -118,11 +163,14 @@ def _print_table(rows: list[dict[str, Any]]) -> dict[str, int]:
             total[key] += c[key]
         print(
             f"| {row['kind']} | {row.get('tools', '-')} | {c['episodes']} | {c['steps']} | "
-            f"{c['crashes']} | {c['non_finite']} | {c['warnings']} |"
+            f"{c['crashes']} | {c['non_finite']} | {c['warnings']} | {c['deep']} | "
+            f"{row.get('deepest_mm', 0.0):.2f} |"
         )
+    deepest = max(row.get("deepest_mm", 0.0) for row in rows)
     print(
         f"| all | {sum(r.get('tools', 0) for r in rows) or '-'} | {total['episodes']} | "
-        f"{total['steps']} | {total['crashes']} | {total['non_finite']} | {total['warnings']} |"
+        f"{total['steps']} | {total['crashes']} | {total['non_finite']} | {total['warnings']} | "
+        f"{total['deep']} | {deepest:.2f} |"
     )
     return total
 
@@ -163,9 +211,16 @@ def main(argv: list[str] | None = None) -> int:
             for part in parts:
                 row = merged.setdefault(
                     part["kind"],
-                    {"kind": part["kind"], "tools": 0, "counts": _empty(), "problems": []},
+                    {
+                        "kind": part["kind"],
+                        "tools": 0,
+                        "counts": _empty(),
+                        "problems": [],
+                        "deepest_mm": 0.0,
+                    },
                 )
                 row["tools"] += part["tools"]
+                row["deepest_mm"] = max(row["deepest_mm"], part["deepest_mm"])
                 for key in _COUNTS:
                     row["counts"][key] += part["counts"][key]
                 row["problems"] += part["problems"]
@@ -186,7 +241,15 @@ def main(argv: list[str] | None = None) -> int:
                 for key in _COUNTS:
                     counts[key] += part["counts"][key]
             problems = [p for part in parts for p in part["problems"]]
-            rows = [{"kind": f"split {args.tools}", "counts": counts, "problems": problems}]
+            deepest = max(part["deepest_mm"] for part in parts)
+            rows = [
+                {
+                    "kind": f"split {args.tools}",
+                    "counts": counts,
+                    "problems": problems,
+                    "deepest_mm": deepest,
+                }
+            ]
             label = f"{steps} random-action steps on the {args.tools} split"
     wall = time.perf_counter() - start
     print(f"soak: {label}; {args.task} task, {args.workers} workers, {wall:.0f} s\n")
@@ -202,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             args.json,
             {"label": label, "wall_s": wall, "total": total, "rows": rows, "provenance": record},
         )
-    bad = total["crashes"] + total["non_finite"] + total["warnings"]
+    bad = total["crashes"] + total["non_finite"] + total["warnings"] + total["deep"]
     return 1 if bad else 0
 
 

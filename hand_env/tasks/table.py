@@ -3,10 +3,11 @@ pick it up, hold it lifted through the pulses, and use it.
 
 The episode starts with the tool at rest on the table (:mod:`hand_env.rest`: its own rest
 pose, turned by a random yaw over the full circle about the vertical, its centre of mass
-placed uniformly within ``table_position_range`` of the table's centre per horizontal axis)
-and the hand open above it, at a random pose about the arm's home (:data:`HAND_START_RANGE`).
-The use task's command is drawn as in ``ToolGrasp-v0`` (a clamp's opening, a trigger's travel,
-a flashlight's switch) and its loads act in the operate phase.
+placed uniformly within ``table_position_range`` of the table's centre per horizontal axis; a
+clamp lies open, at its widest, as its return spring holds it) and the hand open above it, at
+a random pose about the arm's home (:data:`HAND_START_RANGE`). The use task's command is
+drawn as in ``ToolGrasp-v0`` (a clamp's opening, a trigger's travel, a flashlight's switch)
+and its loads act in the operate phase.
 
 | phase | default length | what happens |
 |---|---|---|
@@ -27,6 +28,7 @@ the hold phase on, sinks below half of ``lift_height``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -40,6 +42,8 @@ from hand_env.tasks.base import RewardTerms, StepOutcome
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.schedule import PhaseSchedule, TablePhase, TableSchedule
 from hand_env.tasks.use import UseTask
+from hand_env.tools.base import ToolFeatures, ToolSpec
+from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
 
 __all__ = ["HAND_START_RANGE", "TableRewardTerms", "TableTask"]
 
@@ -79,14 +83,29 @@ class TableTask(UseTask):
     def _make_schedule(self, config: TaskConfig, dt: float) -> PhaseSchedule:
         return TableSchedule.from_config(config, dt)
 
+    def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
+        """A clamp lies open as its return spring holds it (at its widest); the hand must
+        squeeze it to the command. Everything else as the use task presents it."""
+        presented = super().presented_tool(tool, target_state)
+        if isinstance(presented, Clamp):
+            return dataclasses.replace(presented, open_angle=CLAMP_MAX_OPEN)
+        return presented
+
+    def features(self, presented: ToolSpec, target_state: float) -> ToolFeatures:
+        """The features ``ToolGrasp-v0`` observes for the same tool and command (a clamp's
+        envelope at the commanded opening)."""
+        if isinstance(presented, Clamp):
+            presented = dataclasses.replace(presented, open_angle=target_state * CLAMP_MAX_OPEN)
+        return super().features(presented, target_state)
+
     def _place(self, world: ToolWorld, rng: np.random.Generator) -> None:
         c = self.config
         rest = rest_pose(world)  # (the first time, simulated in this world: reset it after)
         m, d = world.model, world.data
         mujoco.mj_resetData(m, d)
         hand = world.hand
-        d.qpos[hand.qpos_adr] = hand.open_posture
-        d.ctrl[hand.actuator_ids] = hand.open_posture
+        d.qpos[hand.qpos_adr] = hand.flat_posture  # open, the thumb in the palm's plane
+        d.ctrl[hand.actuator_ids] = hand.flat_posture
         start = rng.uniform(-1.0, 1.0, 6) * np.array(HAND_START_RANGE)
         d.qpos[world.arm_qpos] = start
         d.ctrl[world.arm_actuators] = start

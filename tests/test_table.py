@@ -1,0 +1,253 @@
+"""The table task (ToolGraspTable-v0): the table, the arm, rest poses, phases and judgement."""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+from hand_env import Clamp, Gun, Stick, ToolGraspEnv, ToolGraspTableEnv
+from hand_env.arm import ARM_SERVO, euler_zxy, rotation_zxy
+from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.registration import TABLE_ENV_ID, TABLE_MAX_EPISODE_STEPS
+from hand_env.rest import rest_pose
+from hand_env.scene import TABLE_TOP
+from hand_env.tasks import TableTask, TaskConfig, TaskConfigError
+from hand_env.tools import tool_split
+from policies.table_scripted import CentreGraspPolicy
+
+HAMMER = Stick(variant="hammer", radius=0.014, length=0.3)
+
+
+def table_env(*tools: object, **kwargs: object) -> ToolGraspTableEnv:
+    return ToolGraspTableEnv(tools=list(tools) or "paper", **kwargs)  # type: ignore[arg-type]
+
+
+def still(env: ToolGraspTableEnv) -> np.ndarray:
+    """No wrist motion, the fingers held at the flat start posture."""
+    fingers = env.codec.joints_to_action(env._world.hand.flat_posture)
+    return np.concatenate([np.zeros(6, np.float32), fingers])
+
+
+def test_registration_and_both_env_checkers() -> None:
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    env = gym.make(TABLE_ENV_ID, tools="test")
+    assert isinstance(env.unwrapped, ToolGraspTableEnv)
+    assert isinstance(env.unwrapped.task, TableTask)
+    assert env.spec is not None and env.spec.max_episode_steps == TABLE_MAX_EPISODE_STEPS
+    assert env.unwrapped.task.length == TABLE_MAX_EPISODE_STEPS
+    assert env.action_space.shape == (27,)
+    assert env.observation_space.shape == (TABLE_OBSERVATION_STRUCTURE["phase_progress"].stop,)
+    gym_check(env.unwrapped, skip_render_check=True)
+    sb3_check(table_env(Clamp(), Gun(), action_mode="fingertip"), warn=True)
+
+
+def test_same_seed_and_actions_give_the_same_episode() -> None:
+    tools = tool_split("test")[:9]
+    runs = []
+    for _ in range(2):
+        env = table_env(*tools)
+        rng = np.random.default_rng(0)
+        trace = []
+        for seed in range(4):
+            obs, info = env.reset(seed=seed)
+            trace.append((obs, info["target_state"]))
+            done = False
+            while not done:
+                obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 27))
+                trace.append((obs, reward, info["is_success"]))
+                done = terminated or truncated
+        runs.append(trace)
+    for a, b in zip(*runs, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_pickled_env_continues_identically() -> None:
+    env = table_env(Clamp(), Gun(), HAMMER)
+    env.reset(seed=5)
+    clone = pickle.loads(pickle.dumps(env))
+    assert isinstance(clone, ToolGraspTableEnv) and clone.config.task == "table"
+    a, b = env.reset(seed=None), clone.reset(seed=None)
+    np.testing.assert_array_equal(a[0], b[0])
+    for _ in range(20):
+        x, y = env.step(still(env)), clone.step(still(clone))
+        np.testing.assert_array_equal(x[0], y[0])
+
+
+def test_tools_lie_still_in_their_rest_poses_at_random_yaws_and_places() -> None:
+    env = table_env(*tool_split("test")[:18])
+    s = env.observation_structure
+    yaws, places = [], []
+    for seed in range(18):
+        obs, info = env.reset(seed=seed)
+        start = obs[s["tool_table_pos"]].copy()
+        places.append(start[:2])
+        quat = obs[s["tool_table_quat"]].astype(np.float64)
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, quat / np.linalg.norm(quat))
+        yaws.append(math.atan2(mat[3], mat[0]))  # the tool x axis' heading
+        assert info["lift"] == pytest.approx(0.0, abs=1e-3)
+        for _ in range(25):
+            obs, _, terminated, _, info = env.step(still(env))
+            assert not terminated
+        moved = float(np.linalg.norm(obs[s["tool_table_pos"]] - start))
+        assert moved < 0.002, f"{env.tool!r} moved {moved:.4f} m lying on the table"
+        assert info["contacts"].sum() == 0  # the hand starts clear of the tool
+    assert np.ptp(yaws) > math.radians(200)  # yaws spread round the circle
+    assert np.ptp(np.array(places), axis=0).min() > 0.04
+
+
+def test_rest_poses_are_the_tools_own() -> None:
+    env = table_env(Clamp(), Gun(), HAMMER)
+    for tool in (Clamp(), Gun(), HAMMER):
+        env.reset(seed=0, options={"tool": tool})
+        pose = rest_pose(env._world)
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, np.array(pose.quat))
+        rot = mat.reshape(3, 3)
+        if isinstance(tool, Clamp):  # flat: the hinge axis (y) within 20 deg of vertical
+            assert abs(rot[2, 1]) > math.cos(math.radians(20))
+        else:  # on its side / along the table: its z axis vertical, its x axis level
+            assert abs(rot[2, 2]) > math.cos(math.radians(5))
+            assert abs(rot[2, 0]) < math.sin(math.radians(5))
+        assert 0.0 < pose.height < 0.05
+
+
+def test_the_arm_moves_the_wrist_in_the_world_frame_with_bounded_steps() -> None:
+    env = table_env(HAMMER)
+    obs, _ = env.reset(seed=1)
+    s = env.observation_structure
+    start = obs[s["wrist_pos"]].copy()
+    action = still(env)
+    action[0] = 1.0  # +x at full speed
+    for _ in range(10):
+        obs, *_ = env.step(action)
+    for _ in range(15):
+        obs, *_ = env.step(still(env))
+    moved = obs[s["wrist_pos"]] - start
+    step = env.config.wrist_speed * env.dt
+    assert moved[0] == pytest.approx(10 * step, abs=0.004)
+    assert abs(moved[1]) < 0.004 and abs(moved[2]) < 0.004
+
+
+def test_the_hand_pushes_on_the_table_with_finite_force_and_no_deep_penetration() -> None:
+    env = table_env(HAMMER)
+    env.reset(seed=2)
+    action = still(env)
+    action[2] = -1.0  # down, as hard as the arm goes
+    m, d = env.model, env.data
+    table = env._world.table_geom
+    deepest, largest = 0.0, 0.0
+    for _ in range(60):
+        env.step(action)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if table in (c.geom1, c.geom2):
+                deepest = max(deepest, -float(c.dist))
+        force = np.zeros(6)
+        total = 0.0
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if table in (c.geom1, c.geom2) and m.geom_bodyid[c.geom1 + c.geom2 - table] != 0:
+                mujoco.mj_contactForce(m, d, i, force)
+                total += float(force[0])
+        largest = max(largest, total)
+    assert env.controller.wrist.target[2] == pytest.approx(ARM_SERVO.position_range[2][0])
+    assert 1.0 < largest < 2.0 * ARM_SERVO.force_limit  # it pushes, as an arm could
+    assert deepest < 0.005
+
+
+def test_zxy_angles_round_trip() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        yaw, pitch, roll = rng.uniform(-3.0, 3.0), rng.uniform(-1.4, 1.4), rng.uniform(-3.0, 3.0)
+        got = euler_zxy(rotation_zxy(yaw, pitch, roll))
+        np.testing.assert_allclose(rotation_zxy(*got), rotation_zxy(yaw, pitch, roll), atol=1e-9)
+
+
+def test_phases_and_observation_follow_the_table_schedule() -> None:
+    env = table_env(HAMMER)
+    obs, info = env.reset(seed=0)
+    s = env.observation_structure
+    assert info["phase"] == "grasp" and obs[s["phase"]].tolist() == [1, 0, 0, 0, 0]
+    seen = []
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(still(env))
+        seen.append(info["phase"])
+        done = terminated or truncated
+    # never lifted: the tool counts as dropped on the first step of the hold phase
+    assert terminated and seen[-1] == "hold" and info["reward_drop"] < 0
+    assert seen.count("grasp") == 75 and seen.count("lift") == 25
+    assert features_from_observation(obs)[0] == 1.0 + 1.0  # a stick (type 2)
+
+
+def test_reward_is_the_sum_of_its_terms_and_reaching_pays() -> None:
+    env = table_env(HAMMER, Gun())
+    policy = CentreGraspPolicy(
+        env.joint_names,
+        env.controller.wrist.max_step,
+        env.codec.joints_to_action(env._world.hand.flat_posture),
+    )
+    obs, info = env.reset(seed=4)
+    first_reach = info["reach_distance"]
+    keys = [k for k in info if k.startswith("reward_")]
+    assert {"reward_reach", "reward_lift"} <= set(keys)
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        assert reward == pytest.approx(sum(info[k] for k in keys))
+        done = terminated or truncated
+        if info["phase"] == "grasp" and info["reach_distance"] < 0.5 * first_reach:
+            assert info["reward_reach"] > 0.05
+            break
+    else:
+        raise AssertionError("the centre grasp never came near the tool")
+
+
+def test_bad_input_is_refused_clearly() -> None:
+    with pytest.raises(TaskConfigError, match="table task runs in ToolGraspTableEnv"):
+        ToolGraspEnv(task="table")
+    with pytest.raises(TaskConfigError, match="the others in ToolGraspEnv"):
+        ToolGraspTableEnv(task="use")
+    with pytest.raises(TaskConfigError, match="lift_height = 0.5"):
+        ToolGraspTableEnv(lift_height=0.5)
+    with pytest.raises(TaskConfigError, match="wrist_speed = -1"):
+        ToolGraspTableEnv(wrist_speed=-1)
+    env = table_env(Clamp())
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"expected \(27,\) normalized wrist motion"):
+        env.step(np.zeros(21))
+    with pytest.raises(ValueError, match="target_state"):
+        env.reset(options={"tool": Clamp(), "target_state": 1.5})
+    with pytest.raises(ValueError, match="no commanded state"):
+        env.reset(options={"tool": HAMMER, "target_state": 0.5})
+    with pytest.raises(ValueError, match="ToolGraspTable-v0 observation"):
+        CentreGraspPolicy(env.joint_names, 0.01, np.zeros(21)).act(np.zeros(82))
+
+
+def test_the_docstring_names_every_table_keyword() -> None:
+    doc = ToolGraspTableEnv.__doc__ or ""
+    table_fields = [
+        "grasp_time",
+        "lift_time",
+        "hold_time",
+        "lift_height",
+        "table_position_range",
+        "table_position_tolerance",
+        "wrist_speed",
+        "wrist_turn_speed",
+        "reach_reward_weight",
+        "lift_reward_weight",
+    ]
+    assert set(table_fields) <= set(TaskConfig.field_names())
+    missing = [name for name in table_fields if f"``{name}``" not in doc]
+    assert not missing, f"ToolGraspTableEnv's docstring does not document {missing}"
+    assert f"{TABLE_TOP * 100:.0f} cm" in doc
