@@ -111,13 +111,14 @@ def add_arm(spec: mujoco.MjSpec, servo: ArmServo = ARM_SERVO) -> None:
         np.array(e) for e in ((0, 0, 1), (1, 0, 0), (0, 1, 0))
     ]
     ranges = servo.joint_range
+    degrees = spec.compiler.degree  # the hand's file gives angles in degrees
     for i, (name, axis) in enumerate(zip(ARM_JOINTS, axes, strict=True)):
         slide = i < 3
         joint = wrist.add_joint(
             name=name,
             type=mujoco.mjtJoint.mjJNT_SLIDE if slide else mujoco.mjtJoint.mjJNT_HINGE,
             axis=axis.tolist(),
-            range=ranges[i].tolist(),
+            range=(ranges[i] if slide or not degrees else np.degrees(ranges[i])).tolist(),
             damping=servo.position_damping if slide else servo.rotation_damping,
             armature=servo.position_armature if slide else servo.rotation_armature,
             frictionloss=0.0,
@@ -179,8 +180,13 @@ class WristController:
         self.max_step = max_step
         self.max_turn = max_turn
         self._range = servo.joint_range
-        self._home = home_wrist_rotation()
+        self._low = self._range[:, 0].tolist()
+        self._high = self._range[:, 1].tolist()
+        # rows of home^T: a world rotation vector in the wrist's home frame (plain floats:
+        # this runs every control step)
+        self._home_t = home_wrist_rotation().T.tolist()
         self.target = np.zeros(6)  # (m, m, m, rad, rad, rad) the arm joints' targets
+        self._out = np.zeros(6)
 
     def reset(self, joint_positions: np.ndarray) -> None:
         """Start an episode with the target at the arm's current joint positions."""
@@ -188,24 +194,47 @@ class WristController:
 
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         """The arm joints' targets after ``action`` (six values in [-1, 1]); ``commit`` False
-        leaves the stored target as it was."""
-        target = self.target.copy()
-        lo, hi = self._range[:, 0], self._range[:, 1]
-        target[:3] = np.clip(target[:3] + action[:3] * self.max_step, lo[:3], hi[:3])
-        turn = np.asarray(action[3:6], dtype=np.float64) * self.max_turn
-        angle = float(np.linalg.norm(turn))
+        leaves the stored target as it was. The result may be an internal buffer."""
+        t = self.target.tolist()
+        a = action[:6].tolist()
+        lo, hi, step = self._low, self._high, self.max_step
+        out = [min(max(t[i] + a[i] * step, lo[i]), hi[i]) for i in range(3)]
+        wx, wy, wz = (a[3] * self.max_turn, a[4] * self.max_turn, a[5] * self.max_turn)
+        angle = math.sqrt(wx * wx + wy * wy + wz * wz)
         if angle > 0.0:
-            quat, mat = np.zeros(4), np.zeros(9)
-            mujoco.mju_axisAngle2Quat(quat, turn / angle, angle)
-            mujoco.mju_quat2Mat(mat, quat)
-            world_turn = mat.reshape(3, 3)
-            relative = rotation_zxy(*target[3:6])
-            # world rotation of the wrist = home @ relative; turning it in the world frame
-            turned = self._home.T @ world_turn @ self._home @ relative
-            yaw, pitch, roll = euler_zxy(turned)
+            # the world-frame turn in the home frame, as a quaternion, times the hinges' own
+            h = self._home_t
+            k = math.sin(0.5 * angle) / angle
+            tw = math.cos(0.5 * angle)
+            tx = k * (h[0][0] * wx + h[0][1] * wy + h[0][2] * wz)
+            ty = k * (h[1][0] * wx + h[1][1] * wy + h[1][2] * wz)
+            tz = k * (h[2][0] * wx + h[2][1] * wy + h[2][2] * wz)
+            w, x, y, z = _quat_zxy(t[3], t[4], t[5])
+            qw = tw * w - tx * x - ty * y - tz * z
+            qx = tw * x + tx * w + ty * z - tz * y
+            qy = tw * y - tx * z + ty * w + tz * x
+            qz = tw * z + tx * y - ty * x + tz * w
+            # the zxy angles of that rotation (as euler_zxy, from the matrix's entries)
+            pitch = math.asin(max(-1.0, min(1.0, 2.0 * (qy * qz + qw * qx))))
+            roll = math.atan2(-2.0 * (qx * qz - qw * qy), 1.0 - 2.0 * (qx * qx + qy * qy))
+            yaw = math.atan2(-2.0 * (qx * qy - qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz))
             # the yaw nearest the previous one, so that a turn never jumps a full circle
-            yaw += 2.0 * math.pi * round((target[3] - yaw) / (2.0 * math.pi))
-            target[3:6] = np.clip([yaw, pitch, roll], lo[3:], hi[3:])
+            yaw += 2.0 * math.pi * round((t[3] - yaw) / (2.0 * math.pi))
+            turned = (yaw, pitch, roll)
+            out += [min(max(turned[i], lo[3 + i]), hi[3 + i]) for i in range(3)]
+        else:
+            out += t[3:6]
+        self._out[:] = out
         if commit:
-            self.target = target
-        return target
+            self.target[:] = self._out
+        return self._out
+
+
+def _quat_zxy(yaw: float, pitch: float, roll: float) -> tuple[float, float, float, float]:
+    """The unit quaternion (w, x, y, z) of ``rotation_zxy(yaw, pitch, roll)``."""
+    cz, sz = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    cx, sx = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    # qz * qx = (cz cx, cz sx, sz sx, sz cx), then times qy = (cy, 0, sy, 0)
+    w, x, y, z = cz * cx, cz * sx, sz * sx, sz * cx
+    return (w * cy - y * sy, x * cy - z * sy, w * sy + y * cy, z * cy + x * sy)

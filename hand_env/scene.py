@@ -124,7 +124,11 @@ def _world_spec(tool: ToolSpec, table: bool = False) -> mujoco.MjSpec:
             pos=[TABLE_CENTRE[0], TABLE_CENTRE[1], TABLE_TOP - TABLE_HALF_SIZE[2]],
             contype=2,
             conaffinity=3,
-            solref=[0.004, 1.0],  # as stiff as the hand's own contacts
+            # as stiff as the physics step allows (MuJoCo keeps a contact's time constant at
+            # two steps or more), and weighted over the tools' softer defaults (solmix), so
+            # that the arm's 50 N through a fingertip or a tool sinks less than 5 mm
+            solref=[0.004, 1.0],
+            solmix=10.0,
             # rolling resistance (condim 6) stops a round tool from rolling for ever: a
             # flashlight's wider head would roll it round in circles on a frictionless top
             condim=6,

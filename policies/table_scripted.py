@@ -82,6 +82,21 @@ class CentreGraspPolicy:
         self.max_step = max_step
         self.site_in_wrist = grasp_site_in_wrist()
 
+    @classmethod
+    def for_env(cls, env: object) -> CentreGraspPolicy:
+        """The policy for a ``ToolGraspTable-v0`` env (wrapped or not) in joint mode."""
+        from hand_env.table_env import ToolGraspTableEnv
+
+        base = getattr(env, "unwrapped", env)
+        if not isinstance(base, ToolGraspTableEnv) or base.config.action_mode != "joint":
+            raise ValueError(
+                f"{env!r}: expected a ToolGraspTable-v0 env in joint mode (the centre grasp "
+                "commands joint targets)"
+            )
+        wrist = base.controller.wrist  # type: ignore[attr-defined]
+        flat = base.codec.joints_to_action(base._world.hand.flat_posture)
+        return cls(base.joint_names, wrist.max_step, flat)
+
     def act(self, observation: np.ndarray) -> np.ndarray:
         """(27,) the action for one table observation (97 values)."""
         s = TABLE_OBSERVATION_STRUCTURE

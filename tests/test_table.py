@@ -137,6 +137,30 @@ def test_the_arm_moves_the_wrist_in_the_world_frame_with_bounded_steps() -> None
     assert abs(moved[1]) < 0.004 and abs(moved[2]) < 0.004
 
 
+def test_a_wrist_turn_is_about_the_world_axis() -> None:
+    env = table_env(HAMMER)
+    obs, _ = env.reset(seed=3)
+    s = env.observation_structure
+
+    def heading(o: np.ndarray) -> tuple[float, float]:
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, o[s["wrist_quat"]].astype(np.float64))
+        rot = mat.reshape(3, 3)
+        return math.atan2(rot[1, 1], rot[0, 1]), rot[2, 2]  # the distal axis' heading; tilt
+
+    start, tilt = heading(obs)
+    action = still(env)
+    action[5] = 1.0  # about world z, at full speed
+    for _ in range(5):
+        obs, *_ = env.step(action)
+    for _ in range(20):
+        obs, *_ = env.step(still(env))
+    turned, tilt_after = heading(obs)
+    expected = 5 * env.config.wrist_turn_speed * env.dt
+    assert (turned - start + math.pi) % (2 * math.pi) - math.pi == pytest.approx(expected, abs=0.03)
+    assert tilt_after == pytest.approx(tilt, abs=0.01)  # the palm's normal stays as it was
+
+
 def test_the_hand_pushes_on_the_table_with_finite_force_and_no_deep_penetration() -> None:
     env = table_env(HAMMER)
     env.reset(seed=2)
@@ -191,11 +215,7 @@ def test_phases_and_observation_follow_the_table_schedule() -> None:
 
 def test_reward_is_the_sum_of_its_terms_and_reaching_pays() -> None:
     env = table_env(HAMMER, Gun())
-    policy = CentreGraspPolicy(
-        env.joint_names,
-        env.controller.wrist.max_step,
-        env.codec.joints_to_action(env._world.hand.flat_posture),
-    )
+    policy = CentreGraspPolicy.for_env(env)
     obs, info = env.reset(seed=4)
     first_reach = info["reach_distance"]
     keys = [k for k in info if k.startswith("reward_")]
@@ -230,7 +250,9 @@ def test_bad_input_is_refused_clearly() -> None:
     with pytest.raises(ValueError, match="no commanded state"):
         env.reset(options={"tool": HAMMER, "target_state": 0.5})
     with pytest.raises(ValueError, match="ToolGraspTable-v0 observation"):
-        CentreGraspPolicy(env.joint_names, 0.01, np.zeros(21)).act(np.zeros(82))
+        CentreGraspPolicy.for_env(env).act(np.zeros(82))
+    with pytest.raises(ValueError, match="expected a ToolGraspTable-v0 env in joint mode"):
+        CentreGraspPolicy.for_env(ToolGraspEnv(tools=[Clamp()]))
 
 
 def test_the_docstring_names_every_table_keyword() -> None:
