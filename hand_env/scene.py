@@ -136,8 +136,8 @@ def _world_spec(tool: ToolSpec, table: bool = False) -> mujoco.MjSpec:
             rgba=[0.55, 0.42, 0.3, 1.0],
         )
         world.add_site(name=TABLE_SITE, pos=centre, size=[0.005, 0.005, 0.005])
-        cam_pos = np.array([0.45, -0.40, 0.40])  # (m, world): in front of the table, above
-        view = np.array(centre) + [0.0, 0.0, 0.08]
+        cam_pos = np.array([0.30, -0.28, 0.32])  # (m, world): beside the table, above it
+        view = np.array(centre) + [0.0, 0.0, 0.06]
     else:
         cam_pos = np.array([0.26, -0.22, 0.12])  # (m, world): below, ulnar and distal of the hand
         view = _VIEW_TARGET

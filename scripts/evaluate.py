@@ -2,10 +2,14 @@
 
 python scripts/evaluate.py --splits test paper --policies random scripted --json results/eval.json
 python scripts/evaluate.py --task use --episodes-per-tool 3 --splits test ood paper
+python scripts/evaluate.py --task table --policies random scripted planner --splits test
 
 With ``--task use`` the rows are the use conditions (clamp shut / half / open, trigger carry /
 half / full, switch off / on, twist, strike, hold), and the headline is the mean over the
-conditions (each counts once however many episodes it has) beside the pooled rate.
+conditions (each counts once however many episodes it has) beside the pooled rate. ``--task
+table`` evaluates on ``ToolGraspTable-v0`` (by use condition too): ``scripted`` is then the
+centre grasp (:mod:`policies.table_scripted`) and ``planner`` the table planner with its
+motion executor (:mod:`policies.table_planner`).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hand_env import ToolGraspEnv, tool_split
+from hand_env import ToolGraspEnv, ToolGraspTableEnv, tool_split
 from hand_env.tasks import TASK_NAMES, TaskConfig
 from hand_env.tools import SPLITS
 from policies.bpnn import BPNNError, BPNNPolicy
@@ -37,10 +41,14 @@ policy's)."""
 def _env(args: argparse.Namespace, action_mode: str) -> ToolGraspEnv:
     keywords = dataclasses.asdict(config_from_arguments(TaskConfig, args, tools="paper"))
     keywords["action_mode"] = action_mode
+    if keywords["task"] == "table":
+        return ToolGraspTableEnv(**keywords)
     return ToolGraspEnv(**keywords)
 
 
 def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
+    if args.task == "table":
+        return _make_table(name, args)
     if name == "bpnn":
         if args.bpnn is None:
             raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
@@ -51,6 +59,25 @@ def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
     if name == "scripted":
         return ScriptedClosePolicy(env.joint_names), env
     return PlannerPolicy(Teacher(), env), env
+
+
+def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
+    if name == "bpnn":
+        raise SystemExit(
+            "error: --task table --policies bpnn: the BPNN's table executor (its wrist "
+            "head) is not built yet; evaluate random, scripted or planner"
+        )
+    env = _env(args, "joint")
+    assert isinstance(env, ToolGraspTableEnv)
+    if name == "random":
+        return RandomPolicy(int(env.action_space.shape[0]), args.seed), env  # type: ignore[index]
+    if name == "scripted":
+        from policies.table_scripted import CentreGraspPolicy
+
+        return CentreGraspPolicy.for_env(env), env
+    from policies.table_planner import TablePlanner, TablePlannerPolicy
+
+    return TablePlannerPolicy(TablePlanner(), env), env
 
 
 POLICY_NAMES = ("random", "scripted", "planner", "bpnn")
@@ -80,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--n {args.n}: expected a positive number of tools")
     if args.episodes_per_tool < 1:
         parser.error(f"--episodes-per-tool {args.episodes_per_tool}: expected at least 1")
-    by = "use_condition" if args.task == "use" else "tool_kind"
+    by = "use_condition" if args.task in ("use", "table") else "tool_kind"
 
     report: dict[str, Any] = {}
     for name in args.policies:

@@ -273,3 +273,79 @@ def test_the_docstring_names_every_table_keyword() -> None:
     missing = [name for name in table_fields if f"``{name}``" not in doc]
     assert not missing, f"ToolGraspTableEnv's docstring does not document {missing}"
     assert f"{TABLE_TOP * 100:.0f} cm" in doc
+
+
+def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
+    from policies.table_planner import MotionExecutor, TableGrasp
+
+    env = table_env(HAMMER)
+    executor = MotionExecutor(env)
+    grasp = TableGrasp(
+        wrist_pos=np.array([0.0, -0.06, -0.08]),
+        wrist_rot=np.eye(3),
+        finger_action=closed_hand_action_for(env),
+        close_at=0.6,
+    )
+    obs, _ = env.reset(seed=0)
+    s = env.observation_structure
+    start_z = float(obs[s["wrist_pos"]][2])
+    heights = []
+    for t in range(env.task.length):
+        action = executor.act(obs, grasp)
+        if t < 40:  # pregrasp and approach: the hand flat and open
+            np.testing.assert_array_equal(action[6:], executor.flat)
+        if t >= 50:
+            np.testing.assert_array_equal(action[6:], grasp.finger_action)
+        if t > 100:  # hold, pulses, operate (the observation of step t - 1): the wrist still
+            assert not action[:6].any()
+        obs, _, terminated, truncated, _ = env.step(action)
+        heights.append(float(obs[s["wrist_pos"]][2]))
+        if terminated or truncated:
+            break
+    # down to the grasp (its tool-frame z points down), then up through the lift phase
+    assert min(heights[:75]) < start_z - 0.05
+    assert heights[99] > heights[74] + 0.1
+    with pytest.raises(ValueError, match="joint mode"):
+        MotionExecutor(table_env(HAMMER, action_mode="fingertip"))
+
+
+def closed_hand_action_for(env: ToolGraspTableEnv) -> np.ndarray:
+    from policies.scripted import closed_hand_action
+
+    return closed_hand_action(env.joint_names)
+
+
+def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command() -> None:
+    from policies.table_planner import (
+        TABLE_PLANNING_SEEDS,
+        TablePlanner,
+        TablePlannerConfig,
+        TablePlannerPolicy,
+    )
+
+    config = TablePlannerConfig(population=2, elites=1, iterations=1, search_seeds=1)
+    planner = TablePlanner(config)
+    seen: list[int] = []
+    score = planner.score
+
+    def spy(tool, command, grasp, seed):  # type: ignore[no-untyped-def]
+        seen.append(seed)
+        return score(tool, command, grasp, seed)
+
+    planner.score = spy  # type: ignore[method-assign]
+    plan = planner.plan(Gun(), target_state=1.0)
+    assert plan.episodes == len(seen) >= 1
+    assert all(s >= TABLE_PLANNING_SEEDS for s in seen)
+    assert plan.grasp.finger_action.shape == (21,)
+    with pytest.raises(ValueError, match="expected a command exactly for tools"):
+        planner.plan(HAMMER, target_state=0.5)
+    with pytest.raises(ValueError, match="expected a command exactly for tools"):
+        planner.plan(Gun())
+
+    env = table_env(Gun())
+    policy = TablePlannerPolicy(planner, env)
+    for seed in (1, 2):
+        obs, _ = env.reset(seed=seed, options={"tool": Gun(), "target_state": 0.5})
+        for _ in range(3):
+            obs, *_ = env.step(policy.predict(obs)[0])
+    assert len(policy.plans) == 1 and len(policy.episode_plan_seconds) == 2

@@ -205,6 +205,10 @@ class TableSchedule:
         lengths = (self.grasp, self.lift, self.hold, 6 * self.pulse, self.operate)
         return starts, lengths
 
+    def phase_steps(self, phase: TablePhase) -> int:
+        """Control steps in ``phase`` (the perturb phase: all six pulses)."""
+        return self._starts_lengths()[1][phase]
+
     def phase(self, step: int) -> TablePhase:
         starts, _ = self._starts_lengths()
         index = sum(1 for start in starts[1:] if step >= start)

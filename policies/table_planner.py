@@ -1,0 +1,365 @@
+"""The table task's planner and motion executor: where the wrist goes, what the fingers do.
+
+A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' closed grasp
+(a normalized joint action) and when they close. The :class:`MotionExecutor` runs it:
+
+1. pregrasp: the wrist above the grasp pose (``approach_height``), the hand flat and open;
+2. approach: down onto the grasp pose (both follow the tool's observed pose);
+3. close: at ``close_step`` the fingers take the grasp's action, the wrist stays;
+4. squeeze and lift: the fingers keep squeezing (position servos against their force limits)
+   while the wrist rises ``lift_target`` through the lift phase, without turning;
+5. from the hold phase on the wrist stays where it is.
+
+The wrist is driven by feedback on the observed wrist pose (``wrist_pos``, ``wrist_quat``):
+each step's wrist action is the pose error in units of the arm's largest step, clipped.
+
+The :class:`TablePlanner` plans a grasp for a tool and a command by search in simulation,
+in the manner of the in-hand planner (:class:`~policies.teacher.Teacher`): it starts from the
+in-hand planner's grasp for the same tool and command (the wrist where ``ToolGrasp-v0``
+presents the tool, the fingers' planned action), and searches offsets of the wrist in the
+tool frame, a tilt about the tool's long axis, how much harder than the plan the fingers
+squeeze and when they close, scoring each candidate on table episodes of its own seeds
+(never the benchmark's: :data:`TABLE_PLANNING_SEEDS`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
+from hand_env.table_env import ToolGraspTableEnv
+from hand_env.tasks import UseTask, commanded_states
+from hand_env.tasks.schedule import TablePhase
+from hand_env.tools.base import ToolSpec, palm_side_extent
+from policies.scripted import closed_hand_action
+from policies.teacher import Plan, Teacher
+
+__all__ = [
+    "TABLE_PLANNING_SEEDS",
+    "MotionExecutor",
+    "TableGrasp",
+    "TablePlan",
+    "TablePlanner",
+    "TablePlannerConfig",
+    "TablePlannerPolicy",
+]
+
+TABLE_PLANNING_SEEDS = 7_000_000
+"""The first seed of the table planner's own episodes (evaluation uses small seeds)."""
+
+S = TABLE_OBSERVATION_STRUCTURE
+
+# the searched parameters: wrist offset in the tool frame (m: x along the tool, y, z), tilt
+# about the tool's x axis (rad), extra squeeze toward the fist (0..1), close step fraction
+_PARAMETERS = ("dx", "dy", "dz", "tilt", "squeeze", "close_at")
+_DEFAULT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.6])
+_STD = np.array([0.01, 0.006, 0.004, 0.25, 0.3, 0.1])
+_LOW = np.array([-0.04, -0.02, -0.008, -0.8, 0.0, 0.45])
+_HIGH = np.array([0.04, 0.02, 0.015, 0.8, 1.0, 0.95])
+_GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
+
+
+def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
+    mat = np.zeros(9)
+    q = np.asarray(quat, dtype=np.float64)
+    mujoco.mju_quat2Mat(mat, q / np.linalg.norm(q))
+    return mat.reshape(3, 3)
+
+
+@dataclass(frozen=True)
+class TableGrasp:
+    """A grasp on the table.
+
+    Attributes:
+        wrist_pos: (3,) the wrist frame's origin in the tool frame (m).
+        wrist_rot: (3, 3) the wrist frame's axes in the tool frame.
+        finger_action: (21,) the fingers' closed grasp (normalized joint action).
+        close_at: fraction of the grasp phase after which the fingers close.
+    """
+
+    wrist_pos: np.ndarray
+    wrist_rot: np.ndarray
+    finger_action: np.ndarray
+    close_at: float
+
+
+@dataclass(frozen=True)
+class TablePlan:
+    """A planned table grasp: the grasp, the in-hand plan it started from, and the search's
+    record (``success``: it succeeded on every planning episode)."""
+
+    grasp: TableGrasp
+    hand_plan: Plan
+    params: np.ndarray
+    score: float
+    success: bool
+    episodes: int
+    seconds: float
+
+
+class MotionExecutor:
+    """Pregrasp, approach, close, squeeze, lift (see the module docstring) for one env.
+
+    Args:
+        env: the ``ToolGraspTableEnv`` (joint mode) the actions are for.
+        approach_height: (m) how far above the grasp pose the pregrasp waits.
+        lift_target: (m) how far the wrist rises through the lift phase.
+    """
+
+    def __init__(
+        self, env: ToolGraspTableEnv, approach_height: float = 0.06, lift_target: float = 0.18
+    ) -> None:
+        if not isinstance(env, ToolGraspTableEnv) or env.config.action_mode != "joint":
+            raise ValueError(
+                f"{env!r}: the motion executor drives a ToolGraspTable-v0 env in joint mode"
+            )
+        wrist = env.controller.wrist  # type: ignore[attr-defined]
+        self.max_step, self.max_turn = float(wrist.max_step), float(wrist.max_turn)
+        self.flat = env.codec.joints_to_action(env._world.hand.flat_posture)
+        self.approach_height = approach_height
+        sched = env.task.schedule
+        self._grasp_steps = sched.phase_steps(TablePhase.GRASP)  # type: ignore[attr-defined]
+        lift_steps = sched.phase_steps(TablePhase.LIFT)  # type: ignore[attr-defined]
+        self._lift_action = min(1.0, lift_target / (lift_steps * self.max_step))
+
+    def wrist_action(self, observation: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """(6,) the wrist action toward the world pose ``pos`` (m, table frame), ``rot``."""
+        now_pos = observation[S["wrist_pos"]].astype(np.float64)
+        now_rot = _quat_to_matrix(observation[S["wrist_quat"]])
+        action = np.zeros(6)
+        action[:3] = np.clip(_GAIN * (pos - now_pos) / self.max_step, -1.0, 1.0)
+        error = np.zeros(4)
+        mujoco.mju_mat2Quat(error, (rot @ now_rot.T).reshape(-1))
+        if error[0] < 0.0:
+            error = -error
+        angle = 2.0 * math.acos(min(1.0, float(error[0])))
+        axis = error[1:] / max(1e-12, float(np.linalg.norm(error[1:])))
+        action[3:] = np.clip(_GAIN * axis * angle / self.max_turn, -1.0, 1.0)
+        return action
+
+    def act(self, observation: np.ndarray, grasp: TableGrasp) -> np.ndarray:
+        """(27,) the action for one table observation."""
+        obs = np.asarray(observation)
+        phase = TablePhase(int(np.argmax(obs[S["phase"]])))
+        wrist = np.zeros(6)
+        fingers = grasp.finger_action
+        if phase == TablePhase.GRASP:
+            progress = float(obs[S["phase_progress"]][0])
+            tool_rot = _quat_to_matrix(obs[S["tool_table_quat"]])
+            tool_pos = obs[S["tool_table_pos"]].astype(np.float64)
+            rot = tool_rot @ grasp.wrist_rot
+            pos = tool_pos + tool_rot @ grasp.wrist_pos
+            step = progress * self._grasp_steps
+            if progress < grasp.close_at:
+                fingers = self.flat
+                if step < 0.5 * grasp.close_at * self._grasp_steps:
+                    pos = pos + [0.0, 0.0, self.approach_height]
+                wrist = self.wrist_action(obs, pos, rot)
+        elif phase == TablePhase.LIFT:
+            wrist[2] = self._lift_action
+        return np.concatenate([wrist, fingers]).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class TablePlannerConfig:
+    """Search settings of the table planner.
+
+    Attributes:
+        population: candidates per iteration (the first is the search's mean).
+        elites: best candidates the next mean and spread come from.
+        iterations: at most this many iterations (the search stops at the first candidate
+            that succeeds on every search and validation episode).
+        search_seeds: table episodes scoring each candidate.
+        validation_seeds: further episodes a successful candidate must also pass.
+        seed: the search's random seed.
+    """
+
+    population: int = 8
+    elites: int = 3
+    iterations: int = 4
+    search_seeds: int = 2
+    validation_seeds: int = 1
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("population", "elites", "iterations", "search_seeds"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"TablePlannerConfig.{name} = {value!r}: expected an int >= 1")
+        if self.elites > self.population or self.validation_seeds < 0:
+            raise ValueError(
+                f"TablePlannerConfig elites = {self.elites}, population = {self.population}, "
+                f"validation_seeds = {self.validation_seeds}: expected elites <= population "
+                "and validation_seeds >= 0"
+            )
+
+
+class TablePlanner:
+    """Plans table grasps by search in simulation (see the module docstring).
+
+    Args:
+        config: search settings.
+        teacher: the in-hand planner (a ``ToolGrasp-v0`` use-task one is made).
+        env: a ``ToolGraspTable-v0`` env in joint mode to score candidates in.
+    """
+
+    def __init__(
+        self,
+        config: TablePlannerConfig | None = None,
+        teacher: Teacher | None = None,
+        env: ToolGraspTableEnv | None = None,
+    ) -> None:
+        from hand_env import ToolGraspEnv
+
+        self.config = config or TablePlannerConfig()
+        self.teacher = teacher or Teacher(env=ToolGraspEnv(tools="paper", task="use"))
+        if self.teacher.env.config.task != "use":
+            raise ValueError("the table planner starts from a use-task in-hand planner")
+        self.env = env or ToolGraspTableEnv(tools="paper")
+        self.executor = MotionExecutor(self.env)
+        self.fist = closed_hand_action(self.env.joint_names)
+        self._use = UseTask(self.env.config, self.env.dt)
+
+    def _grasp(self, tool: ToolSpec, command: float, plan: Plan, params: np.ndarray) -> TableGrasp:
+        dx, dy, dz, tilt, squeeze, close_at = params.tolist()
+        # where ToolGrasp-v0 presents the tool: its frame at the grasp site, lifted off the
+        # palm by its palm-side extent (the in-hand plan's fingertips are relative to that)
+        presented = self._use.presented_tool(tool, command)
+        lift = palm_side_extent(presented) + self.env.config.clearance
+        tool_in_wrist = self.teacher.site + np.array([0.0, 0.0, lift])
+        c, s = math.cos(tilt), math.sin(tilt)
+        tilt_rot = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])  # about tool x
+        wrist_rot = tilt_rot  # the wrist's axes in the tool frame (the in-hand grasp: I)
+        wrist_pos = np.array([dx, dy, dz]) - wrist_rot @ tool_in_wrist
+        fingers = (1.0 - squeeze) * plan.action + squeeze * self.fist
+        return TableGrasp(wrist_pos, wrist_rot, fingers.astype(np.float32), close_at)
+
+    def score(
+        self, tool: ToolSpec, command: float | None, grasp: TableGrasp, seed: int
+    ) -> tuple[float, bool]:
+        """One table episode of ``grasp``: (score, success). The score counts the steps the
+        tool was held lifted, plus a large bonus for success."""
+        env = self.env
+        options: dict[str, object] = {"tool": tool}
+        if command is not None:
+            options["target_state"] = command
+        obs, _ = env.reset(seed=seed, options=options)
+        lifted_steps = 0
+        info: dict[str, object] = {}
+        while True:
+            obs, _, terminated, truncated, info = env.step(self.executor.act(obs, grasp))
+            lifted_steps += float(info["lift"]) >= env.config.lift_height  # type: ignore[arg-type]
+            if terminated or truncated:
+                break
+        success = bool(info["is_success"])
+        return lifted_steps / env.task.length + 10.0 * success, success
+
+    def plan(
+        self, tool: ToolSpec, target_state: float | None = None, seed: int | None = None
+    ) -> TablePlan:
+        """Plan a table grasp for ``tool`` under the use task's ``target_state`` (None: a
+        tool without a commanded state)."""
+        t0 = time.perf_counter()
+        c = self.config
+        if (target_state is None) != (not commanded_states(tool)):
+            raise ValueError(
+                f"target_state = {target_state!r} for {type(tool).__name__} "
+                f"({tool.topology}): expected a command exactly for tools with a commanded "
+                "state (clamps, guns, flashlights)"
+            )
+        command = 0.0 if target_state is None else float(target_state)
+        hand_plan = self.teacher.plan(tool, target_state=target_state)
+        base = c.seed if seed is None else seed
+        rng = np.random.default_rng([base, 17])
+        seeds = [TABLE_PLANNING_SEEDS + 100 * base + k for k in range(c.search_seeds)]
+        checks = [
+            TABLE_PLANNING_SEEDS + 100 * base + c.search_seeds + k
+            for k in range(c.validation_seeds)
+        ]
+        mean, std = _DEFAULT.copy(), _STD.copy()
+        episodes = 0
+        best: tuple[float, bool, np.ndarray, TableGrasp] | None = None
+        for _ in range(c.iterations):
+            samples = [mean] + [
+                np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(c.population - 1)
+            ]
+            scored = []
+            for params in samples:
+                grasp = self._grasp(tool, command, hand_plan, params)
+                results = []
+                for s in seeds:
+                    results.append(self.score(tool, target_state, grasp, s))
+                    episodes += 1
+                    if not results[-1][1]:
+                        break
+                ok = len(results) == len(seeds) and all(r[1] for r in results)
+                value = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < len(seeds))
+                scored.append((value, ok, params, grasp))
+            scored.sort(key=lambda item: -item[0])
+            for value, ok, params, grasp in scored:
+                if not ok:
+                    break
+                passed = True
+                for s in checks:
+                    episodes += 1
+                    if not self.score(tool, target_state, grasp, s)[1]:
+                        passed = False
+                        break
+                if passed:
+                    best = (value, True, params, grasp)
+                    break
+            if best is not None and best[1]:
+                break
+            if best is None or scored[0][0] > best[0]:
+                best = (scored[0][0], False, scored[0][2], scored[0][3])
+            elites = np.array([item[2] for item in scored[: c.elites]])
+            mean = elites.mean(axis=0)
+            std = np.maximum(elites.std(axis=0), 0.2 * _STD)
+        assert best is not None
+        value, success, params, grasp = best
+        return TablePlan(
+            grasp=grasp,
+            hand_plan=hand_plan,
+            params=np.asarray(params, dtype=float),
+            score=float(value),
+            success=success,
+            episodes=episodes,
+            seconds=time.perf_counter() - t0,
+        )
+
+
+class TablePlannerPolicy:
+    """The table planner and the executor as one policy (SB3-like ``predict``): when the
+    env's tool or command changes it plans for them (privileged access to the ToolSpec, as
+    :class:`~policies.teacher.PlannerPolicy` has), then executes the plan's grasp from the
+    observations. ``plans`` lists the plans made; ``episode_plan_seconds`` each episode's."""
+
+    def __init__(self, planner: TablePlanner, env: ToolGraspTableEnv) -> None:
+        self.planner = planner
+        self.env = env
+        self.executor = MotionExecutor(env)
+        self.plans: list[TablePlan] = []
+        self.episode_plan_seconds: list[float] = []
+        self._planned_for: tuple[ToolSpec, float | None] | None = None
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: object = None,
+        episode_start: object = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        tool = self.env.tool
+        command = self.env.target_state if commanded_states(tool) else None
+        if not self.plans or (tool, command) != self._planned_for:
+            self._planned_for = (tool, command)
+            self.plans.append(self.planner.plan(tool, target_state=command))
+        obs = np.asarray(observation)
+        if float(obs[S["phase_progress"]][0]) == 0.0:  # an episode's first step
+            self.episode_plan_seconds.append(self.plans[-1].seconds)
+        return self.executor.act(obs, self.plans[-1].grasp), None
