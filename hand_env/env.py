@@ -342,7 +342,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         if not math.isfinite(float(a.sum())) and not bool(np.all(np.isfinite(a))):
             bad = np.flatnonzero(~np.isfinite(a)).tolist()
             raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
-        return np.clip(a, -1.0, 1.0, out=self._action_buffer)
+        # np.minimum / np.maximum: the ufuncs np.clip calls, without its Python wrapper
+        np.maximum(a, -1.0, out=self._action_buffer)
+        return np.minimum(self._action_buffer, 1.0, out=self._action_buffer)
 
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The actuator targets (rad, in ``joint_names`` order; on the table followed by the

@@ -174,5 +174,6 @@ class ObservationBuilder:
         o[self._phase] = 0.0
         o[self._phase.start + int(phase)] = 1.0
         o[self._i_progress] = min(1.0, progress)
-        np.clip(o, self.low, self.high, out=self._clipped)
+        np.maximum(o, self.low, out=self._clipped)  # np.clip without its Python wrapper
+        np.minimum(self._clipped, self.high, out=self._clipped)
         return self._clipped.astype(np.float32)

@@ -55,11 +55,13 @@ class RestPose:
         height: (m) the tool frame's origin above the table top.
         centre: (m, world x y) where the tool's centre of mass lies relative to its frame's
             origin, in the world's horizontal plane.
+        top: (m) the highest point of the tool's geoms' bounding boxes above the table top.
     """
 
     quat: tuple[float, float, float, float]
     height: float
     centre: tuple[float, float]
+    top: float
 
 
 def lying_orientation(tool: ToolSpec) -> np.ndarray:
@@ -82,16 +84,22 @@ def lying_orientation(tool: ToolSpec) -> np.ndarray:
     return np.diag([1.0, -1.0, -1.0])
 
 
-def _lowest_point(world: ToolWorld) -> float:
-    """(m, world z) the lowest point of the tool's geoms' bounding boxes."""
+def _extent(world: ToolWorld, sign: float) -> float:
+    """(m, world z) the lowest (``sign`` -1) or highest (+1) point of the tool's geoms'
+    bounding boxes."""
     m, d = world.model, world.data
-    lowest = math.inf
+    best = -math.inf
     for g in world.tool_geoms:
         centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
         rot = d.geom_xmat[g].reshape(3, 3)
-        z = float(d.geom_xpos[g, 2] + rot[2] @ centre - np.abs(rot[2]) @ half)
-        lowest = min(lowest, z)
-    return lowest
+        z = float(d.geom_xpos[g, 2] + rot[2] @ centre + sign * (np.abs(rot[2]) @ half))
+        best = max(best, sign * z)
+    return sign * best
+
+
+def _lowest_point(world: ToolWorld) -> float:
+    """(m, world z) the lowest point of the tool's geoms' bounding boxes."""
+    return _extent(world, -1.0)
 
 
 def settle(world: ToolWorld) -> RestPose:
@@ -139,6 +147,7 @@ def settle(world: ToolWorld) -> RestPose:
         quat=tuple(float(v) for v in d.qpos[q + 3 : q + 7]),  # type: ignore[arg-type]
         height=float(pos[2] - TABLE_TOP),
         centre=(float(com[0] - pos[0]), float(com[1] - pos[1])),
+        top=_extent(world, 1.0) - TABLE_TOP,
     )
 
 

@@ -14,12 +14,16 @@ The wrist is driven by feedback on the observed wrist pose (``wrist_pos``, ``wri
 each step's wrist action is the pose error in units of the arm's largest step, clipped.
 
 The :class:`TablePlanner` plans a grasp for a tool and a command by search in simulation,
-in the manner of the in-hand planner (:class:`~policies.teacher.Teacher`): it starts from the
-in-hand planner's grasp for the same tool and command (the wrist where ``ToolGrasp-v0``
-presents the tool, the fingers' planned action), and searches offsets of the wrist in the
-tool frame, a tilt about the tool's long axis, how much harder than the plan the fingers
-squeeze and when they close, scoring each candidate on table episodes of its own seeds
-(never the benchmark's: :data:`TABLE_PLANNING_SEEDS`).
+in the manner of the in-hand planner (:class:`~policies.teacher.Teacher`). Its grasps bring
+the palm down onto the tool lying at rest (:mod:`hand_env.rest`): the hand turned by a yaw
+relative to the tool's heading, the palm's grasp site above the tool's centre of mass and at
+its top (both offset), the fingers closing to a blend of the in-hand planner's action for the
+same tool and command (its contacts: an index on a trigger, a thumb on a switch) and the
+closed fist. The search runs a coarse pass over eight yaws and the two ends of the blend, then
+a cross-entropy search about the best of them (:data:`PARAMETERS`), scoring each candidate on
+table episodes of its own seeds (never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand
+turned about 45 deg from a stick's axis lifts most sticks; square to it, the closing fingers
+push a stick off.
 """
 
 from __future__ import annotations
@@ -31,12 +35,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hand_env.arm import home_wrist_rotation
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
+from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
-from hand_env.tasks import UseTask, commanded_states
+from hand_env.tasks import commanded_states
 from hand_env.tasks.schedule import TablePhase
-from hand_env.tools.base import ToolSpec, palm_side_extent
+from hand_env.tools.base import ToolSpec
 from policies.scripted import closed_hand_action
+from policies.table_scripted import grasp_site_in_wrist
 from policies.teacher import Plan, Teacher
 
 __all__ = [
@@ -54,13 +61,16 @@ TABLE_PLANNING_SEEDS = 7_000_000
 
 S = TABLE_OBSERVATION_STRUCTURE
 
-# the searched parameters: wrist offset in the tool frame (m: x along the tool, y, z), tilt
-# about the tool's x axis (rad), extra squeeze toward the fist (0..1), close step fraction
-_PARAMETERS = ("dx", "dy", "dz", "tilt", "squeeze", "close_at")
-_DEFAULT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.6])
-_STD = np.array([0.01, 0.006, 0.004, 0.25, 0.3, 0.1])
-_LOW = np.array([-0.04, -0.02, -0.008, -0.8, 0.0, 0.45])
-_HIGH = np.array([0.04, 0.02, 0.015, 0.8, 1.0, 0.95])
+# the searched parameters of a palm-down grasp: the hand's yaw relative to the tool (rad),
+# the grasp site's offset from above the tool's centre of mass along the hand's x and y axes
+# (m), its height above the tool's top (m: below 0 the palm presses), how much harder than the
+# in-hand plan the fingers squeeze (0: the plan's action, 1: the fist), when they close
+PARAMETERS = ("yaw", "dx", "dy", "dz", "squeeze", "close_at")
+_STD = np.array([0.25, 0.01, 0.01, 0.005, 0.25, 0.08])
+_LOW = np.array([-math.pi, -0.04, -0.04, -0.012, 0.0, 0.45])
+_HIGH = np.array([2.0 * math.pi, 0.04, 0.04, 0.02, 1.0, 0.9])
+_GRID_YAWS = tuple(k * math.pi / 4.0 for k in range(8))
+_GRID_SQUEEZE = (1.0, 0.0)
 _GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
 
 
@@ -179,9 +189,9 @@ class TablePlannerConfig:
         seed: the search's random seed.
     """
 
-    population: int = 8
-    elites: int = 3
-    iterations: int = 4
+    population: int = 6
+    elites: int = 2
+    iterations: int = 3
     search_seeds: int = 2
     validation_seeds: int = 1
     seed: int = 0
@@ -223,21 +233,24 @@ class TablePlanner:
         self.env = env or ToolGraspTableEnv(tools="paper")
         self.executor = MotionExecutor(self.env)
         self.fist = closed_hand_action(self.env.joint_names)
-        self._use = UseTask(self.env.config, self.env.dt)
+        self.home = home_wrist_rotation()
+        self.site = grasp_site_in_wrist()  # (m, wrist frame)
 
-    def _grasp(self, tool: ToolSpec, command: float, plan: Plan, params: np.ndarray) -> TableGrasp:
-        dx, dy, dz, tilt, squeeze, close_at = params.tolist()
-        # where ToolGrasp-v0 presents the tool: its frame at the grasp site, lifted off the
-        # palm by its palm-side extent (the in-hand plan's fingertips are relative to that)
-        presented = self._use.presented_tool(tool, command)
-        lift = palm_side_extent(presented) + self.env.config.clearance
-        tool_in_wrist = self.teacher.site + np.array([0.0, 0.0, lift])
-        c, s = math.cos(tilt), math.sin(tilt)
-        tilt_rot = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])  # about tool x
-        wrist_rot = tilt_rot  # the wrist's axes in the tool frame (the in-hand grasp: I)
-        wrist_pos = np.array([dx, dy, dz]) - wrist_rot @ tool_in_wrist
+    def _grasp(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
+        """The grasp of ``params`` (:data:`PARAMETERS`) for a tool lying in ``rest``: the
+        palm down, the hand turned by ``yaw`` from the tool's heading, the grasp site above
+        the tool's centre of mass (offset) at the tool's top (offset), expressed in the tool
+        frame (so the same grasp serves every yaw and place the tool is laid at)."""
+        yaw, dx, dy, dz, squeeze, close_at = params.tolist()
+        rest_rot = _quat_to_matrix(np.array(rest.quat))
+        c, s = math.cos(yaw), math.sin(yaw)
+        turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        wrist_world = turn @ self.home  # the wrist's axes for a tool laid at yaw 0
+        site = np.array([rest.centre[0], rest.centre[1], rest.top - rest.height])
+        site = site + wrist_world[:, 0] * dx + wrist_world[:, 1] * dy + [0.0, 0.0, dz]
+        wrist_pos = rest_rot.T @ (site - wrist_world @ self.site)
         fingers = (1.0 - squeeze) * plan.action + squeeze * self.fist
-        return TableGrasp(wrist_pos, wrist_rot, fingers.astype(np.float32), close_at)
+        return TableGrasp(wrist_pos, rest_rot.T @ wrist_world, fingers.astype(np.float32), close_at)
 
     def score(
         self, tool: ToolSpec, command: float | None, grasp: TableGrasp, seed: int
@@ -263,7 +276,10 @@ class TablePlanner:
         self, tool: ToolSpec, target_state: float | None = None, seed: int | None = None
     ) -> TablePlan:
         """Plan a table grasp for ``tool`` under the use task's ``target_state`` (None: a
-        tool without a commanded state)."""
+        tool without a commanded state): a coarse pass over the hand's yaw and the two finger
+        closures on one planning episode, then a cross-entropy search about the best of it,
+        each candidate scored on ``search_seeds`` episodes, the first that succeeds on all
+        of them and on ``validation_seeds`` more kept."""
         t0 = time.perf_counter()
         c = self.config
         if (target_state is None) != (not commanded_states(tool)):
@@ -272,7 +288,6 @@ class TablePlanner:
                 f"({tool.topology}): expected a command exactly for tools with a commanded "
                 "state (clamps, guns, flashlights)"
             )
-        command = 0.0 if target_state is None else float(target_state)
         hand_plan = self.teacher.plan(tool, target_state=target_state)
         base = c.seed if seed is None else seed
         rng = np.random.default_rng([base, 17])
@@ -281,45 +296,57 @@ class TablePlanner:
             TABLE_PLANNING_SEEDS + 100 * base + c.search_seeds + k
             for k in range(c.validation_seeds)
         ]
-        mean, std = _DEFAULT.copy(), _STD.copy()
+        options: dict[str, object] = {"tool": tool}
+        if target_state is not None:
+            options["target_state"] = target_state
+        self.env.reset(seed=seeds[0], options=options)
+        rest = rest_pose(self.env._world)
         episodes = 0
+
+        def evaluate(params: np.ndarray, on: list[int]) -> tuple[float, bool, TableGrasp]:
+            nonlocal episodes
+            grasp = self._grasp(rest, hand_plan, params)
+            results = []
+            for s in on:
+                results.append(self.score(tool, target_state, grasp, s))
+                episodes += 1
+                if not results[-1][1]:
+                    break
+            ok = len(results) == len(on) and all(r[1] for r in results)
+            value = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < len(on))
+            return value, ok, grasp
+
+        grid = [
+            np.array([yaw, 0.0, 0.0, 0.0, squeeze, 0.6])
+            for squeeze in _GRID_SQUEEZE
+            for yaw in _GRID_YAWS
+        ]
+        coarse = sorted(
+            ((evaluate(p, seeds[:1])[0], k) for k, p in enumerate(grid)), key=lambda v: -v[0]
+        )
+        mean, std = grid[coarse[0][1]].copy(), _STD.copy()
         best: tuple[float, bool, np.ndarray, TableGrasp] | None = None
         for _ in range(c.iterations):
             samples = [mean] + [
                 np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(c.population - 1)
             ]
-            scored = []
-            for params in samples:
-                grasp = self._grasp(tool, command, hand_plan, params)
-                results = []
-                for s in seeds:
-                    results.append(self.score(tool, target_state, grasp, s))
-                    episodes += 1
-                    if not results[-1][1]:
-                        break
-                ok = len(results) == len(seeds) and all(r[1] for r in results)
-                value = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < len(seeds))
-                scored.append((value, ok, params, grasp))
+            scored = [(*evaluate(p, seeds), p) for p in samples]
             scored.sort(key=lambda item: -item[0])
-            for value, ok, params, grasp in scored:
+            for value, ok, grasp, params in scored:
                 if not ok:
-                    break
-                passed = True
-                for s in checks:
-                    episodes += 1
-                    if not self.score(tool, target_state, grasp, s)[1]:
-                        passed = False
-                        break
-                if passed:
+                    continue
+                if all(self.score(tool, target_state, grasp, s)[1] for s in checks):
+                    episodes += len(checks)
                     best = (value, True, params, grasp)
                     break
+                episodes += len(checks)
             if best is not None and best[1]:
                 break
             if best is None or scored[0][0] > best[0]:
-                best = (scored[0][0], False, scored[0][2], scored[0][3])
-            elites = np.array([item[2] for item in scored[: c.elites]])
+                best = (scored[0][0], False, scored[0][3], scored[0][2])
+            elites = np.array([item[3] for item in scored[: c.elites]])
             mean = elites.mean(axis=0)
-            std = np.maximum(elites.std(axis=0), 0.2 * _STD)
+            std = np.maximum(elites.std(axis=0), 0.3 * _STD)
         assert best is not None
         value, success, params, grasp = best
         return TablePlan(
