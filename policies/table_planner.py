@@ -39,9 +39,9 @@ from hand_env.arm import home_wrist_rotation
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
 from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
-from hand_env.tasks import commanded_states
+from hand_env.tasks import UseTask, commanded_states
 from hand_env.tasks.schedule import TablePhase
-from hand_env.tools.base import ToolSpec
+from hand_env.tools.base import ToolSpec, palm_side_extent
 from policies.scripted import closed_hand_action
 from policies.table_scripted import grasp_site_in_wrist
 from policies.teacher import Plan, Teacher
@@ -234,6 +234,7 @@ class TablePlanner:
         self.executor = MotionExecutor(self.env)
         self.fist = closed_hand_action(self.env.joint_names)
         self.home = home_wrist_rotation()
+        self._use = UseTask(self.env.config, self.env.dt)
         self.site = grasp_site_in_wrist()  # (m, wrist frame)
 
     def _grasp(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
@@ -251,6 +252,31 @@ class TablePlanner:
         wrist_pos = rest_rot.T @ (site - wrist_world @ self.site)
         fingers = (1.0 - squeeze) * plan.action + squeeze * self.fist
         return TableGrasp(wrist_pos, rest_rot.T @ wrist_world, fingers.astype(np.float32), close_at)
+
+    def _in_hand_params(
+        self, tool: ToolSpec, target_state: float | None, rest: RestPose
+    ) -> np.ndarray | None:
+        """The parameters of the in-hand grasp's pose (the tool where ``ToolGrasp-v0``
+        presents it in the palm), with the in-hand plan's fingers; None when that pose is
+        not palm-down for the tool as it lies (a clamp lying flat)."""
+        rest_rot = _quat_to_matrix(np.array(rest.quat))
+        turn = rest_rot @ self.home.T  # in-hand: the wrist's axes are the tool's
+        if abs(turn[2, 2] - 1.0) > 1e-6:
+            return None
+        wrist_world = rest_rot
+        presented = self._use.presented_tool(tool, 0.0 if target_state is None else target_state)
+        lift = palm_side_extent(presented) + self.env.config.clearance  # site to tool origin
+        to_origin = -np.array([rest.centre[0], rest.centre[1], 0.0])
+        return np.array(
+            [
+                math.atan2(turn[1, 0], turn[0, 0]) % (2.0 * math.pi),
+                float(to_origin @ wrist_world[:, 0]),
+                float(to_origin @ wrist_world[:, 1]),
+                lift - (rest.top - rest.height),
+                0.0,
+                0.6,
+            ]
+        )
 
     def score(
         self, tool: ToolSpec, command: float | None, grasp: TableGrasp, seed: int
@@ -321,6 +347,9 @@ class TablePlanner:
             for squeeze in _GRID_SQUEEZE
             for yaw in _GRID_YAWS
         ]
+        in_hand = self._in_hand_params(tool, target_state, rest)
+        if in_hand is not None:
+            grid.append(in_hand)
         coarse = sorted(
             ((evaluate(p, seeds[:1])[0], k) for k, p in enumerate(grid)), key=lambda v: -v[0]
         )
