@@ -92,7 +92,8 @@ def load(
     """A ToolGrasp task as a ``dm_env.Environment``, in the dm_control suite's style.
 
     Args:
-        task_name: one of :data:`TASK_NAMES` (``"hold"``, ``"use"``).
+        task_name: one of :data:`TASK_NAMES` (``"hold"``, ``"use"``; ``"table"``: over a
+            :class:`~hand_env.table_env.ToolGraspTableEnv`).
         task_kwargs: ``{"random": seed}`` seeds the first episode (dm_control's key).
         environment_kwargs: any :class:`~hand_env.tasks.TaskConfig` keyword (``tools``,
             ``action_mode``, reward weights, ...).
@@ -103,4 +104,8 @@ def load(
     seed = task_kwargs.pop("random", None)
     if task_kwargs:
         raise ValueError(f"unknown task_kwargs {sorted(task_kwargs)}: expected only 'random'")
+    if task_name == "table":
+        from hand_env.table_env import ToolGraspTableEnv
+
+        return ToolGraspDmEnv(ToolGraspTableEnv(**(environment_kwargs or {})), seed)
     return ToolGraspDmEnv(ToolGraspEnv(task=task_name, **(environment_kwargs or {})), seed)

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from hand_env.tasks import SWITCH_TARGETS, TASK_NAMES, TRIGGER_TARGETS, commanded_states
+from hand_env.tasks import IN_HAND_TASKS, SWITCH_TARGETS, TRIGGER_TARGETS, commanded_states
 from hand_env.tools import ToolSpec, from_dict, tool_split
 from policies.executors import Executor, LocalExecutor
 
@@ -162,8 +162,8 @@ class GraspDataset:
 
 def knowledge_base_commands(tool: ToolSpec, task: str) -> tuple[float | None, ...]:
     """The commands ``tool`` is planned under in ``task``'s knowledge base (None: none)."""
-    if task not in TASK_NAMES:
-        raise DatasetError(f"task = {task!r}: expected one of {TASK_NAMES}")
+    if task not in IN_HAND_TASKS:
+        raise DatasetError(f"task = {task!r}: expected one of {IN_HAND_TASKS}")
     states = commanded_states(tool) if task == "use" else ""
     if states == "opening":
         return CLAMP_COMMANDS

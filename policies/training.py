@@ -33,7 +33,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from hand_env.tasks import TASK_NAMES
+from hand_env.tasks import IN_HAND_TASKS
 from hand_env.tools.splits import SPLITS
 from policies.files import write_json
 from policies.provenance import provenance
@@ -90,7 +90,7 @@ class RunConfig:
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
     task: str = "use"
-    """the env's task (``use`` or ``hold``, :data:`hand_env.tasks.TASK_NAMES`)."""
+    """the env's task (``use`` or ``hold``, :data:`hand_env.tasks.IN_HAND_TASKS`)."""
     train_tools: str = "train"
     """the split the agent trains on."""
     eval_tools: str = "test"
@@ -121,8 +121,8 @@ class RunConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise TrainingError(f"RunConfig.{name} = {value!r}: expected a positive integer")
-        if self.task not in TASK_NAMES:
-            raise TrainingError(f"RunConfig.task = {self.task!r}: expected one of {TASK_NAMES}")
+        if self.task not in IN_HAND_TASKS:
+            raise TrainingError(f"RunConfig.task = {self.task!r}: expected one of {IN_HAND_TASKS}")
         for name in ("train_tools", "eval_tools"):
             if getattr(self, name) not in SPLITS:
                 raise TrainingError(

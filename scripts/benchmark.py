@@ -34,7 +34,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from hand_env import tool_split  # noqa: E402
-from hand_env.tasks import TASK_NAMES  # noqa: E402
+from hand_env.tasks import IN_HAND_TASKS  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import build_dataset, describe  # noqa: E402
 from policies.evaluation import EpisodeResult, mean_over_groups, summarise  # noqa: E402
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--data", type=Path, default=Path("data"), help="dataset folder")
     parser.add_argument(
-        "--task", choices=TASK_NAMES, default="use", help="the env's task (default: use)"
+        "--task", choices=IN_HAND_TASKS, default="use", help="the env's task (default: use)"
     )
     parser.add_argument("--full", action="store_true", help="200k RL steps per agent")
     parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")

@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-from hand_env.tasks import TASK_NAMES
+from hand_env.tasks import IN_HAND_TASKS
 from hand_env.tools import SPLITS
 from policies.dataset import DatasetError, build_dataset, describe
 from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--task",
-        choices=TASK_NAMES,
+        choices=IN_HAND_TASKS,
         default="use",
         help="the task planned for (use: each tool under each of its commands)",
     )

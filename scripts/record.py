@@ -27,7 +27,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 from hand_env import ToolGraspEnv, tool_split  # noqa: E402
-from hand_env.tasks import TASK_NAMES, commanded_states  # noqa: E402
+from hand_env.tasks import IN_HAND_TASKS, commanded_states  # noqa: E402
 from hand_env.tools import KINDS, SPLITS, Stick, ToolSpec  # noqa: E402
 
 POLICIES = ("scripted", "planner", "bpnn", "residual")
@@ -112,7 +112,7 @@ def caption(env: ToolGraspEnv, info: dict[str, Any], step: int) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--policy", required=True, choices=POLICIES)
-    parser.add_argument("--task", default="use", choices=TASK_NAMES)
+    parser.add_argument("--task", default="use", choices=IN_HAND_TASKS)
     parser.add_argument("--tool", default="gun", help="a kind, stick/VARIANT or SPLIT:INDEX")
     parser.add_argument("--target-state", type=float, default=None, help="the command")
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint (bpnn, residual)")

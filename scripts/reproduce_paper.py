@@ -33,7 +33,7 @@ import numpy as np
 
 from hand_env import ToolGraspEnv, tool_split
 from hand_env.hand import FINGERS
-from hand_env.tasks import TASK_NAMES, commanded_states
+from hand_env.tasks import IN_HAND_TASKS, commanded_states
 from policies.bpnn import BPNNError, BPNNPolicy
 from policies.files import write_text
 from policies.provenance import markdown_footer, provenance
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--checkpoint", type=Path, required=True, help="BPNN checkpoint")
     parser.add_argument("--out", type=Path, default=Path("results/paper"))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--task", choices=TASK_NAMES, default="use", help="the env's task")
+    parser.add_argument("--task", choices=IN_HAND_TASKS, default="use", help="the env's task")
     args = parser.parse_args(argv)
     started = time.time()
     try:

@@ -15,7 +15,7 @@ from hand_env.arm import ARM_SERVO, euler_zxy, rotation_zxy
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
 from hand_env.registration import TABLE_ENV_ID, TABLE_MAX_EPISODE_STEPS
 from hand_env.rest import rest_pose
-from hand_env.scene import TABLE_TOP
+from hand_env.scene import TABLE_CENTRE, TABLE_TOP
 from hand_env.tasks import TableTask, TaskConfig, TaskConfigError
 from hand_env.tools import tool_split
 from policies.table_scripted import CentreGraspPolicy
@@ -349,3 +349,41 @@ def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command(
         for _ in range(3):
             obs, *_ = env.step(policy.predict(obs)[0])
     assert len(policy.plans) == 1 and len(policy.episode_plan_seconds) == 2
+
+
+def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_yaw() -> None:
+    from policies.table_planner import TablePlanner, TablePlannerConfig, _quat_to_matrix
+    from policies.teacher import Plan
+
+    planner = TablePlanner(TablePlannerConfig(population=2, elites=1, iterations=1))
+    hand_plan = Plan(
+        None, np.zeros((5, 3)), np.zeros(21), np.zeros(21), np.zeros(5), 0.0, True, 0, 0.0
+    )  # type: ignore[arg-type]
+    env = planner.env
+    s = env.observation_structure
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed, options={"tool": HAMMER})
+        rest = rest_pose(env._world)
+        grasp = planner._grasp(rest, hand_plan, np.array([0.7, 0.0, 0.0, 0.01, 1.0, 0.6]))
+        tool_rot = _quat_to_matrix(obs[s["tool_table_quat"]])
+        wrist_rot = tool_rot @ grasp.wrist_rot
+        wrist_pos = obs[s["tool_table_pos"]] + tool_rot @ grasp.wrist_pos
+        site = wrist_pos + wrist_rot @ planner.site
+        com = env.data.xipos[env._world.tool_body] - np.array([*TABLE_CENTRE, TABLE_TOP])
+        np.testing.assert_allclose(site[:2], com[:2], atol=1e-4)
+        assert site[2] == pytest.approx(rest.top + 0.01, abs=1e-4)
+        np.testing.assert_allclose(wrist_rot[:, 2], [0.0, 0.0, -1.0], atol=1e-6)  # palm down
+        np.testing.assert_allclose(grasp.finger_action, planner.fist)  # squeeze 1: the fist
+
+
+def test_the_dm_env_door_opens_on_the_table_and_training_refuses_it_clearly() -> None:
+    from hand_env import suite
+    from policies.training import RunConfig, TrainingError
+
+    env = suite.load("table", task_kwargs={"random": 0}, environment_kwargs={"tools": "paper"})
+    timestep = env.reset()
+    assert "wrist_pos" in timestep.observation and env.action_spec().shape == (27,)
+    timestep = env.step(np.zeros(27, np.float32))
+    assert timestep.reward is not None
+    with pytest.raises(TrainingError, match="RunConfig.task = 'table'"):
+        RunConfig(task="table")

@@ -7,7 +7,13 @@ schedule, :mod:`hand_env.tasks.config` the env's keywords.
 from __future__ import annotations
 
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
-from hand_env.tasks.config import ACTION_MODES, TASK_NAMES, TaskConfig, TaskConfigError
+from hand_env.tasks.config import (
+    ACTION_MODES,
+    IN_HAND_TASKS,
+    TASK_NAMES,
+    TaskConfig,
+    TaskConfigError,
+)
 from hand_env.tasks.hold import HoldTask, default_target_state, is_operable
 from hand_env.tasks.schedule import (
     PERTURB_DIRECTIONS,
@@ -36,6 +42,7 @@ __all__ = [
     "TRIGGER_TARGETS",
     "USE_CONDITIONS",
     "HoldTask",
+    "IN_HAND_TASKS",
     "Phase",
     "RewardTerms",
     "Schedule",

@@ -9,11 +9,14 @@ from dataclasses import dataclass, fields
 from hand_env.tools.base import ToolSpec
 from hand_env.tools.clamp import Clamp
 
-__all__ = ["ACTION_MODES", "TASK_NAMES", "TaskConfig", "TaskConfigError"]
+__all__ = ["ACTION_MODES", "IN_HAND_TASKS", "TASK_NAMES", "TaskConfig", "TaskConfigError"]
 
 ACTION_MODES = ("joint", "fingertip")
 TASK_NAMES = ("hold", "use", "table")
 """The ``task=`` names (:data:`hand_env.tasks.TASKS` maps each to its task object)."""
+IN_HAND_TASKS = ("hold", "use")
+"""The tasks of ``ToolGraspEnv`` (the tool presented in the palm); ``table`` is
+``ToolGraspTableEnv``'s."""
 
 
 class TaskConfigError(ValueError):

@@ -1,0 +1,211 @@
+"""The paper's network on the table: the BPNN's gesture and fingertips, a tabulated wrist
+head, and the table's motion executor.
+
+The BPNN maps the paper's three features (read from the observation, as in ``ToolGrasp-v0``)
+to a gesture and fingertip targets in the wrist frame; the IK turns the targets into the
+fingers' joint action. Where the wrist goes follows from the gesture through the
+:class:`WristHead`, a table (not a learned network) built from the table planner's
+successful plans on the knowledge-base tools: for each gesture, the median over its plans of
+the hand's yaw relative to the tool's heading, the grasp site's offset from the tool frame's
+origin along the hand's x and y axes, the site's height above the origin less the tool's
+envelope radius, how hard the fingers squeeze (a blend toward the fist) and when they close.
+A gesture without plans takes the median over all plans. The grasp then comes from the
+observed tool pose alone, with no access to the tool's specification, and the
+:class:`~policies.table_planner.MotionExecutor` runs it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hand_env.arm import home_wrist_rotation
+from hand_env.hand import load_hand_model
+from hand_env.ik import FingertipIK
+from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.rest import RestPose
+from hand_env.table_env import ToolGraspTableEnv
+from policies.bpnn import BPNNPolicy
+from policies.files import write_json
+from policies.scripted import closed_hand_action
+from policies.table_planner import MotionExecutor, TableGrasp, TablePlan, _quat_to_matrix
+from policies.table_scripted import grasp_site_in_wrist
+
+__all__ = ["HEAD_FORMAT", "BPNNTablePolicy", "HeadError", "WristHead", "head_row"]
+
+HEAD_FORMAT = ("toolgrasp-wrist-head", 1)
+"""The wrist head file's name and version."""
+HEAD_COLUMNS = ("yaw", "site_x", "site_y", "height_over_radius", "squeeze", "close_at")
+"""What a head row holds: the yaw (rad), the site's offset from the tool frame's origin along
+the hand's x and y axes (m), its height above the origin less the envelope radius (m), the
+squeeze (0..1) and the close step (fraction of the grasp phase)."""
+S = TABLE_OBSERVATION_STRUCTURE
+
+
+class HeadError(ValueError):
+    """A wrist head file that cannot be read, or a head without plans."""
+
+
+def head_row(plan: TablePlan, rest: RestPose, envelope_radius: float) -> np.ndarray:
+    """The head row (:data:`HEAD_COLUMNS`) of a table plan made for a tool lying in ``rest``
+    whose envelope radius is ``envelope_radius`` (m)."""
+    yaw, dx, dy, dz, squeeze, close_at = plan.params.tolist()
+    c, s = math.cos(yaw), math.sin(yaw)
+    # the palm-down wrist turned by yaw (the planner's grasp): its x axis is the home x
+    # (world y) turned, its y axis the home y (world x) turned
+    hand_x = np.array([-s, c])
+    hand_y = np.array([c, s])
+    site = np.array(rest.centre) + hand_x * dx + hand_y * dy  # from the tool frame's origin
+    height = rest.top - rest.height + dz
+    rest_rot = _quat_to_matrix(np.array(rest.quat))
+    rest_heading = math.atan2(rest_rot[1, 0], rest_rot[0, 0])  # what an observer sees as 0
+    return np.array(
+        [
+            yaw - rest_heading,
+            float(site @ hand_x),
+            float(site @ hand_y),
+            height - envelope_radius,
+            squeeze,
+            close_at,
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class WristHead:
+    """The wrist's grasp by gesture (see the module docstring).
+
+    Attributes:
+        rows: gesture number -> its median row (:data:`HEAD_COLUMNS`).
+        fallback: the median row over every plan.
+        plans: plans per gesture it was built from.
+    """
+
+    rows: dict[int, tuple[float, ...]]
+    fallback: tuple[float, ...]
+    plans: dict[int, int]
+
+    @classmethod
+    def fit(cls, gestures: np.ndarray, rows: np.ndarray) -> WristHead:
+        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6)."""
+        g = np.asarray(gestures, dtype=int)
+        r = np.asarray(rows, dtype=np.float64)
+        if r.ndim != 2 or r.shape[1] != len(HEAD_COLUMNS) or len(r) != len(g) or not len(g):
+            raise HeadError(
+                f"gestures of shape {g.shape} and rows of shape {r.shape}: expected (n,) and "
+                f"(n, {len(HEAD_COLUMNS)}) with n >= 1 successful plans"
+            )
+        by: dict[int, tuple[float, ...]] = {}
+        counts: dict[int, int] = {}
+        for gesture in sorted(set(g.tolist())):
+            mine = r[g == gesture]
+            by[gesture] = tuple(float(v) for v in _median_row(mine))
+            counts[gesture] = int(len(mine))
+        return cls(by, tuple(float(v) for v in _median_row(r)), counts)
+
+    def row(self, gesture: int) -> np.ndarray:
+        """The row for ``gesture`` (the fallback when no plan had it)."""
+        return np.array(self.rows.get(int(gesture), self.fallback))
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the head atomically (JSON)."""
+        return write_json(
+            path,
+            {
+                "format": HEAD_FORMAT[0],
+                "version": HEAD_FORMAT[1],
+                "columns": list(HEAD_COLUMNS),
+                "rows": {str(k): list(v) for k, v in self.rows.items()},
+                "fallback": list(self.fallback),
+                "plans": {str(k): v for k, v in self.plans.items()},
+            },
+        )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> WristHead:
+        try:
+            data = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as err:
+            raise HeadError(f"{path}: not a readable wrist head ({err})") from None
+        if not isinstance(data, dict) or data.get("format") != HEAD_FORMAT[0]:
+            raise HeadError(f"{path}: not a ToolGrasp wrist head (format {HEAD_FORMAT[0]!r})")
+        if data.get("version") != HEAD_FORMAT[1]:
+            raise HeadError(
+                f"{path} has wrist head version {data.get('version')!r}; this ToolGrasp reads "
+                f"version {HEAD_FORMAT[1]} (build it again with scripts/make_table_head.py)"
+            )
+        return cls(
+            {int(k): tuple(v) for k, v in data["rows"].items()},
+            tuple(data["fallback"]),
+            {int(k): int(v) for k, v in data["plans"].items()},
+        )
+
+
+def _median_row(rows: np.ndarray) -> np.ndarray:
+    """The per-column median; the yaw's as a circular median (about the circular mean)."""
+    out = np.median(rows, axis=0)
+    yaw = rows[:, 0]
+    mean = math.atan2(float(np.sin(yaw).mean()), float(np.cos(yaw).mean()))
+    out[0] = mean + float(np.median((yaw - mean + math.pi) % (2.0 * math.pi) - math.pi))
+    return out
+
+
+class BPNNTablePolicy:
+    """The BPNN, the wrist head and the motion executor as one policy (SB3-like
+    ``predict``) on a ``ToolGraspTable-v0`` env in joint mode. The grasp is worked out on an
+    episode's first observation and kept through the episode."""
+
+    def __init__(self, bpnn: BPNNPolicy, head: WristHead, env: ToolGraspTableEnv) -> None:
+        self.bpnn = bpnn
+        self.head = head
+        self.env = env
+        self.executor = MotionExecutor(env)
+        self.ik = FingertipIK(load_hand_model())
+        self.codec = env.codec
+        self.fist = closed_hand_action(env.joint_names)
+        self.home = home_wrist_rotation()
+        self.site = grasp_site_in_wrist()
+        self._grasp: TableGrasp | None = None
+        self.last_gesture = 0
+
+    def grasp_for(self, observation: np.ndarray) -> TableGrasp:
+        """The grasp for the tool as this observation shows it."""
+        obs = np.asarray(observation, dtype=np.float64)
+        features = features_from_observation(obs)
+        plan = self.bpnn.plan(features)
+        self.last_gesture = plan.gesture
+        yaw, site_x, site_y, height, squeeze, close_at = self.head.row(plan.gesture).tolist()
+        fingers_q = self.ik.solve_command(plan.fingertips).qpos
+        fingers = (1.0 - squeeze) * self.codec.joints_to_action(fingers_q) + squeeze * self.fist
+        tool_rot = _quat_to_matrix(obs[S["tool_table_quat"]])
+        tool_pos = obs[S["tool_table_pos"]]
+        heading = math.atan2(tool_rot[1, 0], tool_rot[0, 0])  # the tool x axis' heading
+        c, s = math.cos(heading + yaw), math.sin(heading + yaw)
+        turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        wrist_world = turn @ self.home
+        site = tool_pos + wrist_world[:, 0] * site_x + wrist_world[:, 1] * site_y
+        site = site + [0.0, 0.0, float(features[2]) + height]
+        wrist = site - wrist_world @ self.site
+        return TableGrasp(
+            tool_rot.T @ (wrist - tool_pos),
+            tool_rot.T @ wrist_world,
+            fingers.astype(np.float32),
+            close_at,
+        )
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: object = None,
+        episode_start: object = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation)
+        if self._grasp is None or float(obs[S["phase_progress"]][0]) == 0.0:
+            self._grasp = self.grasp_for(obs)
+        return self.executor.act(obs, self._grasp), None

@@ -1,0 +1,85 @@
+"""The BPNN on the table: the tabulated wrist head and the policy built on it."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from hand_env import Stick, ToolGraspTableEnv
+from policies.bpnn import BPNNPolicy
+from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
+from tests.test_bpnn import synthetic
+
+HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
+
+
+def test_the_head_takes_medians_per_gesture_with_the_yaw_round_the_circle() -> None:
+    gestures = np.array([6, 6, 6, 7])
+    rows = np.array(
+        [
+            [math.pi - 0.1, 0.01, 0.0, 0.002, 1.0, 0.6],
+            [-math.pi + 0.1, 0.03, 0.0, 0.004, 1.0, 0.6],
+            [math.pi - 0.05, 0.02, 0.0, 0.003, 0.0, 0.5],
+            [0.8, 0.0, 0.01, 0.0, 0.5, 0.7],
+        ]
+    )
+    head = WristHead.fit(gestures, rows)
+    six = head.row(6)
+    # the yaws straddle +-pi: their median is near pi, not near 0
+    assert math.cos(six[0] - math.pi) > math.cos(0.11)
+    np.testing.assert_allclose(six[1:], [0.02, 0.0, 0.003, 1.0, 0.6])
+    np.testing.assert_allclose(head.row(7), rows[3])
+    np.testing.assert_allclose(head.row(12)[1:], np.median(rows, axis=0)[1:])  # no plans: all
+    assert head.plans == {6: 3, 7: 1}
+    with pytest.raises(HeadError, match=r"expected \(n,\) and \(n, 6\)"):
+        WristHead.fit(np.array([]), np.zeros((0, 6)))
+
+
+def test_a_saved_head_loads_and_an_old_one_is_refused(tmp_path: Path) -> None:
+    head = WristHead.fit(np.array([6]), np.array([[0.5, 0.0, 0.0, 0.002, 1.0, 0.6]]))
+    path = head.save(tmp_path / "head.json")
+    assert WristHead.load(path) == head
+    data = json.loads(path.read_text())
+    data["version"] = 0
+    path.write_text(json.dumps(data))
+    with pytest.raises(HeadError, match="version 0; this ToolGrasp reads version 1"):
+        WristHead.load(path)
+    (tmp_path / "junk.json").write_text("[1, 2]")
+    with pytest.raises(HeadError, match="not a ToolGrasp wrist head"):
+        WristHead.load(tmp_path / "junk.json")
+
+
+def test_the_policy_puts_the_palm_down_over_the_tool_from_the_observation_alone() -> None:
+    features, gestures, tips = synthetic()
+    bpnn = BPNNPolicy.fit(features, gestures, tips)[0]
+    yaw, height = 0.7, 0.004
+    head = WristHead.fit(np.array([6, 7]), np.array([[yaw, 0.0, 0.0, height, 1.0, 0.6]] * 2))
+    env = ToolGraspTableEnv(tools=[HANDLE])
+    policy = BPNNTablePolicy(bpnn, head, env)
+    s = env.observation_structure
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        grasp = policy.grasp_for(obs)
+        tool_rot = np.zeros(9)
+        q = obs[s["tool_table_quat"]].astype(np.float64)
+        mujoco.mju_quat2Mat(tool_rot, q / np.linalg.norm(q))
+        rot = tool_rot.reshape(3, 3)
+        wrist_rot = rot @ grasp.wrist_rot
+        site = obs[s["tool_table_pos"]] + rot @ grasp.wrist_pos + wrist_rot @ policy.site
+        np.testing.assert_allclose(wrist_rot[:, 2], [0.0, 0.0, -1.0], atol=1e-6)
+        np.testing.assert_allclose(site[:2], obs[s["tool_table_pos"]][:2], atol=1e-5)
+        radius = obs[s["envelope_radius"]][0]
+        assert site[2] - obs[s["tool_table_pos"]][2] == pytest.approx(radius + height, abs=1e-5)
+        # the hand's x axis is turned by the head's yaw from the tool's heading
+        heading = math.atan2(rot[1, 0], rot[0, 0])
+        hand_y = wrist_rot[:2, 1]
+        assert math.cos(math.atan2(hand_y[1], hand_y[0]) - heading - yaw) > 0.9999
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+            done = terminated or truncated
