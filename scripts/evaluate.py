@@ -9,7 +9,8 @@ half / full, switch off / on, twist, strike, hold), and the headline is the mean
 conditions (each counts once however many episodes it has) beside the pooled rate. ``--task
 table`` evaluates on ``ToolGraspTable-v0`` (by use condition too): ``scripted`` is then the
 centre grasp (:mod:`policies.table_scripted`) and ``planner`` the table planner with its
-motion executor (:mod:`policies.table_planner`).
+motion executor (:mod:`policies.table_planner`), ``bpnn`` the network with its wrist head
+(``--head``, :mod:`policies.table_bpnn`).
 """
 
 from __future__ import annotations
@@ -62,12 +63,21 @@ def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
 
 
 def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
-    if name == "bpnn":
-        raise SystemExit(
-            "error: --task table --policies bpnn: the BPNN's table executor (its wrist "
-            "head) is not built yet; evaluate random, scripted or planner"
-        )
     env = _env(args, "joint")
+    if name == "bpnn":
+        if args.bpnn is None or args.head is None:
+            raise SystemExit(
+                "error: --task table --policies bpnn needs --bpnn CHECKPOINT and --head "
+                "WRIST_HEAD (scripts/make_table_head.py builds one)"
+            )
+        from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
+
+        try:
+            head = WristHead.load(args.head)
+        except HeadError as err:
+            raise SystemExit(f"error: {err}") from None
+        assert isinstance(env, ToolGraspTableEnv)
+        return BPNNTablePolicy(BPNNPolicy.load(args.bpnn), head, env), env
     assert isinstance(env, ToolGraspTableEnv)
     if name == "random":
         return RandomPolicy(int(env.action_space.shape[0]), args.seed), env  # type: ignore[index]
@@ -90,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
         "--policies", nargs="+", default=["random", "scripted"], choices=POLICY_NAMES
     )
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint for --policies bpnn")
+    parser.add_argument(
+        "--head", type=Path, help="the BPNN's wrist head for --task table --policies bpnn"
+    )
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)
     env_flags = parser.add_argument_group("the env (every TaskConfig field but these two)")

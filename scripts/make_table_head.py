@@ -71,6 +71,11 @@ def main(argv: list[str] | None = None) -> int:
     gestures = np.array([r[1] for r in results])
     success = np.array([r[2] for r in results])
     rows = np.array([r[3] for r in results])
+    if not success.any():
+        print(
+            f"error: none of the {len(results)} plans succeeded; no head written", file=sys.stderr
+        )
+        return 1
     head = WristHead.fit(gestures[success], rows[success])
     head.save(args.out)
     print(

@@ -155,6 +155,47 @@ def test_evaluate_script_prints_tables(tmp_path: Path) -> None:
     assert use["mean_over_conditions"] == pytest.approx(sum(rates) / len(rates))
 
 
+def test_evaluate_script_runs_the_table_task_and_refuses_what_it_lacks(tmp_path: Path) -> None:
+    args = ["--task", "table", "--splits", "paper", "--n", "2"]
+    result = run(
+        str(ROOT / "scripts" / "evaluate.py"),
+        *args,
+        "--policies",
+        "random",
+        "scripted",
+        "--json",
+        str(tmp_path / "t.json"),
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads((tmp_path / "t.json").read_text())
+    assert report["random"]["paper"]["all"]["episodes"] == 2
+    assert report["random"]["paper"]["all"]["success_rate"] == 0.0
+    assert "mean_over_conditions" in report["scripted"]["paper"]
+    refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, "--policies", "bpnn")
+    assert refused.returncode != 0 and "needs --bpnn CHECKPOINT and --head" in refused.stderr
+
+
+@pytest.mark.slow
+def test_make_table_head_plans_and_writes_a_head(tmp_path: Path) -> None:
+    from policies.table_bpnn import WristHead
+
+    out = tmp_path / "head.json"
+    result = run(
+        str(ROOT / "scripts" / "make_table_head.py"),
+        "--split",
+        "paper",
+        "--n",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    head = WristHead.load(out)
+    assert sum(head.plans.values()) >= 1
+
+
 @pytest.mark.slow
 def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
     result = run(
