@@ -1,7 +1,7 @@
-"""A residual on the BPNN's fingertip action, as a Gymnasium wrapper for SB3 agents.
+"""A residual on the BPNN's action, as a Gymnasium wrapper for SB3 agents.
 
-The wrapped env must be ToolGrasp-v0 in ``action_mode="fingertip"``. At each reset the BPNN
-plans the tool from the observation's features; every step the agent's action ``r`` in
+In ``ToolGrasp-v0`` the wrapped env must be in ``action_mode="fingertip"``. At each reset the
+BPNN plans the tool from the observation's features; every step the agent's action ``r`` in
 [-1, 1]^15 is scaled by ``scale`` and added to that plan:
 
     env action = clip(bpnn_action + scale * r, -1, 1)
@@ -10,6 +10,11 @@ in the env's fingertip units (each coordinate normalized to its finger's workspa
 ``scale = 0.2`` lets the agent move a fingertip target by up to a tenth of its box). With
 ``r = 0`` the wrapped env behaves exactly as the BPNN alone. With ``include_base_action``
 (the default) the BPNN's action is appended to the observation.
+
+In ``ToolGraspTable-v0`` (joint mode) the policy is a
+:class:`~policies.table_bpnn.BPNNTablePolicy`: its action (the wrist's motion, then the
+fingers' joint targets) changes every step, so it is asked again after each step, and the
+residual, of the same 27 values, is added to it in the same way.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from policies.bpnn import BPNNPolicy
+from policies.table_bpnn import BPNNTablePolicy
 
 __all__ = ["BPNNResidualWrapper"]
 
@@ -29,8 +35,9 @@ class BPNNResidualWrapper(gym.Wrapper):
     """Residual actions on top of the BPNN's plan (see the module docstring).
 
     Args:
-        env: ToolGrasp-v0 in fingertip mode (possibly wrapped, e.g. by a TimeLimit).
-        policy: the trained BPNN.
+        env: ToolGrasp-v0 in fingertip mode, or ToolGraspTable-v0 in joint mode (possibly
+            wrapped, e.g. by a TimeLimit).
+        policy: the trained BPNN (ToolGrasp-v0), or the BPNN's table policy.
         scale: residual scale in fingertip units (> 0).
         include_base_action: append the BPNN's 15-value action to the observation.
     """
@@ -38,17 +45,27 @@ class BPNNResidualWrapper(gym.Wrapper):
     def __init__(
         self,
         env: gym.Env,
-        policy: BPNNPolicy,
+        policy: BPNNPolicy | BPNNTablePolicy,
         scale: float = 0.2,
         include_base_action: bool = True,
     ) -> None:
         super().__init__(env)
-        mode = getattr(env.unwrapped, "config", None)
-        if mode is None or getattr(mode, "action_mode", None) != "fingertip":
+        from hand_env.table_env import ToolGraspTableEnv
+
+        config = getattr(env.unwrapped, "config", None)
+        on_table = isinstance(env.unwrapped, ToolGraspTableEnv)
+        wanted = "joint" if on_table else "fingertip"
+        if config is None or getattr(config, "action_mode", None) != wanted:
             raise ValueError(
-                "BPNNResidualWrapper needs ToolGrasp-v0 with action_mode='fingertip', got "
-                f"{env.unwrapped!r}"
+                "BPNNResidualWrapper needs ToolGrasp-v0 with action_mode='fingertip' or "
+                f"ToolGraspTable-v0 with action_mode='joint', got {env.unwrapped!r}"
             )
+        if on_table != isinstance(policy, BPNNTablePolicy):
+            raise ValueError(
+                f"policy {type(policy).__name__} on {type(env.unwrapped).__name__}: expected "
+                "a BPNNPolicy on ToolGrasp-v0 and a BPNNTablePolicy on ToolGraspTable-v0"
+            )
+        self._per_step = on_table  # the table policy's action moves every step
         if not (np.isfinite(scale) and scale > 0):
             raise ValueError(f"scale = {scale!r}: expected a positive number")
         self.policy = policy
@@ -90,4 +107,6 @@ class BPNNResidualWrapper(gym.Wrapper):
             self._base + self.scale * np.clip(residual, -1.0, 1.0), -1.0, 1.0
         ).astype(np.float32)
         obs, reward, terminated, truncated, info = self.env.step(combined)
+        if self._per_step:
+            self._base = self.policy.predict(obs)[0]
         return self._observe(obs), float(reward), terminated, truncated, info

@@ -33,7 +33,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from hand_env.tasks import IN_HAND_TASKS
+from hand_env.tasks import TASK_NAMES
 from hand_env.tools.splits import SPLITS
 from policies.files import write_json
 from policies.provenance import provenance
@@ -78,6 +78,8 @@ class RunConfig:
     """seed of the agent, the envs and the evaluations."""
     bpnn: str | None = None
     """BPNN checkpoint (residual mode)."""
+    head: str | None = None
+    """the BPNN's wrist head (residual mode on the table task; scripts/make_table_head.py)."""
     residual_scale: float = 0.2
     """residual scale in fingertip units."""
     log_std_init: float | None = None
@@ -90,7 +92,9 @@ class RunConfig:
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
     task: str = "use"
-    """the env's task (``use`` or ``hold``, :data:`hand_env.tasks.IN_HAND_TASKS`)."""
+    """the env's task (:data:`hand_env.tasks.TASK_NAMES`: ``use`` or ``hold`` in
+    ToolGrasp-v0, ``table`` in ToolGraspTable-v0, where residual mode acts on the BPNN's
+    table policy in joint mode)."""
     train_tools: str = "train"
     """the split the agent trains on."""
     eval_tools: str = "test"
@@ -121,8 +125,8 @@ class RunConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise TrainingError(f"RunConfig.{name} = {value!r}: expected a positive integer")
-        if self.task not in IN_HAND_TASKS:
-            raise TrainingError(f"RunConfig.task = {self.task!r}: expected one of {IN_HAND_TASKS}")
+        if self.task not in TASK_NAMES:
+            raise TrainingError(f"RunConfig.task = {self.task!r}: expected one of {TASK_NAMES}")
         for name in ("train_tools", "eval_tools"):
             if getattr(self, name) not in SPLITS:
                 raise TrainingError(
@@ -214,15 +218,31 @@ def make_env(
         from policies.bpnn import BPNNPolicy
         from policies.residual import BPNNResidualWrapper
 
-        action_mode = "joint" if config.mode == "joint" else "fingertip"
-        env = gym.make("ToolGrasp-v0", tools=tools, action_mode=action_mode, task=config.task)
+        table = config.task == "table"
+        # the table residual acts on the BPNN's table policy, which commands joint targets
+        joint = config.mode == "joint" or (table and config.mode == "residual")
+        action_mode = "joint" if joint else "fingertip"
+        env_id = "ToolGraspTable-v0" if table else "ToolGrasp-v0"
+        env = gym.make(env_id, tools=tools, action_mode=action_mode, task=config.task)
         if monitor_dir is not None:
             monitor_dir.mkdir(parents=True, exist_ok=True)
         filename = str(monitor_dir / f"env{rank}") if monitor_dir is not None else None
         env = Monitor(env, filename, info_keywords=("is_success",), override_existing=not append)
         if config.mode == "residual":
             assert config.bpnn is not None
-            env = BPNNResidualWrapper(env, BPNNPolicy.load(config.bpnn), config.residual_scale)
+            bpnn = BPNNPolicy.load(config.bpnn)
+            if table:
+                from policies.table_bpnn import BPNNTablePolicy, WristHead
+
+                assert config.head is not None
+                from hand_env.table_env import ToolGraspTableEnv
+
+                table_env = env.unwrapped
+                assert isinstance(table_env, ToolGraspTableEnv)
+                base = BPNNTablePolicy(bpnn, WristHead.load(config.head), table_env)
+                env = BPNNResidualWrapper(env, base, config.residual_scale)
+            else:
+                env = BPNNResidualWrapper(env, bpnn, config.residual_scale)
         env.reset(seed=config.seed + rank)
         return env
 
@@ -343,6 +363,18 @@ def train(config: RunConfig) -> dict[str, Any]:
             BPNNPolicy.load(config.bpnn)  # refused here, not inside an env worker
         except BPNNError as err:
             raise TrainingError(f"bpnn (--bpnn): {err}") from None
+        if config.task == "table":
+            from policies.table_bpnn import HeadError, WristHead
+
+            if not config.head:
+                raise TrainingError(
+                    "residual mode on the table task needs the BPNN's wrist head "
+                    "(RunConfig.head, --head; scripts/make_table_head.py writes one)"
+                )
+            try:
+                WristHead.load(config.head)
+            except HeadError as err:
+                raise TrainingError(f"head (--head): {err}") from None
     out = Path(config.out)
     latest = out / "checkpoints" / "latest.zip"
     resuming = latest.is_file()

@@ -376,14 +376,11 @@ def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_ya
         np.testing.assert_allclose(grasp.finger_action, planner.fist)  # squeeze 1: the fist
 
 
-def test_the_dm_env_door_opens_on_the_table_and_training_refuses_it_clearly() -> None:
+def test_the_dm_env_door_opens_on_the_table() -> None:
     from hand_env import suite
-    from policies.training import RunConfig, TrainingError
 
     env = suite.load("table", task_kwargs={"random": 0}, environment_kwargs={"tools": "paper"})
     timestep = env.reset()
     assert "wrist_pos" in timestep.observation and env.action_spec().shape == (27,)
     timestep = env.step(np.zeros(27, np.float32))
     assert timestep.reward is not None
-    with pytest.raises(TrainingError, match="RunConfig.task = 'table'"):
-        RunConfig(task="table")

@@ -83,3 +83,58 @@ def test_the_policy_puts_the_palm_down_over_the_tool_from_the_observation_alone(
         while not done:
             obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
             done = terminated or truncated
+
+
+def _policy_and_head(tmp_path: Path) -> tuple[BPNNPolicy, Path, Path]:
+    features, gestures, tips = synthetic()
+    bpnn = BPNNPolicy.fit(features, gestures, tips)[0]
+    bpnn_path = tmp_path / "bpnn.pt"
+    bpnn.save(bpnn_path)
+    head = WristHead.fit(np.array([6, 7]), np.array([[2.36, 0.0, 0.0, 0.0, 1.0, 0.6]] * 2))
+    return bpnn, bpnn_path, head.save(tmp_path / "head.json")
+
+
+def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: Path) -> None:
+    from hand_env import Gun
+    from policies.residual import BPNNResidualWrapper
+
+    bpnn, _, head_path = _policy_and_head(tmp_path)
+    head = WristHead.load(head_path)
+    alone_env = ToolGraspTableEnv(tools=[HANDLE])
+    alone = BPNNTablePolicy(bpnn, head, alone_env)
+    wrapped_env = ToolGraspTableEnv(tools=[HANDLE])
+    wrapped = BPNNResidualWrapper(wrapped_env, BPNNTablePolicy(bpnn, head, wrapped_env), 0.2)
+    a_obs, _ = alone_env.reset(seed=3)
+    w_obs, _ = wrapped.reset(seed=3)
+    for _ in range(120):
+        a_obs, a_reward, *_ = alone_env.step(alone.predict(a_obs)[0])
+        w_obs, w_reward, *_ = wrapped.step(np.zeros(27, np.float32))
+        np.testing.assert_array_equal(a_obs, w_obs[: len(a_obs)])
+        assert a_reward == w_reward
+    with pytest.raises(ValueError, match="expected a BPNNPolicy on ToolGrasp-v0"):
+        BPNNResidualWrapper(ToolGraspTableEnv(tools=[Gun()]), bpnn, 0.2)
+
+
+def test_the_table_residual_trains_and_needs_its_head(tmp_path: Path) -> None:
+    from policies.training import RunConfig, TrainingError, train
+
+    _, bpnn_path, head_path = _policy_and_head(tmp_path)
+    settings = dict(
+        task="table",
+        mode="residual",
+        bpnn=str(bpnn_path),
+        steps=256,
+        eval_every=256,
+        eval_episodes=1,
+        checkpoint_every=256,
+        progress_bar=False,
+        tensorboard=False,
+    )
+    with pytest.raises(TrainingError, match="needs the BPNN's wrist head"):
+        train(RunConfig(**settings, out=str(tmp_path / "no_head")))  # type: ignore[arg-type]
+    assert not (tmp_path / "no_head").exists()
+    summary = train(
+        RunConfig(**settings, head=str(head_path), out=str(tmp_path / "run"))  # type: ignore[arg-type]
+    )
+    assert summary["steps"] >= 256
+    assert (tmp_path / "run" / "model.zip").is_file()
