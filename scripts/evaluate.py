@@ -10,7 +10,8 @@ conditions (each counts once however many episodes it has) beside the pooled rat
 table`` evaluates on ``ToolGraspTable-v0`` (by use condition too): ``scripted`` is then the
 centre grasp (:mod:`policies.table_scripted`) and ``planner`` the table planner with its
 motion executor (:mod:`policies.table_planner`), ``bpnn`` the network with its wrist head
-(``--head``, :mod:`policies.table_bpnn`).
+(``--head``, :mod:`policies.table_bpnn`), ``bpnn+ppo`` and ``ppo`` a table run's agent
+(``--agent``, the residual's scale read from its run's ``config.json``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 from typing import Any
+
+import gymnasium as gym
 
 from hand_env import ToolGraspEnv, ToolGraspTableEnv, tool_split
 from hand_env.tasks import TASK_NAMES, TaskConfig
@@ -47,9 +50,14 @@ def _env(args: argparse.Namespace, action_mode: str) -> ToolGraspEnv:
     return ToolGraspEnv(**keywords)
 
 
-def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
+def _make(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
     if args.task == "table":
         return _make_table(name, args)
+    if name in ("bpnn+ppo", "ppo"):
+        raise SystemExit(
+            f"error: --policies {name} is evaluated here on --task table only (the benchmark "
+            "evaluates the agents on ToolGrasp-v0)"
+        )
     if name == "bpnn":
         if args.bpnn is None:
             raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
@@ -62,22 +70,67 @@ def _make(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
     return PlannerPolicy(Teacher(), env), env
 
 
-def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspEnv]:
-    env = _env(args, "joint")
-    if name == "bpnn":
-        if args.bpnn is None or args.head is None:
-            raise SystemExit(
-                "error: --task table --policies bpnn needs --bpnn CHECKPOINT and --head "
-                "WRIST_HEAD (scripts/make_table_head.py builds one)"
-            )
-        from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
+def _table_bpnn(args: argparse.Namespace, env: ToolGraspTableEnv, name: str) -> Any:
+    """The BPNN's table policy of ``--bpnn`` and ``--head``."""
+    if args.bpnn is None or args.head is None:
+        raise SystemExit(
+            f"error: --task table --policies {name} needs --bpnn CHECKPOINT and --head "
+            "WRIST_HEAD (scripts/make_table_head.py builds one)"
+        )
+    from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
 
-        try:
-            head = WristHead.load(args.head)
-        except HeadError as err:
-            raise SystemExit(f"error: {err}") from None
-        assert isinstance(env, ToolGraspTableEnv)
-        return BPNNTablePolicy(BPNNPolicy.load(args.bpnn), head, env), env
+    try:
+        head = WristHead.load(args.head)
+    except HeadError as err:
+        raise SystemExit(f"error: {err}") from None
+    return BPNNTablePolicy(BPNNPolicy.load(args.bpnn), head, env)
+
+
+def _check_agent(agent: Any, env: gym.Env, path: Path, name: str) -> None:
+    """Refuse an agent trained on other observations or actions than ``env``'s."""
+    spaces = [
+        (agent.observation_space, env.observation_space),
+        (agent.action_space, env.action_space),
+    ]
+    for what, (theirs, ours) in zip(("observation", "action"), spaces, strict=True):
+        if theirs.shape != ours.shape:
+            raise SystemExit(
+                f"error: --agent {path} acts on {what}s of shape {theirs.shape}; --policies "
+                f"{name} here has {ours.shape} (a residual run's agent for bpnn+ppo, a joint "
+                "mode run's for ppo)"
+            )
+
+
+def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
+    env = _env(args, "joint")
+    assert isinstance(env, ToolGraspTableEnv)
+    if name == "bpnn":
+        return _table_bpnn(args, env, name), env
+    if name in ("bpnn+ppo", "ppo"):
+        if args.agent is None:
+            raise SystemExit(
+                f"error: --policies {name} needs --agent MODEL_ZIP (scripts/finetune_sb3.py "
+                "--task table writes one)"
+            )
+        from stable_baselines3 import PPO
+
+        from policies.residual import BPNNResidualWrapper
+        from policies.training import saved_run_config
+
+        agent = PPO.load(args.agent, device="cpu")
+        if name == "ppo":
+            _check_agent(agent, env, args.agent, name)
+            return agent, env
+        saved = saved_run_config(args.agent.parent)
+        if saved is None or saved.get("mode") != "residual":
+            raise SystemExit(
+                f"error: {args.agent}: no residual run's config.json beside it (its residual "
+                "scale is read from there)"
+            )
+        base = _table_bpnn(args, env, name)
+        wrapped = BPNNResidualWrapper(env, base, float(saved["residual_scale"]))
+        _check_agent(agent, wrapped, args.agent, name)
+        return agent, wrapped
     assert isinstance(env, ToolGraspTableEnv)
     if name == "random":
         return RandomPolicy(int(env.action_space.shape[0]), args.seed), env  # type: ignore[index]
@@ -90,7 +143,7 @@ def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, ToolGraspE
     return TablePlannerPolicy(TablePlanner(), env), env
 
 
-POLICY_NAMES = ("random", "scripted", "planner", "bpnn")
+POLICY_NAMES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -102,6 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint for --policies bpnn")
     parser.add_argument(
         "--head", type=Path, help="the BPNN's wrist head for --task table --policies bpnn"
+    )
+    parser.add_argument(
+        "--agent", type=Path, help="SB3 model zip for --task table --policies bpnn+ppo / ppo"
     )
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)

@@ -173,6 +173,11 @@ def test_evaluate_script_runs_the_table_task_and_refuses_what_it_lacks(tmp_path:
     assert "mean_over_conditions" in report["scripted"]["paper"]
     refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, "--policies", "bpnn")
     assert refused.returncode != 0 and "needs --bpnn CHECKPOINT and --head" in refused.stderr
+    refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, "--policies", "ppo")
+    assert refused.returncode != 0 and "needs --agent MODEL_ZIP" in refused.stderr
+    in_hand = ["--splits", "paper", "--n", "1", "--policies", "bpnn+ppo"]
+    refused = run(str(ROOT / "scripts" / "evaluate.py"), *in_hand)
+    assert refused.returncode != 0 and "on --task table only" in refused.stderr
 
 
 @pytest.mark.slow
