@@ -66,6 +66,11 @@ class TablePhase(_Labelled):
     OPERATE = 4
 
 
+def control_steps(seconds: float, dt: float) -> int:
+    """A phase of ``seconds`` in whole control steps of ``dt`` (at least one)."""
+    return max(1, round(seconds / dt))
+
+
 class PhaseSchedule(Protocol):
     """What the task objects read of a schedule (both schedules below provide it)."""
 
@@ -97,15 +102,8 @@ class Schedule:
 
     @classmethod
     def from_config(cls, config: TaskConfig, dt: float) -> Schedule:
-        def steps(seconds: float) -> int:
-            return max(1, round(seconds / dt))
-
-        return cls(
-            steps(config.close_time),
-            steps(config.release_time),
-            steps(config.pulse_time),
-            steps(config.operate_time),
-        )
+        times = (config.close_time, config.release_time, config.pulse_time, config.operate_time)
+        return cls(*(control_steps(t, dt) for t in times))
 
     @property
     def release_start(self) -> int:
@@ -167,16 +165,14 @@ class TableSchedule:
 
     @classmethod
     def from_config(cls, config: TaskConfig, dt: float) -> TableSchedule:
-        def steps(seconds: float) -> int:
-            return max(1, round(seconds / dt))
-
-        return cls(
-            steps(config.grasp_time),
-            steps(config.lift_time),
-            steps(config.hold_time),
-            steps(config.pulse_time),
-            steps(config.operate_time),
+        times = (
+            config.grasp_time,
+            config.lift_time,
+            config.hold_time,
+            config.pulse_time,
+            config.operate_time,
         )
+        return cls(*(control_steps(t, dt) for t in times))
 
     @property
     def hold_start(self) -> int:

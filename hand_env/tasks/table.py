@@ -152,19 +152,7 @@ class TableTask(UseTask):
         dropped = height < -_OFF_TABLE or (checked and lift < 0.5 * c.lift_height)
         self._dropped = self._dropped or dropped
 
-        state_error = abs(state - self._target) if self._states else 0.0
-        state_ok = state_error <= self.state_tolerance
-        self._gates = self._gate_values(readouts, world.tool)
-        if checked:
-            self._state_held = self._state_held and state_ok
-            self._gates_held = self._gates_held and all(self._gates.values())
-        success = (
-            step + 1 >= self.schedule.operate_start
-            and self._held
-            and not self._dropped
-            and self._state_held
-            and self._gates_held
-        )
+        state_ok, state_error, success = self._judge_use(world, readouts, step, state, checked)
         terms = TableRewardTerms()
         terms.success = c.success_reward_weight if success else 0.0
         d = world.data

@@ -233,18 +233,8 @@ class UseTask(HoldTask):
         c = self.config
         phase = self.phases[step]
         displacement, rotation, dropped = self._track_pose(readouts, phase)
-        state_error = abs(state - self._target) if self._states else 0.0
-        state_ok = state_error <= self.state_tolerance
-        self._gates = self._gate_values(readouts, world.tool)
-        if phase != Phase.CLOSE:
-            self._state_held = self._state_held and state_ok
-            self._gates_held = self._gates_held and all(self._gates.values())
-        success = (
-            step + 1 >= self.schedule.operate_start
-            and self._held
-            and not self._dropped
-            and self._state_held
-            and self._gates_held
+        state_ok, state_error, success = self._judge_use(
+            world, readouts, step, state, checked=phase != Phase.CLOSE
         )
         terms = self._common_terms(phase, contacts, displacement, rotation, success, dropped)
         if c.reward_type == "dense":
@@ -258,6 +248,27 @@ class UseTask(HoldTask):
         info = self._info(displacement, rotation, state_ok)
         info.update(self._use_info(state_ok, state_error))
         return StepOutcome(phase, success, dropped, terms, info)
+
+    def _judge_use(
+        self, world: ToolWorld, readouts: Readouts, step: int, state: float, checked: bool
+    ) -> tuple[bool, float, bool]:
+        """This step's commanded-state error and gates; while ``checked``, whether they held.
+        Returns (state_ok, state_error, success): success once the operate phase has begun
+        and the pose, the state and every gate have held at every checked step."""
+        state_error = abs(state - self._target) if self._states else 0.0
+        state_ok = state_error <= self.state_tolerance
+        self._gates = self._gate_values(readouts, world.tool)
+        if checked:
+            self._state_held = self._state_held and state_ok
+            self._gates_held = self._gates_held and all(self._gates.values())
+        success = (
+            step + 1 >= self.schedule.operate_start
+            and self._held
+            and not self._dropped
+            and self._state_held
+            and self._gates_held
+        )
+        return state_ok, state_error, success
 
     @property
     def load_size(self) -> float:
