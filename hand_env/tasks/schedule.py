@@ -91,8 +91,35 @@ class PhaseSchedule(Protocol):
     def pulse_index(self, step: int) -> int: ...
 
 
+class _PulsesThenOperate:
+    """What both schedules end with: the six pulses from ``perturb_start``, then the operate
+    phase."""
+
+    pulse: int
+    operate: int
+
+    @property
+    def perturb_start(self) -> int:
+        raise NotImplementedError
+
+    @property
+    def operate_start(self) -> int:
+        return self.perturb_start + 6 * self.pulse
+
+    @property
+    def length(self) -> int:
+        """Control steps in a full episode."""
+        return self.operate_start + self.operate
+
+    def pulse_index(self, step: int) -> int:
+        """Which of the six pulses acts during ``step`` (-1 outside the perturb phase)."""
+        if not self.perturb_start <= step < self.operate_start:
+            return -1
+        return (step - self.perturb_start) // self.pulse
+
+
 @dataclass(frozen=True)
-class Schedule:
+class Schedule(_PulsesThenOperate):
     """Phase boundaries in control steps."""
 
     close: int
@@ -119,15 +146,6 @@ class Schedule:
     def perturb_start(self) -> int:
         return self.close + self.release
 
-    @property
-    def operate_start(self) -> int:
-        return self.perturb_start + 6 * self.pulse
-
-    @property
-    def length(self) -> int:
-        """Control steps in a full episode."""
-        return self.operate_start + self.operate
-
     def phase(self, step: int) -> Phase:
         """Phase of control step ``step`` (0-based)."""
         if step < self.release_start:
@@ -145,15 +163,9 @@ class Schedule:
         lengths = (self.close, self.release, 6 * self.pulse, self.operate)
         return (step + 1 - starts[phase]) / lengths[phase]
 
-    def pulse_index(self, step: int) -> int:
-        """Which of the six pulses acts during ``step`` (-1 outside the perturb phase)."""
-        if not self.perturb_start <= step < self.operate_start:
-            return -1
-        return (step - self.perturb_start) // self.pulse
-
 
 @dataclass(frozen=True)
-class TableSchedule:
+class TableSchedule(_PulsesThenOperate):
     """Phase boundaries of the table episode in control steps: grasp, lift, hold, six
     pulses, operate."""
 
@@ -188,14 +200,6 @@ class TableSchedule:
     def perturb_start(self) -> int:
         return self.hold_start + self.hold
 
-    @property
-    def operate_start(self) -> int:
-        return self.perturb_start + 6 * self.pulse
-
-    @property
-    def length(self) -> int:
-        return self.operate_start + self.operate
-
     def _starts_lengths(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
         starts = (0, self.grasp, self.hold_start, self.perturb_start, self.operate_start)
         lengths = (self.grasp, self.lift, self.hold, 6 * self.pulse, self.operate)
@@ -214,8 +218,3 @@ class TableSchedule:
         starts, lengths = self._starts_lengths()
         phase = self.phase(step)
         return (step + 1 - starts[phase]) / lengths[phase]
-
-    def pulse_index(self, step: int) -> int:
-        if not self.perturb_start <= step < self.operate_start:
-            return -1
-        return (step - self.perturb_start) // self.pulse
