@@ -64,8 +64,9 @@ TABLE_TOP = 0.10
 """(m, world) height of the table's top face above the floor."""
 TABLE_CENTRE = (0.06, 0.0)
 """(m, world) the table top's centre: under the palm's grasp site when the arm is at home."""
-TABLE_HALF_SIZE = (0.30, 0.30, 0.05)
-"""(m) half-sizes of the table's box: a 60 x 60 cm top, 10 cm thick, standing on the floor."""
+TABLE_HALF_SIZE = (0.50, 0.50, 0.05)
+"""(m) half-sizes of the table's box: a 1 x 1 m top, 10 cm thick, standing on the floor (the
+longest tool of the bounds, laid at any yaw within the placement range, stays on it)."""
 TABLE_FRICTION = (0.8, 0.005, 0.002)
 """The table top's friction: sliding, torsional (m), rolling (m)."""
 

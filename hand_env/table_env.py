@@ -18,7 +18,7 @@ class ToolGraspTableEnv(ToolGraspEnv):
     (:class:`~hand_env.env.ToolGraspEnv`, whose docstring gives what is not repeated here).
 
     ## Scene
-    A table (box geom ``table``): a 60 x 60 cm top, :data:`~hand_env.scene.TABLE_TOP` = 10 cm
+    A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.scene.TABLE_TOP` = 10 cm
     above the floor, its centre :data:`~hand_env.scene.TABLE_CENTRE` under the palm when the
     arm is at home; friction 0.8 sliding, 5 mm torsional, 2 mm rolling (condim 6: round tools
     come to rest). The tool lies on it in a stable rest pose of its own

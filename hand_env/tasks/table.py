@@ -5,7 +5,8 @@ The episode starts with the tool at rest on the table (:mod:`hand_env.rest`: its
 pose, turned by a random yaw over the full circle about the vertical, its centre of mass
 placed uniformly within ``table_position_range`` of the table's centre per horizontal axis; a
 clamp lies open, at its widest, as its return spring holds it) and the hand open above it, at
-a random pose about the arm's home (:data:`HAND_START_RANGE`). The use task's command is
+a random pose about the arm's home (:data:`HAND_START_RANGE`; raised over a tool whose top is
+within 4 cm of the hand). The use task's command is
 drawn as in ``ToolGrasp-v0`` (a clamp's opening, a trigger's travel, a flashlight's switch)
 and its loads act in the operate phase.
 
@@ -51,6 +52,8 @@ HAND_START_RANGE = (0.03, 0.03, 0.02, math.radians(30.0), math.radians(6.0), mat
 """Half-widths of the uniform random start of the arm's joints about home: x, y, z (m; the
 palm's grasp site is then 16-20 cm above the table top), yaw, pitch, roll (rad)."""
 _OFF_TABLE = 0.02  # (m) a tool frame this far below the table top has left the table
+_HAND_BOTTOM = 0.17  # (m) the flat hand's lowest point above the table top, the arm at home
+_START_CLEARANCE = 0.04  # (m) the hand starts at least this far above the tool's top
 _REACH_SCALE = 10.0  # (1/m) the reach term falls to 24 % at 2.5 cm, 76 % off at 10 cm
 
 
@@ -107,6 +110,8 @@ class TableTask(UseTask):
         d.qpos[hand.qpos_adr] = hand.flat_posture  # open, the thumb in the palm's plane
         d.ctrl[hand.actuator_ids] = hand.flat_posture
         start = rng.uniform(-1.0, 1.0, 6) * np.array(HAND_START_RANGE)
+        # over a tool taller than the usual start clears, the hand starts higher
+        start[2] += max(0.0, rest.top + _START_CLEARANCE - _HAND_BOTTOM)
         d.qpos[world.arm_qpos] = start
         d.ctrl[world.arm_actuators] = start
         d.eq_active[world.support_eq] = 0
