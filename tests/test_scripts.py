@@ -175,6 +175,15 @@ def test_evaluate_script_runs_the_table_task_and_refuses_what_it_lacks(tmp_path:
     assert refused.returncode != 0 and "needs --bpnn CHECKPOINT and --head" in refused.stderr
     refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, "--policies", "ppo")
     assert refused.returncode != 0 and "needs --agent MODEL_ZIP" in refused.stderr
+    from stable_baselines3 import PPO
+
+    from hand_env import ToolGraspTableEnv
+
+    fingertip = PPO("MlpPolicy", ToolGraspTableEnv(tools="paper", action_mode="fingertip"))
+    fingertip.save(tmp_path / "fingertip.zip")  # untrained: acts on 6 + 15 values, not 6 + 21
+    agent = ["--policies", "ppo", "--agent", str(tmp_path / "fingertip.zip")]
+    refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, *agent)
+    assert refused.returncode != 0 and "acts on actions of shape (21,)" in refused.stderr
     in_hand = ["--splits", "paper", "--n", "1", "--policies", "bpnn+ppo"]
     refused = run(str(ROOT / "scripts" / "evaluate.py"), *in_hand)
     assert refused.returncode != 0 and "on --task table only" in refused.stderr
