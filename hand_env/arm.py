@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cache
 
 import mujoco
 import numpy as np
@@ -28,9 +29,7 @@ __all__ = [
     "ArmServo",
     "WristController",
     "add_arm",
-    "euler_zxy",
     "home_wrist_rotation",
-    "rotation_zxy",
 ]
 
 ARM_JOINTS = (
@@ -92,13 +91,19 @@ class ArmServo:
 ARM_SERVO = ArmServo()
 
 
-def home_wrist_rotation() -> np.ndarray:
-    """(3, 3) the wrist frame's orientation in the world at the home pose (palm down)."""
+@cache
+def _home_wrist_rotation() -> np.ndarray:
     model = load_hand_model()
     wrist = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, WRIST_BODY)
     mat = np.zeros(9)
     mujoco.mju_quat2Mat(mat, model.body_quat[wrist])
     return mat.reshape(3, 3)
+
+
+def home_wrist_rotation() -> np.ndarray:
+    """(3, 3) the wrist frame's orientation in the world at the home pose (palm down; the
+    hand model is read once per process)."""
+    return _home_wrist_rotation().copy()
 
 
 def add_arm(spec: mujoco.MjSpec, servo: ArmServo = ARM_SERVO) -> None:
@@ -136,28 +141,6 @@ def add_arm(spec: mujoco.MjSpec, servo: ArmServo = ARM_SERVO) -> None:
         actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         actuator.set_to_position(kp=gain)
-
-
-def rotation_zxy(yaw: float, pitch: float, roll: float) -> np.ndarray:
-    """(3, 3) ``Rz(yaw) Rx(pitch) Ry(roll)``: the arm hinges' rotation in the wrist's home
-    frame."""
-    cz, sz = math.cos(yaw), math.sin(yaw)
-    cx, sx = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(roll), math.sin(roll)
-    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
-    ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
-    return rz @ rx @ ry
-
-
-def euler_zxy(rotation: np.ndarray) -> tuple[float, float, float]:
-    """(yaw, pitch, roll) with ``rotation_zxy(yaw, pitch, roll) == rotation`` (pitch in
-    [-pi/2, pi/2])."""
-    r = rotation
-    pitch = math.asin(max(-1.0, min(1.0, float(r[2, 1]))))
-    roll = math.atan2(-float(r[2, 0]), float(r[2, 2]))
-    yaw = math.atan2(-float(r[0, 1]), float(r[1, 1]))
-    return yaw, pitch, roll
 
 
 class WristController:
@@ -214,7 +197,8 @@ class WristController:
             qx = tw * x + tx * w + ty * z - tz * y
             qy = tw * y - tx * z + ty * w + tz * x
             qz = tw * z + tx * y - ty * x + tz * w
-            # the zxy angles of that rotation (as euler_zxy, from the matrix's entries)
+            # the zxy angles of that rotation: R = Rz(yaw) Rx(pitch) Ry(roll) gives pitch =
+            # asin R[2,1], roll = atan2(-R[2,0], R[2,2]), yaw = atan2(-R[0,1], R[1,1])
             pitch = math.asin(max(-1.0, min(1.0, 2.0 * (qy * qz + qw * qx))))
             roll = math.atan2(-2.0 * (qx * qz - qw * qy), 1.0 - 2.0 * (qx * qx + qy * qy))
             yaw = math.atan2(-2.0 * (qx * qy - qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz))
@@ -231,7 +215,8 @@ class WristController:
 
 
 def _quat_zxy(yaw: float, pitch: float, roll: float) -> tuple[float, float, float, float]:
-    """The unit quaternion (w, x, y, z) of ``rotation_zxy(yaw, pitch, roll)``."""
+    """The unit quaternion (w, x, y, z) of ``Rz(yaw) Rx(pitch) Ry(roll)``: the arm hinges'
+    rotation in the wrist's home frame."""
     cz, sz = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
     cx, sx = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
     cy, sy = math.cos(0.5 * roll), math.sin(0.5 * roll)

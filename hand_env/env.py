@@ -270,13 +270,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.joint_names: tuple[str, ...] = hand.joint_names
         # the fingers' actuators, then (on the table) the arm's
         self._actuators = np.concatenate([hand.actuator_ids, self._world.arm_actuators])
-        self._open_posture = hand.open_posture
         self.codec = ActionCodec.for_hand()
         self.fingertip_workspace = self.codec.workspace  # (5, 2, 3) (m, wrist frame)
         # the IK runs on the hand alone: the fingers' kinematics are the same in every world
         self._ik = FingertipIK(load_hand_model())
         fingers: Controller = (
-            FingertipController(self.codec, self._ik, self._open_posture, c.ik_iterations)
+            FingertipController(self.codec, self._ik, hand.open_posture, c.ik_iterations)
             if c.action_mode == "fingertip"
             else JointController(self.codec)
         )
@@ -430,8 +429,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.controller.reset()
         m, d = world.model, world.data
         mujoco.mj_resetData(m, d)
-        d.qpos[world.hand.qpos_adr] = self._open_posture
-        d.ctrl[world.hand.actuator_ids] = self._open_posture
+        posture = self.task.start_posture(world.hand)
+        d.qpos[world.hand.qpos_adr] = posture
+        d.ctrl[world.hand.actuator_ids] = posture
         outcome = self.task.initialize_episode(world, read, self._target_state, self.np_random)
         self.controller.start(d.qpos[world.arm_qpos])
         self._step = 0

@@ -223,6 +223,11 @@ class HandIndex:
         return _require_id(self.model, mujoco.mjtObj.mjOBJ_SITE, GRASP_SITE)
 
     @cached_property
+    def grasp_site_position(self) -> np.ndarray:
+        """(3,) the palm's grasp site in the wrist frame (m): the site is the wrist body's."""
+        return np.array(self.model.site_pos[self.grasp_site_id])
+
+    @cached_property
     def wrist_body_id(self) -> int:
         return _require_id(self.model, mujoco.mjtObj.mjOBJ_BODY, WRIST_BODY)
 

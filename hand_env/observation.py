@@ -82,6 +82,10 @@ OBSERVATION_STRUCTURE: dict[str, slice] = _slices(LAYOUT)
 OBSERVATION_SIZE = OBSERVATION_STRUCTURE["phase_progress"].stop
 TABLE_OBSERVATION_STRUCTURE: dict[str, slice] = _slices(TABLE_LAYOUT)
 """Slices of the table task's observation (``ToolGraspTable-v0``) by name."""
+_STRUCTURE_OF_SIZE = {
+    OBSERVATION_SIZE: OBSERVATION_STRUCTURE,
+    TABLE_OBSERVATION_STRUCTURE["phase_progress"].stop: TABLE_OBSERVATION_STRUCTURE,
+}
 
 
 def features_from_observation(observation: np.ndarray) -> np.ndarray:
@@ -89,9 +93,7 @@ def features_from_observation(observation: np.ndarray) -> np.ndarray:
     (of ``ToolGrasp-v0`` / ``ToolGraspHold-v0``, or of ``ToolGraspTable-v0``: told apart by
     their size)."""
     obs = np.asarray(observation, dtype=np.float64)
-    sizes = {OBSERVATION_SIZE: OBSERVATION_STRUCTURE}
-    sizes[TABLE_OBSERVATION_STRUCTURE["phase_progress"].stop] = TABLE_OBSERVATION_STRUCTURE
-    s = sizes.get(obs.shape[-1]) if obs.ndim else None
+    s = _STRUCTURE_OF_SIZE.get(obs.shape[-1]) if obs.ndim else None
     if s is None:
         raise ValueError(
             f"observation of shape {obs.shape}: expected (..., {OBSERVATION_SIZE}) "

@@ -22,7 +22,7 @@ from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.gun import Gun
 from hand_env.tools.stick import Stick
 
-__all__ = ["N_CONTACT_GROUPS", "Readouts", "quat_angle_between"]
+__all__ = ["N_CONTACT_GROUPS", "Readouts", "quat_angle_between", "quat_to_matrix"]
 
 N_CONTACT_GROUPS = len(FINGERS) + 1  # five fingers, then the palm
 
@@ -32,6 +32,15 @@ def quat_angle_between(q1: Sequence[float], q2: Sequence[float]) -> float:
     ``2 acos |q1 . q2|``, in plain floats (this runs every control step)."""
     dot = abs(q1[0] * q2[0] + q1[1] * q2[1] + q1[2] * q2[2] + q1[3] * q2[3])
     return 2.0 * math.acos(min(1.0, dot))
+
+
+def quat_to_matrix(quat: Sequence[float] | np.ndarray) -> np.ndarray:
+    """(3, 3) the rotation matrix of quaternion ``quat`` (w, x, y, z; normalized here: an
+    observation's float32 quaternion is a little off unit length)."""
+    q = np.asarray(quat, dtype=np.float64)
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, q / np.linalg.norm(q))
+    return mat.reshape(3, 3)
 
 
 class Readouts:

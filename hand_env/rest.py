@@ -10,7 +10,6 @@ kept.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -20,8 +19,7 @@ import numpy as np
 from hand_env.arm import ARM_SERVO
 from hand_env.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
 from hand_env.tools.base import ToolSpec
-from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
-from hand_env.tools.gun import Gun
+from hand_env.tools.clamp import Clamp
 from hand_env.tools.stick import Stick
 
 __all__ = ["RestPose", "RestPoseError", "lying_orientation", "rest_pose", "settle"]
@@ -30,16 +28,6 @@ _SETTLE_TIME = 1.5  # (s) simulated to let a tool come to rest
 _AT_REST_SPEED = 0.005  # (m/s and rad/s) a tool slower than this has come to rest
 _DROP_GAP = 0.001  # (m) the tool is laid down this far above the table
 _STOPPING_DAMPING = 20.0  # (1/s, per kg of tool) damping that stops a tool still rolling
-
-
-def _run_until_at_rest(world: ToolWorld, steps: int) -> bool:
-    """Step the world up to ``steps`` physics steps; True once the tool is at rest."""
-    m, d, dof = world.model, world.data, world.tool_dof
-    for _ in range(steps // 25):
-        mujoco.mj_step(m, d, nstep=25)
-        if float(np.abs(d.qvel[dof : dof + 6]).max()) < _AT_REST_SPEED:
-            return True
-    return False
 
 
 class RestPoseError(RuntimeError):
@@ -77,17 +65,15 @@ def lying_orientation(tool: ToolSpec) -> np.ndarray:
     """
     if isinstance(tool, Clamp):
         return np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-    if isinstance(tool, Gun):
-        return np.diag([1.0, -1.0, -1.0])
     if isinstance(tool, Stick) and tool.variant == "flashlight":
         return np.eye(3)  # its switch on top: a light laid on its switch rolls off it
     return np.diag([1.0, -1.0, -1.0])
 
 
-def _extent(world: ToolWorld, sign: float) -> float:
+def _extent(world: ToolWorld, d: mujoco.MjData, sign: float) -> float:
     """(m, world z) the lowest (``sign`` -1) or highest (+1) point of the tool's geoms'
-    bounding boxes."""
-    m, d = world.model, world.data
+    bounding boxes in the state ``d``."""
+    m = world.model
     best = -math.inf
     for g in world.tool_geoms:
         centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
@@ -97,18 +83,23 @@ def _extent(world: ToolWorld, sign: float) -> float:
     return sign * best
 
 
-def _lowest_point(world: ToolWorld) -> float:
-    """(m, world z) the lowest point of the tool's geoms' bounding boxes."""
-    return _extent(world, -1.0)
+def _run_until_at_rest(world: ToolWorld, d: mujoco.MjData, steps: int) -> bool:
+    """Step ``d`` up to ``steps`` physics steps; True once the tool is at rest."""
+    m, dof = world.model, world.tool_dof
+    for _ in range(steps // 25):
+        mujoco.mj_step(m, d, nstep=25)
+        if float(np.abs(d.qvel[dof : dof + 6]).max()) < _AT_REST_SPEED:
+            return True
+    return False
 
 
 def settle(world: ToolWorld) -> RestPose:
     """Lay the world's tool down on the table, away from the hand, and simulate until it
-    rests; the world's state is left as it ends (reset it before an episode)."""
+    rests, in a state of its own (the world's ``data`` is left as it is)."""
     if not world.table:
         raise ValueError("rest poses are found in a table world (build_world(tool, table=True))")
-    m, d = world.model, world.data
-    mujoco.mj_resetData(m, d)
+    m = world.model
+    d = mujoco.MjData(m)
     d.qpos[world.arm_qpos[2]] = ARM_SERVO.position_range[2][1]
     d.ctrl[world.arm_actuators] = d.qpos[world.arm_qpos]  # the hand held high, out of the way
     d.ctrl[world.hand.actuator_ids] = d.qpos[world.hand.qpos_adr]
@@ -122,17 +113,17 @@ def settle(world: ToolWorld) -> RestPose:
     if world.state_qpos >= 0 and state is not None:
         d.qpos[world.state_qpos] = state
     mujoco.mj_forward(m, d)
-    d.qpos[q + 2] -= _lowest_point(world) - (TABLE_TOP + _DROP_GAP)
+    d.qpos[q + 2] -= _extent(world, d, -1.0) - (TABLE_TOP + _DROP_GAP)
     mujoco.mj_forward(m, d)
     steps = round(_SETTLE_TIME / m.opt.timestep)
     dof = world.tool_dof
-    if not _run_until_at_rest(world, steps):
+    if not _run_until_at_rest(world, d, steps):
         # a tool that keeps rolling (a tiny light cone) is stopped by damping its free joint,
         # as a hand laying it down would hold it until it is still
         saved = m.dof_damping[dof : dof + 6].copy()
         m.dof_damping[dof : dof + 6] = _STOPPING_DAMPING * world.tool_mass
         try:
-            stopped = _run_until_at_rest(world, steps)
+            stopped = _run_until_at_rest(world, d, steps)
         finally:
             m.dof_damping[dof : dof + 6] = saved
         if not stopped:
@@ -147,35 +138,19 @@ def settle(world: ToolWorld) -> RestPose:
         quat=tuple(float(v) for v in d.qpos[q + 3 : q + 7]),  # type: ignore[arg-type]
         height=float(pos[2] - TABLE_TOP),
         centre=(float(com[0] - pos[0]), float(com[1] - pos[1])),
-        top=_extent(world, 1.0) - TABLE_TOP,
+        top=_extent(world, d, 1.0) - TABLE_TOP,
     )
 
 
 _CACHE: dict[ToolSpec, RestPose] = {}
 
 
-def rest_key(tool: ToolSpec) -> ToolSpec:
-    """The tool a rest pose is found for: ``tool`` with its state at rest (a clamp at its
-    widest, where its return spring holds it; a trigger released)."""
-    if isinstance(tool, Clamp):
-        return dataclasses.replace(tool, open_angle=CLAMP_MAX_OPEN)
-    if isinstance(tool, Gun):
-        return dataclasses.replace(tool, trigger=0.0)
-    return tool
-
-
 def rest_pose(world: ToolWorld) -> RestPose:
-    """The rest pose of the world's tool (found by :func:`settle` the first time, then
-    kept; the world's state is changed when it is found)."""
-    key = rest_key(world.tool)
-    pose = _CACHE.get(key)
+    """The rest pose of the world's tool, in the state the world holds it (the table task
+    presents each tool at rest: a clamp open at its widest, where its spring holds it, a
+    trigger released). Found by :func:`settle` the first time, then kept; the world's state
+    is not touched."""
+    pose = _CACHE.get(world.tool)
     if pose is None:
-        loaded = world.tool
-        if key != loaded:
-            world.load_tool(key)
-        try:
-            pose = _CACHE[key] = settle(world)
-        finally:
-            if key != loaded:
-                world.load_tool(loaded)
+        pose = _CACHE[world.tool] = settle(world)
     return pose

@@ -28,13 +28,13 @@ from hand_env.arm import home_wrist_rotation
 from hand_env.hand import load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.readouts import quat_to_matrix
 from hand_env.rest import RestPose
 from hand_env.table_env import ToolGraspTableEnv
 from policies.bpnn import BPNNPolicy
 from policies.files import write_json
 from policies.scripted import closed_hand_action
-from policies.table_planner import MotionExecutor, TableGrasp, TablePlan, _quat_to_matrix
-from policies.table_scripted import grasp_site_in_wrist
+from policies.table_planner import MotionExecutor, TableGrasp, TablePlan
 
 __all__ = ["HEAD_FORMAT", "BPNNTablePolicy", "HeadError", "WristHead", "head_row"]
 
@@ -62,7 +62,7 @@ def head_row(plan: TablePlan, rest: RestPose, envelope_radius: float) -> np.ndar
     hand_y = np.array([c, s])
     site = np.array(rest.centre) + hand_x * dx + hand_y * dy  # from the tool frame's origin
     height = rest.top - rest.height + dz
-    rest_rot = _quat_to_matrix(np.array(rest.quat))
+    rest_rot = quat_to_matrix(np.array(rest.quat))
     rest_heading = math.atan2(rest_rot[1, 0], rest_rot[0, 0])  # what an observer sees as 0
     return np.array(
         [
@@ -169,7 +169,7 @@ class BPNNTablePolicy:
         self.codec = env.codec
         self.fist = closed_hand_action(env.joint_names)
         self.home = home_wrist_rotation()
-        self.site = grasp_site_in_wrist()
+        self.site = env._world.hand.grasp_site_position  # (m, wrist frame)
         self._grasp: TableGrasp | None = None
         self.last_gesture = 0
 
@@ -182,7 +182,7 @@ class BPNNTablePolicy:
         yaw, site_x, site_y, height, squeeze, close_at = self.head.row(plan.gesture).tolist()
         fingers_q = self.ik.solve_command(plan.fingertips).qpos
         fingers = (1.0 - squeeze) * self.codec.joints_to_action(fingers_q) + squeeze * self.fist
-        tool_rot = _quat_to_matrix(obs[S["tool_table_quat"]])
+        tool_rot = quat_to_matrix(obs[S["tool_table_quat"]])
         tool_pos = obs[S["tool_table_pos"]]
         heading = math.atan2(tool_rot[1, 0], tool_rot[0, 0])  # the tool x axis' heading
         c, s = math.cos(heading + yaw), math.sin(heading + yaw)

@@ -3,9 +3,10 @@
 A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' closed grasp
 (a normalized joint action) and when they close. The :class:`MotionExecutor` runs it:
 
-1. pregrasp: the wrist above the grasp pose (``approach_height``), the hand flat and open;
+1. pregrasp: the wrist above the grasp pose (``approach_height``), the hand flat and open,
+   through the first half of the grasp phase before ``close_at``;
 2. approach: down onto the grasp pose (both follow the tool's observed pose);
-3. close: at ``close_step`` the fingers take the grasp's action, the wrist stays;
+3. close: at ``close_at`` the fingers take the grasp's action, the wrist stays;
 4. squeeze and lift: the fingers keep squeezing (position servos against their force limits)
    while the wrist rises ``lift_target`` through the lift phase, without turning;
 5. from the hold phase on the wrist stays where it is.
@@ -37,13 +38,13 @@ import numpy as np
 
 from hand_env.arm import home_wrist_rotation
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
+from hand_env.readouts import quat_to_matrix
 from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
-from hand_env.tasks import UseTask, commanded_states
+from hand_env.tasks import commanded_states
 from hand_env.tasks.schedule import TablePhase
 from hand_env.tools.base import ToolSpec, palm_side_extent
 from policies.scripted import closed_hand_action
-from policies.table_scripted import grasp_site_in_wrist
 from policies.teacher import Plan, Teacher
 
 __all__ = [
@@ -72,13 +73,6 @@ _HIGH = np.array([2.0 * math.pi, 0.04, 0.04, 0.02, 1.0, 0.9])
 _GRID_YAWS = tuple(k * math.pi / 4.0 for k in range(8))
 _GRID_SQUEEZE = (1.0, 0.0)
 _GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
-
-
-def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    mat = np.zeros(9)
-    q = np.asarray(quat, dtype=np.float64)
-    mujoco.mju_quat2Mat(mat, q / np.linalg.norm(q))
-    return mat.reshape(3, 3)
 
 
 @dataclass(frozen=True)
@@ -130,17 +124,16 @@ class MotionExecutor:
             )
         wrist = env.controller.wrist  # type: ignore[attr-defined]
         self.max_step, self.max_turn = float(wrist.max_step), float(wrist.max_turn)
-        self.flat = env.codec.joints_to_action(env._world.hand.flat_posture)
+        self.flat = env.codec.joints_to_action(env.task.start_posture(env._world.hand))
         self.approach_height = approach_height
         sched = env.task.schedule
-        self._grasp_steps = sched.phase_steps(TablePhase.GRASP)  # type: ignore[attr-defined]
         lift_steps = sched.phase_steps(TablePhase.LIFT)  # type: ignore[attr-defined]
         self._lift_action = min(1.0, lift_target / (lift_steps * self.max_step))
 
     def wrist_action(self, observation: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """(6,) the wrist action toward the world pose ``pos`` (m, table frame), ``rot``."""
         now_pos = observation[S["wrist_pos"]].astype(np.float64)
-        now_rot = _quat_to_matrix(observation[S["wrist_quat"]])
+        now_rot = quat_to_matrix(observation[S["wrist_quat"]])
         action = np.zeros(6)
         action[:3] = np.clip(_GAIN * (pos - now_pos) / self.max_step, -1.0, 1.0)
         error = np.zeros(4)
@@ -160,14 +153,13 @@ class MotionExecutor:
         fingers = grasp.finger_action
         if phase == TablePhase.GRASP:
             progress = float(obs[S["phase_progress"]][0])
-            tool_rot = _quat_to_matrix(obs[S["tool_table_quat"]])
+            tool_rot = quat_to_matrix(obs[S["tool_table_quat"]])
             tool_pos = obs[S["tool_table_pos"]].astype(np.float64)
             rot = tool_rot @ grasp.wrist_rot
             pos = tool_pos + tool_rot @ grasp.wrist_pos
-            step = progress * self._grasp_steps
             if progress < grasp.close_at:
                 fingers = self.flat
-                if step < 0.5 * grasp.close_at * self._grasp_steps:
+                if progress < 0.5 * grasp.close_at:  # the first half: above the grasp
                     pos = pos + [0.0, 0.0, self.approach_height]
                 wrist = self.wrist_action(obs, pos, rot)
         elif phase == TablePhase.LIFT:
@@ -234,8 +226,7 @@ class TablePlanner:
         self.executor = MotionExecutor(self.env)
         self.fist = closed_hand_action(self.env.joint_names)
         self.home = home_wrist_rotation()
-        self._use = UseTask(self.env.config, self.env.dt)
-        self.site = grasp_site_in_wrist()  # (m, wrist frame)
+        self.site = self.env._world.hand.grasp_site_position  # (m, wrist frame)
 
     def _grasp(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
         """The grasp of ``params`` (:data:`PARAMETERS`) for a tool lying in ``rest``: the
@@ -243,7 +234,7 @@ class TablePlanner:
         the tool's centre of mass (offset) at the tool's top (offset), expressed in the tool
         frame (so the same grasp serves every yaw and place the tool is laid at)."""
         yaw, dx, dy, dz, squeeze, close_at = params.tolist()
-        rest_rot = _quat_to_matrix(np.array(rest.quat))
+        rest_rot = quat_to_matrix(np.array(rest.quat))
         c, s = math.cos(yaw), math.sin(yaw)
         turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         wrist_world = turn @ self.home  # the wrist's axes for a tool laid at yaw 0
@@ -259,12 +250,14 @@ class TablePlanner:
         """The parameters of the in-hand grasp's pose (the tool where ``ToolGrasp-v0``
         presents it in the palm), with the in-hand plan's fingers; None when that pose is
         not palm-down for the tool as it lies (a clamp lying flat)."""
-        rest_rot = _quat_to_matrix(np.array(rest.quat))
+        rest_rot = quat_to_matrix(np.array(rest.quat))
         turn = rest_rot @ self.home.T  # in-hand: the wrist's axes are the tool's
         if abs(turn[2, 2] - 1.0) > 1e-6:
             return None
         wrist_world = rest_rot
-        presented = self._use.presented_tool(tool, 0.0 if target_state is None else target_state)
+        # the in-hand planner's env presents the tool as ToolGrasp-v0 does
+        in_hand = self.teacher.env.task
+        presented = in_hand.presented_tool(tool, 0.0 if target_state is None else target_state)
         lift = palm_side_extent(presented) + self.env.config.clearance  # site to tool origin
         to_origin = -np.array([rest.centre[0], rest.centre[1], 0.0])
         return np.array(
@@ -362,13 +355,9 @@ class TablePlanner:
             scored = [(*evaluate(p, seeds), p) for p in samples]
             scored.sort(key=lambda item: -item[0])
             for value, ok, grasp, params in scored:
-                if not ok:
-                    continue
-                if all(self.score(tool, target_state, grasp, s)[1] for s in checks):
-                    episodes += len(checks)
+                if ok and (not checks or evaluate(params, checks)[1]):
                     best = (value, True, params, grasp)
                     break
-                episodes += len(checks)
             if best is not None and best[1]:
                 break
             if best is None or scored[0][0] > best[0]:

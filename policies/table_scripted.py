@@ -13,56 +13,17 @@ from __future__ import annotations
 import numpy as np
 
 from hand_env.arm import WristController
-from hand_env.hand import GRASP_SITE, WRIST_BODY, load_hand_model
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
+from hand_env.readouts import quat_to_matrix
 from hand_env.tasks.schedule import TablePhase
 from policies.scripted import closed_hand_action
 
-__all__ = ["CentreGraspPolicy", "grasp_site_in_wrist", "wrist_action_toward"]
+__all__ = ["CentreGraspPolicy"]
 
 _APPROACH_HEIGHT = 0.05  # (m) the grasp site waits this far above the tool before lowering
 _ALIGNED = 0.01  # (m) horizontal error below which the hand lowers
 _CLOSE_AT = 0.6  # fraction of the grasp phase after which the fingers close
 _LIFT_ACTION = 0.6  # wrist z action through the lift phase: 15 cm in 1 s at the defaults
-
-
-def grasp_site_in_wrist() -> np.ndarray:
-    """(3,) the palm's grasp site in the wrist frame (m)."""
-    import mujoco
-
-    model = load_hand_model()
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, GRASP_SITE)
-    wrist = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, WRIST_BODY)
-    rot = data.xmat[wrist].reshape(3, 3)
-    return np.asarray(rot.T @ (data.site_xpos[site] - data.xpos[wrist]))
-
-
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = (float(v) for v in q / np.linalg.norm(q))
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def wrist_action_toward(
-    observation: np.ndarray, site_target: np.ndarray, site_in_wrist: np.ndarray, max_step: float
-) -> np.ndarray:
-    """(6,) the wrist action that moves the grasp site toward ``site_target`` (m, table frame)
-    without turning the hand: the position error in units of ``max_step`` (m per step),
-    clipped to [-1, 1]."""
-    s = TABLE_OBSERVATION_STRUCTURE
-    wrist_pos = observation[s["wrist_pos"]].astype(np.float64)
-    rot = _quat_to_matrix(observation[s["wrist_quat"]].astype(np.float64))
-    site = wrist_pos + rot @ site_in_wrist
-    action = np.zeros(WristController.action_dim)
-    action[:3] = np.clip((np.asarray(site_target) - site) / max_step, -1.0, 1.0)
-    return action
 
 
 class CentreGraspPolicy:
@@ -72,15 +33,21 @@ class CentreGraspPolicy:
         joint_names: ``env.unwrapped.joint_names`` (the closed hand's joint order).
         max_step: ``env.unwrapped.controller.wrist.max_step`` (m per step at wrist action 1).
         open_action: (21,) the open hand's normalized joint action.
+        site_in_wrist: (3,) the palm's grasp site in the wrist frame (m,
+            ``HandIndex.grasp_site_position``).
     """
 
     def __init__(
-        self, joint_names: tuple[str, ...], max_step: float, open_action: np.ndarray
+        self,
+        joint_names: tuple[str, ...],
+        max_step: float,
+        open_action: np.ndarray,
+        site_in_wrist: np.ndarray,
     ) -> None:
         self.closed = closed_hand_action(joint_names)
         self.open = np.asarray(open_action, dtype=np.float32)
         self.max_step = max_step
-        self.site_in_wrist = grasp_site_in_wrist()
+        self.site_in_wrist = np.asarray(site_in_wrist, dtype=np.float64)
 
     @classmethod
     def for_env(cls, env: object) -> CentreGraspPolicy:
@@ -94,8 +61,9 @@ class CentreGraspPolicy:
                 "commands joint targets)"
             )
         wrist = base.controller.wrist  # type: ignore[attr-defined]
-        flat = base.codec.joints_to_action(base._world.hand.flat_posture)
-        return cls(base.joint_names, wrist.max_step, flat)
+        hand = base._world.hand
+        flat = base.codec.joints_to_action(base.task.start_posture(hand))
+        return cls(base.joint_names, wrist.max_step, flat, hand.grasp_site_position)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """(27,) the action for one table observation (97 values)."""
@@ -113,13 +81,16 @@ class CentreGraspPolicy:
         fingers = self.closed
         if phase == TablePhase.GRASP:
             target = tool + [0.0, 0.0, radius + _APPROACH_HEIGHT]
-            rot = _quat_to_matrix(obs[s["wrist_quat"]])
+            rot = quat_to_matrix(obs[s["wrist_quat"]])
             site = obs[s["wrist_pos"]] + rot @ self.site_in_wrist
             if np.linalg.norm(site[:2] - tool[:2]) < _ALIGNED:
                 target[2] = tool[2] + radius
             if progress < _CLOSE_AT:
                 fingers = self.open
-            wrist = wrist_action_toward(obs, target, self.site_in_wrist, self.max_step)
+            # the grasp site toward the target without turning the hand: the error in
+            # units of the largest step
+            wrist = np.zeros(WristController.action_dim)
+            wrist[:3] = np.clip((target - site) / self.max_step, -1.0, 1.0)
         elif phase == TablePhase.LIFT:
             wrist = np.zeros(6)
             wrist[2] = _LIFT_ACTION  # straight up

@@ -458,7 +458,7 @@ class Teacher:
         model = load_hand_model()
         self.ik = FingertipIK(model)
         hand = HandIndex(model)
-        self.site = np.array(model.site_pos[hand.grasp_site_id])  # (m, wrist frame)
+        self.site = hand.grasp_site_position  # (m, wrist frame)
         closed = np.where(
             [n.endswith("_abd") for n in hand.joint_names], 0.0, hand.joint_range[:, 1]
         )

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from hand_env.rest import rest_pose
-from hand_env.tasks import UseTask
 from hand_env.tools import SPLITS, from_dict, tool_split
 from policies.dataset import knowledge_base_commands
 from policies.executors import LocalExecutor
@@ -41,8 +40,7 @@ def _plan(job: tuple[int, dict[str, Any], float | None]) -> tuple[int, int, bool
     plan = _PLANNER.plan(tool, target_state=command)
     env = _PLANNER.env
     rest = rest_pose(env._world)  # the planner's env holds the tool as it lay
-    use = UseTask(env.config, env.dt)
-    radius = use.observed_features(tool, command).envelope_radius
+    radius = env.task.observed_features(tool, command).envelope_radius
     row = head_row(plan, rest, radius)
     return index, plan.hand_plan.gesture.number, plan.success, row.tolist()
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hand_env import Clamp, Gun, Stick, ToolGraspEnv, ToolGraspTableEnv
-from hand_env.arm import ARM_SERVO, euler_zxy, rotation_zxy
+from hand_env.arm import ARM_SERVO, WristController, home_wrist_rotation
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
 from hand_env.registration import TABLE_ENV_ID, TABLE_MAX_EPISODE_STEPS
 from hand_env.rest import rest_pose
@@ -188,12 +188,38 @@ def test_the_hand_pushes_on_the_table_with_finite_force_and_no_deep_penetration(
     assert deepest < 0.005
 
 
-def test_zxy_angles_round_trip() -> None:
+def test_a_wrist_turn_composes_with_the_target_in_the_world_frame() -> None:
+    home = home_wrist_rotation()
+    controller = WristController(max_step=0.01, max_turn=0.1)
+
+    def rotation(axis_angle: np.ndarray) -> np.ndarray:
+        quat, mat = np.zeros(4), np.zeros(9)
+        angle = float(np.linalg.norm(axis_angle))
+        mujoco.mju_axisAngle2Quat(quat, axis_angle / angle, angle)
+        mujoco.mju_quat2Mat(mat, quat)
+        return mat.reshape(3, 3)
+
+    def hinges(yaw: float, pitch: float, roll: float) -> np.ndarray:
+        # the arm's hinges in turn: about the wrist's z (palmar), x (radial), y (distal)
+        return (
+            rotation(yaw * np.eye(3)[2])
+            @ rotation(pitch * np.eye(3)[0])
+            @ rotation(roll * np.eye(3)[1])
+        )
+
     rng = np.random.default_rng(0)
-    for _ in range(50):
-        yaw, pitch, roll = rng.uniform(-3.0, 3.0), rng.uniform(-1.4, 1.4), rng.uniform(-3.0, 3.0)
-        got = euler_zxy(rotation_zxy(yaw, pitch, roll))
-        np.testing.assert_allclose(rotation_zxy(*got), rotation_zxy(yaw, pitch, roll), atol=1e-9)
+    for _ in range(100):
+        start = np.concatenate(
+            [rng.uniform(-0.1, 0.1, 3), rng.uniform([-2.5, -0.8, -1.2], [2.5, 0.8, 1.2])]
+        )
+        controller.reset(start)
+        action = rng.uniform(-1.0, 1.0, 6)
+        got = controller.command(action, commit=False)
+        np.testing.assert_allclose(got[:3], start[:3] + 0.01 * action[:3])
+        expected = rotation(0.1 * action[3:]) @ home @ hinges(*start[3:])
+        np.testing.assert_allclose(home @ hinges(*got[3:]), expected, atol=1e-9)
+        assert abs(got[3] - start[3]) < 0.5  # the yaw never jumps a full circle
+        np.testing.assert_array_equal(controller.target, start)  # commit=False keeps it
 
 
 def test_phases_and_observation_follow_the_table_schedule() -> None:
@@ -352,7 +378,8 @@ def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command(
 
 
 def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_yaw() -> None:
-    from policies.table_planner import TablePlanner, TablePlannerConfig, _quat_to_matrix
+    from hand_env.readouts import quat_to_matrix
+    from policies.table_planner import TablePlanner, TablePlannerConfig
     from policies.teacher import Plan
 
     planner = TablePlanner(TablePlannerConfig(population=2, elites=1, iterations=1))
@@ -365,7 +392,7 @@ def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_ya
         obs, _ = env.reset(seed=seed, options={"tool": HAMMER})
         rest = rest_pose(env._world)
         grasp = planner._grasp(rest, hand_plan, np.array([0.7, 0.0, 0.0, 0.01, 1.0, 0.6]))
-        tool_rot = _quat_to_matrix(obs[s["tool_table_quat"]])
+        tool_rot = quat_to_matrix(obs[s["tool_table_quat"]])
         wrist_rot = tool_rot @ grasp.wrist_rot
         wrist_pos = obs[s["tool_table_pos"]] + tool_rot @ grasp.wrist_pos
         site = wrist_pos + wrist_rot @ planner.site

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from hand_env.hand import HandIndex
 from hand_env.readouts import Readouts
 from hand_env.scene import ToolWorld
 from hand_env.tasks.config import TaskConfig
@@ -113,11 +114,16 @@ class Task:
         state = 0.0 if target_state is None else target_state
         return self.features(self.presented_tool(tool, state), state)
 
+    def start_posture(self, hand: HandIndex) -> np.ndarray:
+        """(21,) the finger joint angles (rad) the episode starts in, and holds until the
+        first action: the open hand."""
+        return hand.open_posture
+
     def initialize_episode(
         self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
     ) -> StepOutcome:
-        """Set the world up for a new episode (the hand is already in its starting posture);
-        returns the judgement of the starting state."""
+        """Set the world up for a new episode (the world is reset and the hand already in
+        :meth:`start_posture`); returns the judgement of the starting state."""
         raise NotImplementedError
 
     def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hand_env.hand import HandIndex
 from hand_env.readouts import Readouts, quat_angle_between
 from hand_env.rest import rest_pose
 from hand_env.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
@@ -55,6 +56,14 @@ _OFF_TABLE = 0.02  # (m) a tool frame this far below the table top has left the 
 _HAND_BOTTOM = 0.17  # (m) the flat hand's lowest point above the table top, the arm at home
 _START_CLEARANCE = 0.04  # (m) the hand starts at least this far above the tool's top
 _REACH_SCALE = 10.0  # (1/m) the reach term falls to 24 % at 2.5 cm, 76 % off at 10 cm
+
+
+def _reach(world: ToolWorld) -> float:
+    """(m) from the palm's grasp site to the tool's centre of mass."""
+    d = world.data
+    return math.dist(
+        d.site_xpos[world.hand.grasp_site_id].tolist(), d.xipos[world.tool_body].tolist()
+    )
 
 
 @dataclass
@@ -101,14 +110,14 @@ class TableTask(UseTask):
             presented = dataclasses.replace(presented, open_angle=target_state * CLAMP_MAX_OPEN)
         return super().features(presented, target_state)
 
+    def start_posture(self, hand: HandIndex) -> np.ndarray:
+        """The flat open hand: the thumb in the palm's plane, clear of the table below."""
+        return hand.flat_posture
+
     def _place(self, world: ToolWorld, rng: np.random.Generator) -> None:
         c = self.config
-        rest = rest_pose(world)  # (the first time, simulated in this world: reset it after)
-        m, d = world.model, world.data
-        mujoco.mj_resetData(m, d)
-        hand = world.hand
-        d.qpos[hand.qpos_adr] = hand.flat_posture  # open, the thumb in the palm's plane
-        d.ctrl[hand.actuator_ids] = hand.flat_posture
+        rest = rest_pose(world)
+        d = world.data
         start = rng.uniform(-1.0, 1.0, 6) * np.array(HAND_START_RANGE)
         # over a tool taller than the usual start clears, the hand starts higher
         start[2] += max(0.0, rest.top + _START_CLEARANCE - _HAND_BOTTOM)
@@ -160,10 +169,7 @@ class TableTask(UseTask):
         state_ok, state_error, success = self._judge_use(world, readouts, step, state, checked)
         terms = TableRewardTerms()
         terms.success = c.success_reward_weight if success else 0.0
-        d = world.data
-        reach = math.dist(
-            d.site_xpos[world.hand.grasp_site_id].tolist(), d.xipos[world.tool_body].tolist()
-        )
+        reach = _reach(world)
         if c.reward_type == "dense":
             touching = int(np.count_nonzero(contacts))
             terms.reach = c.reach_reward_weight * (1.0 - math.tanh(_REACH_SCALE * reach))
@@ -175,11 +181,7 @@ class TableTask(UseTask):
                     0.0, 1.0 - rotation / c.rotation_tolerance
                 )
                 terms.stability = c.stability_reward_weight * keep * (lift >= c.lift_height)
-                if self._gates:
-                    terms.gate = c.gate_reward_weight * sum(self._gates.values()) / len(self._gates)
-                if self._states:
-                    scaled = state_error / (5.0 * self.state_tolerance)
-                    terms.operation = c.operation_reward_weight * max(0.0, 1.0 - scaled)
+                self._use_terms(terms, state_error, gates=True)
             if dropped:
                 terms.drop = -c.drop_penalty_weight
         info = self._info(displacement, rotation, state_ok)
@@ -189,10 +191,6 @@ class TableTask(UseTask):
 
     def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
         outcome = super()._begin(world, readouts, target_state)
-        d = world.data
-        reach = math.dist(
-            d.site_xpos[world.hand.grasp_site_id].tolist(), d.xipos[world.tool_body].tolist()
-        )
-        outcome.info.update({"lift": 0.0, "reach_distance": reach})
+        outcome.info.update({"lift": 0.0, "reach_distance": _reach(world)})
         outcome.terms = TableRewardTerms()
         return outcome

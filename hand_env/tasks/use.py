@@ -47,7 +47,7 @@ import numpy as np
 
 from hand_env.readouts import N_CONTACT_GROUPS, Readouts
 from hand_env.scene import ToolWorld
-from hand_env.tasks.base import StepOutcome
+from hand_env.tasks.base import RewardTerms, StepOutcome
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.hold import HoldTask
 from hand_env.tasks.schedule import Phase
@@ -238,16 +238,22 @@ class UseTask(HoldTask):
         )
         terms = self._common_terms(phase, contacts, displacement, rotation, success, dropped)
         if c.reward_type == "dense":
-            if phase != Phase.CLOSE and self._gates:
-                held = sum(self._gates.values()) / len(self._gates)
-                terms.gate = c.gate_reward_weight * held
-            if self._states:  # every step, so that the close phase learns the command; 0 at
-                # five tolerances
-                scaled = state_error / (5.0 * self.state_tolerance)
-                terms.operation = c.operation_reward_weight * max(0.0, 1.0 - scaled)
+            # the operation term every step, so that the close phase learns the command
+            self._use_terms(terms, state_error, gates=phase != Phase.CLOSE)
         info = self._info(displacement, rotation, state_ok)
         info.update(self._use_info(state_ok, state_error))
         return StepOutcome(phase, success, dropped, terms, info)
+
+    def _use_terms(self, terms: RewardTerms, state_error: float, gates: bool) -> None:
+        """The dense use terms: ``reward_operation`` (1 at the command, 0 at five
+        tolerances) for a tool with a commanded state, and, with ``gates``, ``reward_gate``
+        (the fraction of the tool's gates holding)."""
+        c = self.config
+        if gates and self._gates:
+            terms.gate = c.gate_reward_weight * sum(self._gates.values()) / len(self._gates)
+        if self._states:
+            scaled = state_error / (5.0 * self.state_tolerance)
+            terms.operation = c.operation_reward_weight * max(0.0, 1.0 - scaled)
 
     def _judge_use(
         self, world: ToolWorld, readouts: Readouts, step: int, state: float, checked: bool
