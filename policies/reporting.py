@@ -23,12 +23,13 @@ __all__ = [
 ]
 
 TABLE_MARKER = re.compile(
-    r"<!-- table: (?P<source>[\w./-]+) (?P<which>[\w-]+) -->\n(?P<body>.*?)\n<!-- end table -->",
+    r"<!-- table: (?P<source>[\w./-]+) (?P<which>[\w:-]+) -->\n(?P<body>.*?)\n<!-- end table -->",
     re.DOTALL,
 )
 """A rendered table in a Markdown file: ``<!-- table: docs/benchmark.json test -->``, the
 table, ``<!-- end table -->``; ``which`` is a split name (per tool kind), ``use-`` and a split
-name (per use condition), or ``seeds``."""
+name (per use condition), or ``seeds``, after the env's id and a colon where the file holds
+several envs (``ToolGraspTable-v0:use-test``)."""
 
 
 def _cell(summary: dict[str, Any], kind: str) -> str:
@@ -112,8 +113,18 @@ def condition_table(conditions: dict[str, Any], split: str) -> str:
 
 
 def render(report: dict[str, Any], which: str) -> str:
-    """The table ``which`` (a split, ``use-`` and a split, or ``seeds``) of a
-    ``benchmark.json`` dict."""
+    """The table ``which`` (a split, ``use-`` and a split, or ``seeds``; ``ENV_ID:`` before
+    it for one env of a file with ``envs``) of a ``benchmark.json`` dict."""
+    env_id, _, which = which.rpartition(":")
+    if "envs" in report:
+        if env_id not in report["envs"]:
+            raise KeyError(
+                f"table {env_id + ':' if env_id else ''}{which}: expected one of the file's "
+                f"envs before a colon ({', '.join(report['envs'])})"
+            )
+        report = report["envs"][env_id]
+    elif env_id:
+        raise KeyError(f"table {env_id}:{which}: this benchmark.json holds one env, no 'envs'")
     if which == "seeds":
         return seed_table(report["rl_seeds"])
     if which.startswith("use-"):

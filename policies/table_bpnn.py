@@ -19,8 +19,10 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -29,14 +31,25 @@ from hand_env.hand import load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
 from hand_env.readouts import quat_to_matrix
-from hand_env.rest import RestPose
+from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
+from hand_env.tools import ToolSpec, from_dict
 from policies.bpnn import BPNNPolicy
+from policies.dataset import knowledge_base_commands
+from policies.executors import Executor
 from policies.files import write_json
 from policies.scripted import closed_hand_action
-from policies.table_planner import MotionExecutor, TableGrasp, TablePlan
+from policies.table_planner import MotionExecutor, TableGrasp, TablePlan, TablePlanner
 
-__all__ = ["HEAD_FORMAT", "BPNNTablePolicy", "HeadError", "WristHead", "head_row"]
+__all__ = [
+    "HEAD_FORMAT",
+    "BPNNTablePolicy",
+    "HeadBuild",
+    "HeadError",
+    "WristHead",
+    "build_head",
+    "head_row",
+]
 
 HEAD_FORMAT = ("toolgrasp-wrist-head", 1)
 """The wrist head file's name and version."""
@@ -144,6 +157,70 @@ class WristHead:
             tuple(data["fallback"]),
             {int(k): int(v) for k, v in data["plans"].items()},
         )
+
+
+@dataclass(frozen=True)
+class HeadBuild:
+    """What :func:`build_head` planned: the head (None when no plan succeeded), and each
+    plan's gesture, success and seconds, in job order (tool by tool, command by command)."""
+
+    head: WristHead | None
+    gestures: np.ndarray
+    success: np.ndarray
+    seconds: np.ndarray
+
+
+_HEAD_PLANNER: TablePlanner | None = None
+
+
+def _start_head_planner() -> None:
+    global _HEAD_PLANNER
+    _HEAD_PLANNER = TablePlanner()
+
+
+def _plan_head_row(
+    job: tuple[int, dict[str, Any], float | None],
+) -> tuple[int, int, bool, list[float], float]:
+    """One knowledge-base (tool, command) planned on the table: (job index, gesture,
+    success, head row, seconds)."""
+    index, tool_dict, command = job
+    planner = _HEAD_PLANNER
+    assert planner is not None, "the worker's table planner was not started"
+    tool = from_dict(tool_dict)
+    plan = planner.plan(tool, target_state=command)
+    env = planner.env
+    rest = rest_pose(env._world)  # the planner's env holds the tool as it lay
+    radius = env.task.observed_features(tool, command).envelope_radius
+    row = head_row(plan, rest, radius)
+    return index, plan.hand_plan.gesture.number, plan.success, row.tolist(), plan.seconds
+
+
+def build_head(
+    tools: Sequence[ToolSpec],
+    executor: Executor,
+    progress: Callable[[int, int], None] | None = None,
+) -> HeadBuild:
+    """Plan every tool of ``tools`` under each of its use-task knowledge-base commands with
+    the :class:`~policies.table_planner.TablePlanner` (jobs on ``executor``) and tabulate the
+    successful plans by gesture. ``progress(done, total)`` is called after each plan."""
+    jobs = [
+        (k, tool.to_dict(), command)
+        for k, (tool, command) in enumerate(
+            (tool, command) for tool in tools for command in knowledge_base_commands(tool, "use")
+        )
+    ]
+    results = []
+    for result in executor.map_unordered(_plan_head_row, jobs, _start_head_planner):
+        results.append(result)
+        if progress is not None:
+            progress(len(results), len(jobs))
+    results.sort()
+    gestures = np.array([r[1] for r in results], dtype=int)
+    success = np.array([r[2] for r in results], dtype=bool)
+    rows = np.array([r[3] for r in results], dtype=np.float64)
+    seconds = np.array([r[4] for r in results], dtype=np.float64)
+    head = WristHead.fit(gestures[success], rows[success]) if success.any() else None
+    return HeadBuild(head, gestures, success, seconds)
 
 
 def _median_row(rows: np.ndarray) -> np.ndarray:

@@ -1,22 +1,29 @@
-"""The ToolGrasp benchmark: every policy on the test, ood and paper splits.
+"""The ToolGrasp benchmark: every policy on the test, ood and paper splits of both envs.
 
     MUJOCO_GL=egl python scripts/benchmark.py --out results
 
-The task is the use task (``--task hold``: the hold task), where the tool's use commands the
-grasp: success is reported per use condition (clamp shut / half / open, trigger carry / half /
-full, switch off / on, twist, strike, hold), with the mean over conditions as the headline
-(each counts once however many episodes it has) beside the pooled rate, and per tool kind.
+Runs ``ToolGrasp-v0`` (the use task; ``--task hold``: ``ToolGraspHold-v0``, the hold task)
+and ``ToolGraspTable-v0`` (the table task; ``--no-table`` leaves it out). Success is reported
+per use condition (clamp shut / half / open, trigger carry / half / full, switch off / on,
+twist, strike, hold), with the mean over conditions as the headline (each counts once however
+many episodes it has) beside the pooled rate, and per tool kind.
 
-Builds what is missing (the knowledge-base datasets, the BPNN checkpoint), trains the RL agents
-with a small budget (``--full``: the 200k-step budget of the headline numbers; ``--use-saved``:
-keep agents already trained in --out; an interrupted agent's run resumes from its checkpoint,
-and a saved run with other settings is refused, not overwritten), then evaluates random,
-scripted, planner, BPNN, BPNN + PPO residual and PPO from scratch (fingertip mode),
-``--episodes-per-tool`` (3) presentations of each tool, and writes into --out:
-``benchmark.md`` (the tables), ``benchmark.json`` (every number: per policy, split and tool
-kind, ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``; in
-the use task ``conditions`` holds the same per use condition and ``mean_over_conditions``),
-``success_per_kind.png`` and ``learning_curves.png``.
+Builds what is missing (the knowledge-base datasets, resumable), trains the BPNN, builds the
+BPNN's wrist head for the table (the table planner on the first ``--head-tools`` training
+tools), trains the RL agents of both envs with a small budget (``--full``: the 200k-step
+budget of the headline numbers; ``--use-saved``: keep agents and a head already in --out; an
+interrupted agent's run resumes from its checkpoint, and a saved run with other settings is
+refused, not overwritten), then evaluates random, scripted, planner, BPNN, BPNN + PPO
+residual and PPO from scratch. In ``ToolGrasp-v0`` the BPNN and the agents act in fingertip
+mode, ``--episodes-per-tool`` (3) presentations of each tool; on the table every policy acts
+in joint mode (the wrist's motion, then the fingers), ``scripted`` is the centre grasp and
+``planner`` and ``bpnn`` run the motion executor, ``--table-episodes-per-tool`` (1)
+presentations of each tool. Writes into --out: ``benchmark.md`` (the tables), ``benchmark.json``
+(every number, each env's under its id in ``envs``: per policy, split and tool kind,
+``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``; with the
+commands, ``conditions`` holds the same per use condition and ``mean_over_conditions``),
+``success_per_kind.png`` and ``learning_curves.png`` (``table_success_per_kind.png`` and
+``table_learning_curves.png`` for the table).
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +42,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from hand_env import tool_split  # noqa: E402
+from hand_env.registration import ENV_ID, HOLD_ENV_ID, TABLE_ENV_ID  # noqa: E402
 from hand_env.tasks import IN_HAND_TASKS  # noqa: E402
 from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
 from policies.dataset import build_dataset, describe  # noqa: E402
@@ -49,6 +58,7 @@ from policies.progress import Progress
 from policies.provenance import git_state, markdown_footer, provenance
 from policies.reporting import condition_table, seed_spread, seed_table, table
 from policies.roster import EvaluationJob, PolicySpec, no_setup, run_evaluation, train_run
+from policies.table_bpnn import HeadError, WristHead, build_head
 from policies.training import (  # noqa: E402
     RunConfig,
     TrainingError,
@@ -59,6 +69,19 @@ from policies.training import (  # noqa: E402
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 RL_POLICIES = ("bpnn+ppo", "ppo")
 """The policies trained with several seeds (--seeds)."""
+
+
+@dataclass(frozen=True)
+class EnvPlan:
+    """One env of the run: its id, task, the RL agents' action modes, where its files go,
+    and how many presentations of each tool it is evaluated on."""
+
+    env_id: str
+    task: str
+    agent_modes: dict[str, str]  # RL policy -> RunConfig.mode
+    runs_dir: Path
+    episodes_per_tool: int
+    plot_prefix: str
 
 
 class Stages:
@@ -84,6 +107,8 @@ def plots(
     report: dict[str, Any],
     curves: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]],
     out: Path,
+    prefix: str,
+    title: str,
     metadata: dict[str, str],
 ) -> None:
     import matplotlib
@@ -99,9 +124,10 @@ def plots(
         ax.bar(np.arange(len(kinds)) + i * width, rates, width, label=name)
     ax.set_xticks(np.arange(len(kinds)) + 0.4 - width / 2, kinds, rotation=30, ha="right")
     ax.set_ylabel("success on the test split (%)")
+    ax.set_title(title)
     ax.legend(ncol=3, fontsize=8)
     fig.tight_layout()
-    save_figure(fig, out / "success_per_kind.png", metadata=metadata)
+    save_figure(fig, out / f"{prefix}success_per_kind.png", metadata=metadata)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 4))
     for i, name in enumerate(RL_POLICIES):
@@ -115,11 +141,80 @@ def plots(
             ax.plot(runs[0][0], 100 * mean, color=colour, marker="o", label=f"{name} (mean)")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success on the test split (%)")
-    ax.set_title("PPO learning curves (eval callback; thin: each seed)")
+    ax.set_title(f"{title}: PPO learning curves (thin: each seed)")
     ax.legend()
     fig.tight_layout()
-    save_figure(fig, out / "learning_curves.png", metadata=metadata)
+    save_figure(fig, out / f"{prefix}learning_curves.png", metadata=metadata)
     plt.close(fig)
+
+
+def summarise_env(
+    evaluated: dict[tuple[str, ...], list[EpisodeResult]],
+    env_id: str,
+    splits: list[str],
+    rl_seeds: list[int],
+    seed: int,
+    by_condition: bool,
+) -> dict[str, Any]:
+    """One env's part of ``benchmark.json``: per policy and split, per tool kind
+    (``policies``), per use condition (``conditions``) and across the RL seeds
+    (``rl_seeds``)."""
+    report: dict[str, Any] = {}
+    conditions: dict[str, Any] = {}
+    across_seeds: dict[str, Any] = {}
+    for name in POLICIES:
+        seeds = rl_seeds if name in RL_POLICIES else [seed]
+        report[name] = {}
+        for split in splits:
+            per_seed = [evaluated[(env_id, name, str(s), split)] for s in seeds]
+            pooled = [r for results in per_seed for r in results]
+            report[name][split] = {k: v.as_dict() for k, v in summarise(pooled).items()}
+            if by_condition:
+                groups = summarise(pooled, by="use_condition")
+                conditions.setdefault(name, {})[split] = {
+                    "mean_over_conditions": mean_over_groups(groups),
+                    "groups": {k: v.as_dict() for k, v in groups.items()},
+                }
+            if name in RL_POLICIES:
+                rates = [
+                    mean_over_groups(summarise(results, by="use_condition"))
+                    if by_condition
+                    else summarise(results)["all"].success_rate
+                    for results in per_seed
+                ]
+                across_seeds.setdefault(name, {})[split] = seed_spread(rl_seeds, rates)
+    return {"policies": report, "conditions": conditions, "rl_seeds": across_seeds}
+
+
+def env_markdown(
+    plan: EnvPlan, part: dict[str, Any], splits: list[str], rl_seeds: list[int]
+) -> list[str]:
+    """The tables of one env."""
+    md = [f"## {plan.env_id} (task {plan.task}, {plan.episodes_per_tool} per tool)", ""]
+    if part["conditions"]:
+        for split in splits:
+            md += [
+                f"### {split} split: success per use condition (episodes)",
+                "",
+                condition_table(part["conditions"], split),
+                "",
+            ]
+    for split in splits:
+        md += [
+            f"### {split} split: success (95% Wilson interval) per tool kind",
+            "",
+            table(part["policies"], split),
+            "",
+        ]
+    md += [
+        f"### RL agents across seeds {rl_seeds} (the tables above pool their episodes; "
+        + ("success: the mean over use conditions" if part["conditions"] else "success: pooled")
+        + ")",
+        "",
+        seed_table(part["rl_seeds"]),
+        "",
+    ]
+    return md
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -127,11 +222,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--data", type=Path, default=Path("data"), help="dataset folder")
     parser.add_argument(
-        "--task", choices=IN_HAND_TASKS, default="use", help="the env's task (default: use)"
+        "--task",
+        choices=IN_HAND_TASKS,
+        default="use",
+        help="the in-hand env's task (default: use, ToolGrasp-v0; hold: ToolGraspHold-v0)",
+    )
+    parser.add_argument(
+        "--table",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also run ToolGraspTable-v0 (default: with --task use)",
     )
     parser.add_argument("--full", action="store_true", help="200k RL steps per agent")
     parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")
-    parser.add_argument("--use-saved", action="store_true", help="keep trained agents in --out")
+    parser.add_argument(
+        "--use-saved", action="store_true", help="keep trained agents and a wrist head in --out"
+    )
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     add_executor_arguments(parser)
     parser.add_argument("--seed", type=int, default=0)
@@ -143,19 +249,48 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--test-tools", type=int, default=None, help="default: 60")
     parser.add_argument("--ood-tools", type=int, default=30)
     parser.add_argument(
+        "--head-tools",
+        type=int,
+        default=40,
+        help="training tools the table planner plans for the BPNN's wrist head (default 40)",
+    )
+    parser.add_argument(
         "--episodes-per-tool",
         type=int,
         default=3,
-        help="evaluation presentations of each tool (seeds seed + i * k + j)",
+        help="ToolGrasp-v0's presentations of each tool (seeds seed + i * k + j)",
+    )
+    parser.add_argument(
+        "--table-episodes-per-tool",
+        type=int,
+        default=1,
+        help="ToolGraspTable-v0's presentations of each tool (default 1)",
     )
     args = parser.parse_args(argv)
-    for flag in ("train_tools", "test_tools", "ood_tools", "episodes_per_tool", "workers", "seeds"):
+    counts = (
+        "train_tools",
+        "test_tools",
+        "ood_tools",
+        "head_tools",
+        "episodes_per_tool",
+        "table_episodes_per_tool",
+        "workers",
+        "seeds",
+    )
+    for flag in counts:
         value = getattr(args, flag)
         if value is not None and value < 1:
             parser.error(f"--{flag.replace('_', '-')} {value}: expected a positive number")
     if args.steps is not None and args.full:
         parser.error("--steps and --full: give one (--full means --steps 200000)")
+    with_table = args.task == "use" if args.table is None else args.table
+    if with_table and args.task != "use":
+        parser.error(
+            "--task hold --table: the table task is a use task, its BPNN the use task's; "
+            "run the table with --task use"
+        )
     split_sizes = {"test": args.test_tools, "ood": args.ood_tools, "paper": None}
+    splits = list(split_sizes)
     steps = args.steps if args.steps is not None else (200_000 if args.full else 20_000)
     if steps < 1000:
         parser.error(f"--steps {steps}: expected at least 1000")
@@ -167,15 +302,41 @@ def main(argv: list[str] | None = None) -> int:
     started = time.time()
     code = git_state()  # the code this run starts with (a later commit does not change it)
     stage = Stages()
+    envs = [
+        EnvPlan(
+            ENV_ID if args.task == "use" else HOLD_ENV_ID,
+            args.task,
+            {"bpnn+ppo": "residual", "ppo": "fingertip"},
+            out / "runs",
+            args.episodes_per_tool,
+            "",
+        )
+    ]
+    if with_table:
+        envs.append(
+            EnvPlan(
+                TABLE_ENV_ID,
+                "table",
+                {"bpnn+ppo": "residual", "ppo": "joint"},
+                out / "runs" / "table",
+                args.table_episodes_per_tool,
+                "table_",
+            )
+        )
 
     try:
         executor = executor_from_arguments(args)
     except ExecutorError as err:
         parser.error(str(err))
     stage("knowledge base (the planner; built once, resumable)")
-    datasets = {}
     dataset_paths = {}
-    for split, n in (("train", args.train_tools), ("test", args.test_tools)):
+    # the use task's planner plans each test episode's command itself, so only the hold task
+    # needs the test split's plans (it replays them)
+    kb_splits = [("train", args.train_tools)]
+    if args.task == "hold":
+        kb_splits.append(("test", args.test_tools))
+    train = None
+    for split, n in kb_splits:
         path = args.data / args.task / (f"{split}.npz" if n is None else f"{split}_{n}.npz")
         data = build_dataset(
             split,
@@ -188,15 +349,16 @@ def main(argv: list[str] | None = None) -> int:
             task=args.task,
         )
         print(f"  {path}: {describe(data)}")
-        datasets[split] = data
         dataset_paths[split] = path
+        if split == "train":
+            train = data
+    assert train is not None
 
     stage(
         "BPNN (the paper's training rule; fingertip network to "
         f"E < {TrainConfig().fingertip_goal}, see TrainConfig)"
     )
     checkpoint = out / "bpnn.pt"
-    train = datasets["train"]
     ok = train["success"]
     policy, result_m, result_f = BPNNPolicy.fit(
         train["features"][ok], train["gesture"][ok], train["fingertips"][ok], TrainConfig()
@@ -207,20 +369,55 @@ def main(argv: list[str] | None = None) -> int:
         f"fingertips: {result_f.iterations} (converged {result_f.converged}); {checkpoint}"
     )
 
+    head_path = out / "table_head.json"
+    head_summary: dict[str, Any] = {}
+    if with_table:
+        stage(f"wrist head (the table planner on {args.head_tools} training tools)")
+        saved_head = None
+        if args.use_saved and head_path.is_file():
+            try:
+                saved_head = WristHead.load(head_path)
+            except HeadError as err:
+                raise SystemExit(f"error: --use-saved: {err}") from None
+        if saved_head is not None:
+            print(f"  {head_path}: kept ({sum(saved_head.plans.values())} plans)")
+            head_summary = {"kept": True, "plans": saved_head.plans}
+        else:
+            built = build_head(
+                tool_split("train", n=args.head_tools), executor, Progress("table plans")
+            )
+            if built.head is None:
+                raise SystemExit(
+                    f"error: none of the {len(built.success)} table plans succeeded; no wrist "
+                    "head, so the table's BPNN cannot be evaluated (try more --head-tools)"
+                )
+            built.head.save(head_path)
+            head_summary = {
+                "plans": int(len(built.success)),
+                "succeeded": int(built.success.sum()),
+                "seconds_per_plan": float(np.median(built.seconds)),
+            }
+            print(
+                f"  {head_path}: {head_summary['succeeded']} of {head_summary['plans']} plans "
+                f"succeeded, {head_summary['seconds_per_plan']:.1f} s per plan (median)"
+            )
+
     stage(f"RL agents, {steps} steps each, seeds {rl_seeds}")
     runs = {
-        (name, seed): RunConfig(
-            mode=mode,
-            task=args.task,
+        (plan.env_id, name, seed): RunConfig(
+            mode=plan.agent_modes[name],
+            task=plan.task,
             steps=steps,
             seed=seed,
             bpnn=str(checkpoint),
-            out=str(out / "runs" / name.replace("+", "_") / f"seed{seed}"),
+            head=str(head_path) if plan.task == "table" else None,
+            out=str(plan.runs_dir / name.replace("+", "_") / f"seed{seed}"),
             eval_every=min(steps, max(500, steps // 8)),
             eval_episodes=20,
             checkpoint_every=max(5000, steps // 4),
         )
-        for name, mode in (("bpnn+ppo", "residual"), ("ppo", "fingertip"))
+        for plan in envs
+        for name in RL_POLICIES
         for seed in rl_seeds
     }
     todo = {
@@ -235,57 +432,67 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         for run_out, summary in trainer.map_unordered(train_run, list(todo.values()), no_setup):
-            print(f"  {run_out}: {summary['steps_per_s'] or 0:.0f} steps/s")
+            print(f"  {run_out}: {summary['steps_per_s'] or 0:.0f} steps/s", flush=True)
     except TrainingError as refusal:  # a saved run that this one cannot resume
         raise SystemExit(
             f"error: {refusal}\n(benchmark: --use-saved evaluates the saved agents as they are; "
             f"or delete {out / 'runs'}, or pick another --out)"
         ) from None
-    curves = {key: learning_curve(c.out) for key, c in runs.items()}
     # the residual agents act through the wrapper they were trained in, at their runs' scale
     residual_scale = {}
-    for seed in rl_seeds:
-        saved = saved_run_config(runs[("bpnn+ppo", seed)].out)
+    for (env_id, name, seed), config in runs.items():
+        if name != "bpnn+ppo":
+            continue
+        saved = saved_run_config(config.out)
         if saved is None:
-            raise SystemExit(f"error: {runs[('bpnn+ppo', seed)].out} has a model but no config")
-        residual_scale[seed] = float(saved["residual_scale"])
+            raise SystemExit(f"error: {config.out} has a model but no config")
+        residual_scale[(env_id, seed)] = float(saved["residual_scale"])
 
     stage("evaluation")
-    per_tool = args.episodes_per_tool
-    # the test tools are the test knowledge base's (in the use task it holds a tool once per
-    # command)
+    # the test tools are the ones the hold task's test knowledge base planned
     split_tools = {
         split: tool_split(split, n=n, seed=args.seed if split == "test" else 0)
         for split, n in split_sizes.items()
     }
 
-    task = args.task
-
-    def spec(name: str, seed: int, split: str) -> PolicySpec:
+    def spec(plan: EnvPlan, name: str, seed: int, split: str) -> PolicySpec:
+        task = plan.task
+        head = str(head_path) if task == "table" else ""
         # the hold task's test plans are the knowledge base's; the use task's commands are
-        # drawn per episode, so there the planner plans each one
+        # drawn per episode, and the table's tools lie anywhere, so there the planner plans
+        # each one
         if name == "planner" and split == "test" and task == "hold":
             return PolicySpec("stored_plans", dataset=str(dataset_paths["test"]), task=task)
         if name in ("random", "scripted", "planner"):
             return PolicySpec(name, seed=args.seed, task=task)
         if name == "bpnn":
-            return PolicySpec(name, bpnn=str(checkpoint), task=task)
-        agent = str(Path(runs[(name, seed)].out) / "model.zip")
-        scale = residual_scale[seed] if name == "bpnn+ppo" else 0.0
-        return PolicySpec(name, bpnn=str(checkpoint), agent=agent, residual_scale=scale, task=task)
+            return PolicySpec(name, bpnn=str(checkpoint), task=task, head=head)
+        agent = str(Path(runs[(plan.env_id, name, seed)].out) / "model.zip")
+        scale = residual_scale[(plan.env_id, seed)] if name == "bpnn+ppo" else 0.0
+        return PolicySpec(
+            name,
+            bpnn=str(checkpoint),
+            agent=agent,
+            residual_scale=scale,
+            task=task,
+            head=head,
+        )
 
     jobs = [
         EvaluationJob(
-            (name, str(seed), split),
-            spec(name, seed, split),
+            (plan.env_id, name, str(seed), split),
+            spec(plan, name, seed, split),
             tuple(t.to_dict() for t in split_tools[split]),
             args.seed,
-            per_tool,
+            plan.episodes_per_tool,
         )
+        for plan in envs
         for name in POLICIES
         for seed in (rl_seeds if name in RL_POLICIES else [args.seed])
         for split in split_sizes
     ]
+    # the live planners' jobs are the longest: started first, they do not finish last alone
+    jobs.sort(key=lambda job: job.spec.kind != "planner")
     t0 = time.perf_counter()
     evaluated: dict[tuple[str, ...], list[EpisodeResult]] = {}
     for key, results in executor.map_unordered(run_evaluation, jobs, no_setup):
@@ -293,36 +500,24 @@ def main(argv: list[str] | None = None) -> int:
         rate = summarise(results)["all"].success_rate
         headline = mean_over_groups(summarise(results, by="use_condition"))
         print(
-            f"  {key[0]:9s} seed {key[1]} {key[2]:5s}: {100 * rate:5.1f}% of {len(results)}"
-            + (f", {100 * headline:5.1f}% over conditions" if task == "use" else "")
+            f"  {key[0]:17s} {key[1]:9s} seed {key[2]} {key[3]:5s}: {100 * rate:5.1f}% of "
+            f"{len(results)}"
+            + (f", {100 * headline:5.1f}% over conditions" if key[0] != HOLD_ENV_ID else "")
             + f" ({time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
-    report: dict[str, Any] = {}
-    conditions: dict[str, Any] = {}
-    across_seeds: dict[str, Any] = {}
-    for name in POLICIES:
-        seeds = rl_seeds if name in RL_POLICIES else [args.seed]
-        report[name] = {}
-        for split in split_sizes:
-            per_seed = [evaluated[(name, str(seed), split)] for seed in seeds]
-            pooled = [r for results in per_seed for r in results]
-            summary = summarise(pooled)
-            report[name][split] = {k: v.as_dict() for k, v in summary.items()}
-            if task == "use":
-                by_condition = summarise(pooled, by="use_condition")
-                conditions.setdefault(name, {})[split] = {
-                    "mean_over_conditions": mean_over_groups(by_condition),
-                    "groups": {k: v.as_dict() for k, v in by_condition.items()},
-                }
-            if name in RL_POLICIES:
-                rates = [
-                    mean_over_groups(summarise(results, by="use_condition"))
-                    if task == "use"
-                    else summarise(results)["all"].success_rate
-                    for results in per_seed
-                ]
-                across_seeds.setdefault(name, {})[split] = seed_spread(rl_seeds, rates)
+    parts = {
+        plan.env_id: {
+            "task": plan.task,
+            "episodes_per_tool": plan.episodes_per_tool,
+            **summarise_env(
+                evaluated, plan.env_id, splits, rl_seeds, args.seed, plan.task != "hold"
+            ),
+        }
+        for plan in envs
+    }
+    if with_table:
+        parts[TABLE_ENV_ID]["wrist_head"] = head_summary
 
     stage("writing results")
     stage.stop()
@@ -330,8 +525,9 @@ def main(argv: list[str] | None = None) -> int:
         seeds={
             "seed": args.seed,
             "rl": rl_seeds,
-            "evaluation": f"seed + i * {per_tool} + k for presentation k of tool i",
-            "planning": "10^12 + 10 * (seed + i) + k (see TeacherConfig)",
+            "evaluation": "seed + i * k + j for presentation j of tool i, k per tool",
+            "planning": "10^12 + 10 * (seed + i) + k (see TeacherConfig); the table "
+            "planner's from 7 * 10^6 (TABLE_PLANNING_SEEDS)",
         },
         started=started,
         git=code,
@@ -340,55 +536,35 @@ def main(argv: list[str] | None = None) -> int:
     md = [
         "# ToolGrasp benchmark",
         "",
-        f"Task: {task}; RL budget: {steps} steps per agent; seed {args.seed}; "
-        f"{args.episodes_per_tool} presentations per tool; "
-        f"{time.perf_counter() - t_start:.0f} s in all.",
+        f"Envs: {', '.join(p.env_id for p in envs)}; RL budget: {steps} steps per agent; "
+        f"seed {args.seed}; {time.perf_counter() - t_start:.0f} s in all.",
         "",
     ]
-    if task == "use":
-        for split in split_sizes:
-            md += [
-                f"## {split} split: success per use condition (episodes)",
-                "",
-                condition_table(conditions, split),
-                "",
-            ]
-    for split in split_sizes:
-        md += [
-            f"## {split} split: success (95% Wilson interval) per tool kind",
-            "",
-            table(report, split),
-            "",
-        ]
-    md += [
-        f"## RL agents across seeds {rl_seeds} (the tables above pool their episodes; "
-        + ("success: the mean over use conditions" if task == "use" else "success: pooled")
-        + ")",
-        "",
-        seed_table(across_seeds),
-        "",
-    ]
+    for plan in envs:
+        md += env_markdown(plan, parts[plan.env_id], splits, rl_seeds)
     text = "\n".join(md) + markdown_footer(record)
     write_text(out / "benchmark.md", text)
     json_path = args.json or out / "benchmark.json"
     write_json(
         json_path,
         {
-            "task": task,
+            "envs": parts,
             "steps": steps,
             "seed": args.seed,
-            "policies": report,
-            "conditions": conditions,
-            "rl_seeds": across_seeds,
             "provenance": record,
         },
     )
-    plots(report, curves, out, {"Comment": json.dumps(record), "Software": "ToolGrasp"})
+    metadata = {"Comment": json.dumps(record), "Software": "ToolGrasp"}
+    for plan in envs:
+        curves = {
+            (name, seed): learning_curve(config.out)
+            for (env_id, name, seed), config in runs.items()
+            if env_id == plan.env_id
+        }
+        plots(parts[plan.env_id]["policies"], curves, out, plan.plot_prefix, plan.env_id, metadata)
     print(text)
-    print(
-        f"\nwrote {out}/benchmark.md, {json_path}, {out}/success_per_kind.png, "
-        f"{out}/learning_curves.png in {time.perf_counter() - t_start:.0f} s"
-    )
+    seconds = time.perf_counter() - t_start
+    print(f"\nwrote {out}/benchmark.md, {json_path} and the plots in {seconds:.0f} s")
     return 0
 
 

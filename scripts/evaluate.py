@@ -34,6 +34,7 @@ from policies.evaluation import Policy, evaluate, mean_over_groups, summarise
 from policies.files import write_json
 from policies.provenance import provenance
 from policies.random_policy import RandomPolicy
+from policies.roster import PolicyError, PolicySpec, build_table_policy
 from policies.scripted import ScriptedClosePolicy
 from policies.teacher import PlannerPolicy, Teacher
 
@@ -70,77 +71,44 @@ def _make(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
     return PlannerPolicy(Teacher(), env), env
 
 
-def _table_bpnn(args: argparse.Namespace, env: ToolGraspTableEnv, name: str) -> Any:
-    """The BPNN's table policy of ``--bpnn`` and ``--head``."""
-    if args.bpnn is None or args.head is None:
+def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
+    env = _env(args, "joint")
+    assert isinstance(env, ToolGraspTableEnv)
+    if name in ("bpnn", "bpnn+ppo") and (args.bpnn is None or args.head is None):
         raise SystemExit(
             f"error: --task table --policies {name} needs --bpnn CHECKPOINT and --head "
             "WRIST_HEAD (scripts/make_table_head.py builds one)"
         )
-    from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
-
-    try:
-        head = WristHead.load(args.head)
-    except HeadError as err:
-        raise SystemExit(f"error: {err}") from None
-    return BPNNTablePolicy(BPNNPolicy.load(args.bpnn), head, env)
-
-
-def _check_agent(agent: Any, env: gym.Env, path: Path, name: str) -> None:
-    """Refuse an agent trained on other observations or actions than ``env``'s."""
-    spaces = [
-        (agent.observation_space, env.observation_space),
-        (agent.action_space, env.action_space),
-    ]
-    for what, (theirs, ours) in zip(("observation", "action"), spaces, strict=True):
-        if theirs.shape != ours.shape:
-            raise SystemExit(
-                f"error: --agent {path} acts on {what}s of shape {theirs.shape}; --policies "
-                f"{name} here has {ours.shape} (a residual run's agent for bpnn+ppo, a joint "
-                "mode run's for ppo)"
-            )
-
-
-def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
-    env = _env(args, "joint")
-    assert isinstance(env, ToolGraspTableEnv)
-    if name == "bpnn":
-        return _table_bpnn(args, env, name), env
+    scale = 0.0
     if name in ("bpnn+ppo", "ppo"):
         if args.agent is None:
             raise SystemExit(
                 f"error: --policies {name} needs --agent MODEL_ZIP (scripts/finetune_sb3.py "
                 "--task table writes one)"
             )
-        from stable_baselines3 import PPO
+        if name == "bpnn+ppo":
+            from policies.training import saved_run_config
 
-        from policies.residual import BPNNResidualWrapper
-        from policies.training import saved_run_config
-
-        agent = PPO.load(args.agent, device="cpu")
-        if name == "ppo":
-            _check_agent(agent, env, args.agent, name)
-            return agent, env
-        saved = saved_run_config(args.agent.parent)
-        if saved is None or saved.get("mode") != "residual":
-            raise SystemExit(
-                f"error: {args.agent}: no residual run's config.json beside it (its residual "
-                "scale is read from there)"
-            )
-        base = _table_bpnn(args, env, name)
-        wrapped = BPNNResidualWrapper(env, base, float(saved["residual_scale"]))
-        _check_agent(agent, wrapped, args.agent, name)
-        return agent, wrapped
-    assert isinstance(env, ToolGraspTableEnv)
-    if name == "random":
-        return RandomPolicy(int(env.action_space.shape[0]), args.seed), env  # type: ignore[index]
-    if name == "scripted":
-        from policies.table_scripted import CentreGraspPolicy
-
-        return CentreGraspPolicy.for_env(env), env
-    from policies.table_planner import TablePlanner, TablePlannerPolicy
-
-    return TablePlannerPolicy(TablePlanner(), env), env
+            saved = saved_run_config(args.agent.parent)
+            if saved is None or saved.get("mode") != "residual":
+                raise SystemExit(
+                    f"error: {args.agent}: no residual run's config.json beside it (its "
+                    "residual scale is read from there)"
+                )
+            scale = float(saved["residual_scale"])
+    spec = PolicySpec(
+        name,
+        seed=args.seed,
+        bpnn=str(args.bpnn or ""),
+        head=str(args.head or ""),
+        agent=str(args.agent or ""),
+        residual_scale=scale,
+        task="table",
+    )
+    try:
+        return build_table_policy(spec, env)
+    except PolicyError as err:
+        raise SystemExit(f"error: {err}") from None
 
 
 POLICY_NAMES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")

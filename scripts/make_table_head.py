@@ -14,35 +14,11 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-
-from hand_env.rest import rest_pose
-from hand_env.tools import SPLITS, from_dict, tool_split
-from policies.dataset import knowledge_base_commands
+from hand_env.tools import SPLITS, tool_split
 from policies.executors import LocalExecutor
-from policies.table_bpnn import WristHead, head_row
-
-_PLANNER: Any = None
-
-
-def _start() -> None:
-    global _PLANNER
-    from policies.table_planner import TablePlanner
-
-    _PLANNER = TablePlanner()
-
-
-def _plan(job: tuple[int, dict[str, Any], float | None]) -> tuple[int, int, bool, list[float]]:
-    index, tool_dict, command = job
-    tool = from_dict(tool_dict)
-    plan = _PLANNER.plan(tool, target_state=command)
-    env = _PLANNER.env
-    rest = rest_pose(env._world)  # the planner's env holds the tool as it lay
-    radius = env.task.observed_features(tool, command).envelope_radius
-    row = head_row(plan, rest, radius)
-    return index, plan.hand_plan.gesture.number, plan.success, row.tolist()
+from policies.progress import Progress
+from policies.table_bpnn import build_head
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,34 +32,22 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--n {args.n}, --workers {args.workers}: expected positive numbers")
     t0 = time.perf_counter()
     tools = tool_split(args.split, n=args.n)
-    jobs: list[tuple[int, dict[str, Any], float | None]] = []
-    for tool in tools:
-        commands = knowledge_base_commands(tool, "use")
-        for command in commands:
-            jobs.append((len(jobs), tool.to_dict(), command))
-    results = []
-    for k, result in enumerate(LocalExecutor(args.workers).map_unordered(_plan, jobs, _start)):
-        results.append(result)
-        print(f"  plans {k + 1}/{len(jobs)} ({time.perf_counter() - t0:.0f} s)", flush=True)
-    results.sort()
-    gestures = np.array([r[1] for r in results])
-    success = np.array([r[2] for r in results])
-    rows = np.array([r[3] for r in results])
-    if not success.any():
+    built = build_head(tools, LocalExecutor(args.workers), Progress("plans"))
+    if built.head is None:
         print(
-            f"error: none of the {len(results)} plans succeeded; no head written", file=sys.stderr
+            f"error: none of the {len(built.success)} plans succeeded; no head written",
+            file=sys.stderr,
         )
         return 1
-    head = WristHead.fit(gestures[success], rows[success])
-    head.save(args.out)
+    built.head.save(args.out)
     print(
-        f"\n{int(success.sum())} of {len(results)} plans succeeded "
+        f"\n{int(built.success.sum())} of {len(built.success)} plans succeeded "
         f"({args.split}, {len(tools)} tools)"
     )
     print("| gesture | plans | succeeded |\n|---|---|---|")
-    for g in sorted(set(gestures.tolist())):
-        mine = gestures == g
-        print(f"| {g} | {int(mine.sum())} | {int(success[mine].sum())} |")
+    for g in sorted(set(built.gestures.tolist())):
+        mine = built.gestures == g
+        print(f"| {g} | {int(mine.sum())} | {int(built.success[mine].sum())} |")
     print(f"\nwrote {args.out} in {time.perf_counter() - t0:.0f} s")
     return 0
 

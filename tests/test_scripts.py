@@ -211,7 +211,7 @@ def test_make_table_head_plans_and_writes_a_head(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
+def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
     result = run(
         str(ROOT / "scripts" / "benchmark.py"),
         "--out",
@@ -224,6 +224,8 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
         "5",
         "--ood-tools",
         "3",
+        "--head-tools",
+        "3",
         "--steps",
         "1000",
         "--episodes-per-tool",
@@ -233,32 +235,54 @@ def test_benchmark_runs_end_to_end_on_a_tiny_budget(tmp_path: Path) -> None:
     )
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads((tmp_path / "results" / "benchmark.json").read_text())
-    for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
-        seeds = 2 if policy in ("bpnn+ppo", "ppo") else 1  # the RL agents' episodes pooled
-        for split, tools in (("test", 5), ("ood", 3), ("paper", 5)):
-            entry = report["policies"][policy][split]["all"]
-            assert set(entry) >= {"success_rate", "ci95", "episodes"}
-            assert entry["episodes"] == seeds * 2 * tools
-    assert report["task"] == "use"  # the default; every condition of every split is reported
-    for policy, per_split in report["conditions"].items():
-        for split, entry in per_split.items():
-            groups = {k: v for k, v in entry["groups"].items() if k != "all"}
-            rates = [g["success_rate"] for g in groups.values()]
-            assert entry["mean_over_conditions"] == pytest.approx(sum(rates) / len(rates))
-            total = report["policies"][policy][split]["all"]["episodes"]
-            assert sum(g["episodes"] for g in groups.values()) == total
-    spread = report["rl_seeds"]["ppo"]["test"]
-    assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
-    assert spread["min"] <= spread["mean"] <= spread["max"]
+    assert set(report["envs"]) == {"ToolGrasp-v0", "ToolGraspTable-v0"}  # both, by id
+    for env_id, task, per_tool in (("ToolGrasp-v0", "use", 2), ("ToolGraspTable-v0", "table", 1)):
+        part = report["envs"][env_id]
+        assert part["task"] == task and part["episodes_per_tool"] == per_tool
+        for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
+            seeds = 2 if policy in ("bpnn+ppo", "ppo") else 1  # the RL agents' episodes pooled
+            for split, tools in (("test", 5), ("ood", 3), ("paper", 5)):
+                entry = part["policies"][policy][split]["all"]
+                assert set(entry) >= {"success_rate", "ci95", "episodes"}
+                assert entry["episodes"] == seeds * per_tool * tools, (env_id, policy, split)
+        # every condition of every split is reported, the headline their mean
+        for policy, per_split in part["conditions"].items():
+            for split, entry in per_split.items():
+                groups = {k: v for k, v in entry["groups"].items() if k != "all"}
+                rates = [g["success_rate"] for g in groups.values()]
+                assert entry["mean_over_conditions"] == pytest.approx(sum(rates) / len(rates))
+                total = part["policies"][policy][split]["all"]["episodes"]
+                assert sum(g["episodes"] for g in groups.values()) == total
+        spread = part["rl_seeds"]["ppo"]["test"]
+        assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
+        assert spread["min"] <= spread["mean"] <= spread["max"]
+    head = report["envs"]["ToolGraspTable-v0"]["wrist_head"]
+    assert head["plans"] >= 3 and 1 <= head["succeeded"] <= head["plans"]
     assert report["provenance"]["seeds"]["rl"] == [0, 1]
-    assert set(report["provenance"]["stage_seconds"]) >= {"knowledge base", "evaluation"}
-    for agent in ("bpnn_ppo", "ppo"):
-        for seed in (0, 1):
-            run_dir = tmp_path / "results" / "runs" / agent / f"seed{seed}"
-            assert (run_dir / "model.zip").is_file()
-            assert json.loads((run_dir / "config.json").read_text())["task"] == "use"
-    for name in ("benchmark.md", "success_per_kind.png", "learning_curves.png", "bpnn.pt"):
-        assert (tmp_path / "results" / name).is_file()
+    stages = set(report["provenance"]["stage_seconds"])
+    assert stages >= {"knowledge base", "BPNN", "wrist head", "RL agents", "evaluation"}
+    runs = tmp_path / "results" / "runs"
+    for folder, task, modes in (
+        (runs, "use", {"bpnn_ppo": "residual", "ppo": "fingertip"}),
+        (runs / "table", "table", {"bpnn_ppo": "residual", "ppo": "joint"}),
+    ):
+        for agent, mode in modes.items():
+            for seed in (0, 1):
+                config = json.loads((folder / agent / f"seed{seed}" / "config.json").read_text())
+                assert (config["task"], config["mode"]) == (task, mode)
+                assert (folder / agent / f"seed{seed}" / "model.zip").is_file()
+    names = ["benchmark.md", "bpnn.pt", "table_head.json"]
+    plots = ("success_per_kind", "learning_curves")
+    names += [f"{prefix}{plot}.png" for prefix in ("", "table_") for plot in plots]
+    for name in names:
+        assert (tmp_path / "results" / name).is_file(), name
+    markdown = (tmp_path / "results" / "benchmark.md").read_text()
+    assert "## ToolGrasp-v0" in markdown and "## ToolGraspTable-v0" in markdown
+
+
+def test_benchmark_refuses_the_table_with_the_hold_task() -> None:
+    result = run(str(ROOT / "scripts" / "benchmark.py"), "--task", "hold", "--table")
+    assert result.returncode == 2 and "the table task is a use task" in result.stderr
 
 
 def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
