@@ -74,7 +74,8 @@ RL_POLICIES = ("bpnn+ppo", "ppo")
 @dataclass(frozen=True)
 class EnvPlan:
     """One env of the run: its id, task, the RL agents' action modes, where its files go,
-    and how many presentations of each tool it is evaluated on."""
+    how many presentations of each tool it is evaluated on, and how many evaluations each
+    agent's learning curve has (20 test episodes each)."""
 
     env_id: str
     task: str
@@ -82,6 +83,7 @@ class EnvPlan:
     runs_dir: Path
     episodes_per_tool: int
     plot_prefix: str
+    curve_points: int
 
 
 class Stages:
@@ -310,6 +312,7 @@ def main(argv: list[str] | None = None) -> int:
             out / "runs",
             args.episodes_per_tool,
             "",
+            curve_points=8,
         )
     ]
     if with_table:
@@ -321,6 +324,9 @@ def main(argv: list[str] | None = None) -> int:
                 out / "runs" / "table",
                 args.table_episodes_per_tool,
                 "table_",
+                # a table episode is twice as long: at 8 points the curve's 20-episode
+                # evaluations would cost more steps than the training itself
+                curve_points=4,
             )
         )
 
@@ -412,7 +418,7 @@ def main(argv: list[str] | None = None) -> int:
             bpnn=str(checkpoint),
             head=str(head_path) if plan.task == "table" else None,
             out=str(plan.runs_dir / name.replace("+", "_") / f"seed{seed}"),
-            eval_every=min(steps, max(500, steps // 8)),
+            eval_every=min(steps, max(500, steps // plan.curve_points)),
             eval_episodes=20,
             checkpoint_every=max(5000, steps // 4),
         )
