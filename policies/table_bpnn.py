@@ -16,11 +16,12 @@ observed tool pose alone, with no access to the tool's specification, and the
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,13 +34,19 @@ from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_obse
 from hand_env.readouts import quat_to_matrix
 from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
-from hand_env.tools import ToolSpec, from_dict
+from hand_env.tools import from_dict, tool_split
 from policies.bpnn import BPNNPolicy
 from policies.dataset import knowledge_base_commands
 from policies.executors import Executor
 from policies.files import write_json
 from policies.scripted import closed_hand_action
-from policies.table_planner import MotionExecutor, TableGrasp, TablePlan, TablePlanner
+from policies.table_planner import (
+    MotionExecutor,
+    TableGrasp,
+    TablePlan,
+    TablePlanner,
+    TablePlannerConfig,
+)
 
 __all__ = [
     "HEAD_FORMAT",
@@ -49,10 +56,11 @@ __all__ = [
     "WristHead",
     "build_head",
     "head_row",
+    "head_source",
 ]
 
-HEAD_FORMAT = ("toolgrasp-wrist-head", 1)
-"""The wrist head file's name and version."""
+HEAD_FORMAT = ("toolgrasp-wrist-head", 2)
+"""The wrist head file's name and version (2: what it was built from, ``source``)."""
 HEAD_COLUMNS = ("yaw", "site_x", "site_y", "height_over_radius", "squeeze", "close_at")
 """What a head row holds: the yaw (rad), the site's offset from the tool frame's origin along
 the hand's x and y axes (m), its height above the origin less the envelope radius (m), the
@@ -97,15 +105,21 @@ class WristHead:
         rows: gesture number -> its median row (:data:`HEAD_COLUMNS`).
         fallback: the median row over every plan.
         plans: plans per gesture it was built from.
+        source: what the plans were made for (:func:`head_source`; empty for a head fitted
+            from rows given by hand), so that a saved head is reused only for the same.
     """
 
     rows: dict[int, tuple[float, ...]]
     fallback: tuple[float, ...]
     plans: dict[int, int]
+    source: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def fit(cls, gestures: np.ndarray, rows: np.ndarray) -> WristHead:
-        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6)."""
+    def fit(
+        cls, gestures: np.ndarray, rows: np.ndarray, source: dict[str, Any] | None = None
+    ) -> WristHead:
+        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6), made
+        for ``source``."""
         g = np.asarray(gestures, dtype=int)
         r = np.asarray(rows, dtype=np.float64)
         if r.ndim != 2 or r.shape[1] != len(HEAD_COLUMNS) or len(r) != len(g) or not len(g):
@@ -119,7 +133,7 @@ class WristHead:
             mine = r[g == gesture]
             by[gesture] = tuple(float(v) for v in _median_row(mine))
             counts[gesture] = int(len(mine))
-        return cls(by, tuple(float(v) for v in _median_row(r)), counts)
+        return cls(by, tuple(float(v) for v in _median_row(r)), counts, dict(source or {}))
 
     def row(self, gesture: int) -> np.ndarray:
         """The row for ``gesture`` (the fallback when no plan had it)."""
@@ -136,6 +150,7 @@ class WristHead:
                 "rows": {str(k): list(v) for k, v in self.rows.items()},
                 "fallback": list(self.fallback),
                 "plans": {str(k): v for k, v in self.plans.items()},
+                "source": self.source,
             },
         )
 
@@ -156,6 +171,7 @@ class WristHead:
             {int(k): tuple(v) for k, v in data["rows"].items()},
             tuple(data["fallback"]),
             {int(k): int(v) for k, v in data["plans"].items()},
+            dict(data["source"]),
         )
 
 
@@ -195,14 +211,23 @@ def _plan_head_row(
     return index, plan.hand_plan.gesture.number, plan.success, row.tolist(), plan.seconds
 
 
+def head_source(split: str, n: int) -> dict[str, Any]:
+    """What a head built by :func:`build_head` from the first ``n`` tools of ``split`` is
+    made of: the split, the number of tools and the table planner's settings."""
+    return {"split": split, "tools": n, "planner": dataclasses.asdict(TablePlannerConfig())}
+
+
 def build_head(
-    tools: Sequence[ToolSpec],
+    split: str,
+    n: int,
     executor: Executor,
     progress: Callable[[int, int], None] | None = None,
 ) -> HeadBuild:
-    """Plan every tool of ``tools`` under each of its use-task knowledge-base commands with
-    the :class:`~policies.table_planner.TablePlanner` (jobs on ``executor``) and tabulate the
-    successful plans by gesture. ``progress(done, total)`` is called after each plan."""
+    """Plan the first ``n`` tools of ``split``, each under each of its use-task
+    knowledge-base commands, with the :class:`~policies.table_planner.TablePlanner` (jobs on
+    ``executor``) and tabulate the successful plans by gesture. ``progress(done, total)`` is
+    called after each plan."""
+    tools = tool_split(split, n=n)
     jobs = [
         (k, tool.to_dict(), command)
         for k, (tool, command) in enumerate(
@@ -219,7 +244,9 @@ def build_head(
     success = np.array([r[2] for r in results], dtype=bool)
     rows = np.array([r[3] for r in results], dtype=np.float64)
     seconds = np.array([r[4] for r in results], dtype=np.float64)
-    head = WristHead.fit(gestures[success], rows[success]) if success.any() else None
+    head = None
+    if success.any():
+        head = WristHead.fit(gestures[success], rows[success], head_source(split, n))
     return HeadBuild(head, gestures, success, seconds)
 
 

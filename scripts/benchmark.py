@@ -58,7 +58,7 @@ from policies.progress import Progress
 from policies.provenance import git_state, markdown_footer, provenance
 from policies.reporting import condition_table, seed_spread, seed_table, table
 from policies.roster import EvaluationJob, PolicySpec, no_setup, run_evaluation, train_run
-from policies.table_bpnn import HeadError, WristHead, build_head
+from policies.table_bpnn import HeadError, WristHead, build_head, head_source
 from policies.training import (  # noqa: E402
     RunConfig,
     TrainingError,
@@ -385,13 +385,17 @@ def main(argv: list[str] | None = None) -> int:
                 saved_head = WristHead.load(head_path)
             except HeadError as err:
                 raise SystemExit(f"error: --use-saved: {err}") from None
+            wanted = head_source("train", args.head_tools)
+            if saved_head.source != wanted:
+                raise SystemExit(
+                    f"error: --use-saved: {head_path} was built from {saved_head.source}; this "
+                    f"run's head is built from {wanted} (delete it, or pick another --out)"
+                )
         if saved_head is not None:
             print(f"  {head_path}: kept ({sum(saved_head.plans.values())} plans)")
             head_summary = {"kept": True, "plans": saved_head.plans}
         else:
-            built = build_head(
-                tool_split("train", n=args.head_tools), executor, Progress("table plans")
-            )
+            built = build_head("train", args.head_tools, executor, Progress("table plans"))
             if built.head is None:
                 raise SystemExit(
                     f"error: none of the {len(built.success)} table plans succeeded; no wrist "

@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from hand_env.tools import SPLITS, tool_split
+from hand_env.tools import SPLITS
 from policies.executors import LocalExecutor
 from policies.progress import Progress
 from policies.table_bpnn import build_head
@@ -31,8 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.n < 1 or args.workers < 1:
         parser.error(f"--n {args.n}, --workers {args.workers}: expected positive numbers")
     t0 = time.perf_counter()
-    tools = tool_split(args.split, n=args.n)
-    built = build_head(tools, LocalExecutor(args.workers), Progress("plans"))
+    built = build_head(args.split, args.n, LocalExecutor(args.workers), Progress("plans"))
     if built.head is None:
         print(
             f"error: none of the {len(built.success)} plans succeeded; no head written",
@@ -42,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     built.head.save(args.out)
     print(
         f"\n{int(built.success.sum())} of {len(built.success)} plans succeeded "
-        f"({args.split}, {len(tools)} tools)"
+        f"({args.split}, {args.n} tools)"
     )
     print("| gesture | plans | succeeded |\n|---|---|---|")
     for g in sorted(set(built.gestures.tolist())):

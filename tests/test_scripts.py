@@ -278,6 +278,14 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
         assert (tmp_path / "results" / name).is_file(), name
     markdown = (tmp_path / "results" / "benchmark.md").read_text()
     assert "## ToolGrasp-v0" in markdown and "## ToolGraspTable-v0" in markdown
+    # the saved head was built from 3 tools: a run that would build it from 4 does not reuse it
+    again = run(
+        str(ROOT / "scripts" / "benchmark.py"),
+        *("--out", str(tmp_path / "results"), "--data", str(tmp_path / "data")),
+        *("--train-tools", "9", "--test-tools", "5", "--ood-tools", "3", "--steps", "1000"),
+        *("--head-tools", "4", "--use-saved"),
+    )
+    assert again.returncode != 0 and "'tools': 3" in again.stderr and "'tools': 4" in again.stderr
 
 
 def test_benchmark_refuses_the_table_with_the_hold_task() -> None:

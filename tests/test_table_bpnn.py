@@ -12,7 +12,7 @@ import pytest
 
 from hand_env import Stick, ToolGraspTableEnv
 from policies.bpnn import BPNNPolicy
-from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
+from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead, head_source
 from tests.test_bpnn import synthetic
 
 HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
@@ -40,14 +40,17 @@ def test_the_head_takes_medians_per_gesture_with_the_yaw_round_the_circle() -> N
         WristHead.fit(np.array([]), np.zeros((0, 6)))
 
 
-def test_a_saved_head_loads_and_an_old_one_is_refused(tmp_path: Path) -> None:
-    head = WristHead.fit(np.array([6]), np.array([[0.5, 0.0, 0.0, 0.002, 1.0, 0.6]]))
+def test_a_saved_head_loads_with_its_source_and_an_old_one_is_refused(tmp_path: Path) -> None:
+    source = head_source("train", 40)
+    assert source["tools"] == 40 and source["planner"]["population"] >= 1
+    head = WristHead.fit(np.array([6]), np.array([[0.5, 0.0, 0.0, 0.002, 1.0, 0.6]]), source)
     path = head.save(tmp_path / "head.json")
-    assert WristHead.load(path) == head
+    loaded = WristHead.load(path)
+    assert loaded == head and loaded.source == head_source("train", 40) != head_source("train", 3)
     data = json.loads(path.read_text())
-    data["version"] = 0
+    data["version"] = 1
     path.write_text(json.dumps(data))
-    with pytest.raises(HeadError, match="version 0; this ToolGrasp reads version 1"):
+    with pytest.raises(HeadError, match="version 1; this ToolGrasp reads version 2"):
         WristHead.load(path)
     (tmp_path / "junk.json").write_text("[1, 2]")
     with pytest.raises(HeadError, match="not a ToolGrasp wrist head"):
