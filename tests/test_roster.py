@@ -1,0 +1,59 @@
+"""The benchmark's policies rebuilt from specs: the table's, and what a bad spec gets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hand_env import Stick, ToolGraspTableEnv
+from policies.roster import PolicyError, PolicySpec, build_policy, build_table_policy
+from policies.table_bpnn import BPNNTablePolicy
+from policies.table_scripted import CentreGraspPolicy
+
+HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
+
+
+def test_the_table_specs_build_the_table_policies_in_joint_mode() -> None:
+    policy, env = build_policy(PolicySpec("scripted", task="table"))
+    assert isinstance(policy, CentreGraspPolicy) and isinstance(env, ToolGraspTableEnv)
+    policy, env = build_policy(PolicySpec("random", seed=3, task="table"))
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(policy.predict(obs)[0].astype(np.float32))
+    assert policy.predict(obs)[0].shape == (27,)  # the wrist's six, then the 21 joints
+
+
+def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> None:
+    from tests.test_table_bpnn import _policy_and_head
+
+    env = ToolGraspTableEnv(tools=[HANDLE])
+    with pytest.raises(PolicyError, match="needs a BPNN checkpoint and its wrist head"):
+        build_table_policy(PolicySpec("bpnn", task="table"), env)
+    _, bpnn_path, head_path = _policy_and_head(tmp_path)
+    spec = PolicySpec("bpnn", bpnn=str(bpnn_path), head=str(head_path), task="table")
+    policy, same_env = build_table_policy(spec, env)
+    assert isinstance(policy, BPNNTablePolicy) and same_env is env
+    (tmp_path / "old.json").write_text('{"format": "toolgrasp-wrist-head", "version": 1}')
+    with pytest.raises(PolicyError, match="version 1; this ToolGrasp reads version 2"):
+        build_table_policy(
+            PolicySpec("bpnn", bpnn=str(bpnn_path), head=str(tmp_path / "old.json"), task="table"),
+            env,
+        )
+    missing = PolicySpec("ppo", agent=str(tmp_path / "none.zip"), task="table")
+    with pytest.raises(PolicyError, match="is not a file"):
+        build_table_policy(missing, env)
+    no_scale = PolicySpec(
+        "bpnn+ppo", bpnn=str(bpnn_path), head=str(head_path), agent="x.zip", task="table"
+    )
+    with pytest.raises(PolicyError, match="residual_scale 0.0"):
+        build_table_policy(no_scale, env)
+    with pytest.raises(PolicyError, match="joint mode"):
+        build_table_policy(
+            PolicySpec("random", task="table"),
+            ToolGraspTableEnv(tools=[HANDLE], action_mode="fingertip"),
+        )
+    with pytest.raises(ValueError, match="stored plans replay in-hand"):
+        PolicySpec("stored_plans", task="table")
+    with pytest.raises(ValueError, match="PolicySpec.task = 'desk'"):
+        PolicySpec("random", task="desk")
