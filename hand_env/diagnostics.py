@@ -16,12 +16,15 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import warnings
 from collections import deque
 
 import mujoco
+import numpy as np
 
 __all__ = [
     "PhysicsWarning",
+    "WarningWatch",
     "install_mujoco_warning_handler",
     "recent_mujoco_messages",
 ]
@@ -58,3 +61,39 @@ def recent_mujoco_messages() -> list[str]:
     out = list(_MESSAGES)
     _MESSAGES.clear()
     return out
+
+
+class WarningWatch:
+    """MuJoCo's warning counters of one episode's MjData, checked after each step."""
+
+    def __init__(self) -> None:
+        self._counts: np.ndarray | None = None  # a live view into the watched MjData
+        self._seen = 0
+
+    def start(self, data: mujoco.MjData) -> None:
+        """Watch ``data`` from now on (a live view of ``mjData.warning[].number``)."""
+        self._counts = data.warning.number
+        self._seen = int(self._counts.sum())
+
+    def check(self, time: float, tool: object) -> str:
+        """A new MuJoCo warning since the last check, or "". MuJoCo's own checks of qpos,
+        qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the
+        state and count a warning, so a non-finite state shows here too. A new warning is
+        also raised as a :class:`PhysicsWarning` naming the episode's ``time`` (s) and
+        ``tool``, at the caller of the caller (the env's ``step``'s caller)."""
+        counts = self._counts
+        assert counts is not None, "WarningWatch.check before start"
+        count = int(counts.sum())
+        if count == self._seen:
+            return ""
+        self._seen = count
+        names = [mujoco.mjtWarning(i).name for i, n in enumerate(counts) if n > 0]
+        texts = recent_mujoco_messages()
+        message = "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
+        warnings.warn(
+            f"{message} at t = {time:.2f} s of an episode with {tool!r}; the episode is "
+            "truncated (info['physics_warning'])",
+            PhysicsWarning,
+            stacklevel=3,
+        )
+        return message

@@ -4,8 +4,6 @@ the controller)."""
 from __future__ import annotations
 
 import math
-import warnings
-from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -21,20 +19,16 @@ from hand_env.controllers import (
     FingertipController,
     JointController,
 )
-from hand_env.diagnostics import (
-    PhysicsWarning,
-    install_mujoco_warning_handler,
-    recent_mujoco_messages,
-)
+from hand_env.diagnostics import WarningWatch, install_mujoco_warning_handler
 from hand_env.hand import load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.observation import ObservationBuilder
+from hand_env.pool import ToolPool
 from hand_env.readouts import Readouts
 from hand_env.rendering import WorldRenderer
 from hand_env.scene import ToolWorld, WorldCache
 from hand_env.tasks import TASKS, StepOutcome, TaskConfig, TaskConfigError
-from hand_env.tools.base import ToolSpec, compiled_tool
-from hand_env.tools.splits import SPLITS, tool_split
+from hand_env.tools.base import ToolSpec
 
 __all__ = ["ToolGraspEnv"]
 
@@ -247,17 +241,11 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.render_mode = render_mode
         install_mujoco_warning_handler()  # MuJoCo's warnings reach info and PhysicsWarning
-        self._tools = _resolve_tools(c.tools)
-        for tool in self._tools:
-            # compile each tool of the pool once now (its small model, its envelope), so that
-            # a reset only copies numbers into a world: about 1 ms per tool, here
-            compiled_tool(tool)
-            tool.features()
-        self._split_cache: dict[str, list[ToolSpec]] = {}
+        self._pool = ToolPool(c.tools)
         self._worlds = WorldCache(table=self._on_table)
         self._readouts: dict[str, Readouts] = {}
         self._renderer = WorldRenderer(c.width, c.height)
-        self._world = self._worlds.get(self._tools[0])
+        self._world = self._worlds.get(self._pool.tools[0])
         self._read = self._readouts_for(self._world)
 
         self.frame_skip = c.frame_skip
@@ -298,7 +286,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._step = 0
         self._needs_reset = True
         self._target_state = 0.0
-        self._warnings = 0
+        self._watch = WarningWatch()
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:
         read = self._readouts.get(world.topology)
@@ -383,22 +371,6 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # -- reset and step ---------------------------------------------------------------------
 
-    def _pick_tool(self, options: dict[str, Any]) -> ToolSpec:
-        choice = options.get("tool")
-        if choice is None:
-            pool = self._tools
-        elif isinstance(choice, ToolSpec):
-            return choice
-        elif isinstance(choice, str) and choice in SPLITS:
-            if choice not in self._split_cache:
-                self._split_cache[choice] = tool_split(choice)
-            pool = self._split_cache[choice]
-        else:
-            raise ValueError(
-                f"options['tool'] = {choice!r}: expected a ToolSpec or a split name {SPLITS}"
-            )
-        return pool[int(self.np_random.integers(len(pool)))]
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -411,7 +383,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(
                 f"unknown reset option(s) {unknown}: expected any of {list(_RESET_OPTIONS)}"
             )
-        tool = self._pick_tool(options)
+        tool = self._pool.pick(options.get("tool"), self.np_random)
         target = options.get("target_state")
         if target is not None and (
             isinstance(target, bool)
@@ -436,8 +408,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.controller.start(d.qpos[world.arm_qpos])
         self._step = 0
         self._needs_reset = False
-        self._warning_counts = d.warning.number  # a live view of mjData.warning[].number
-        self._warnings = int(self._warning_counts.sum())
+        self._watch.start(d)
         self._features = self.task.features(presented, self._target_state)
         self._features_array = self._features.as_array()
         self._obs.set_episode_constants(self._features, self._target_state)
@@ -464,7 +435,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         mujoco.mj_step1(world.model, d)
         self._step = t + 1
 
-        warning = self._physics_warning()
+        warning = self._watch.check(self._step * self.dt, self.tool)
         contacts = read.contacts_per_finger()
         state = read.tool_state()
         obs = self._obs.build(
@@ -478,25 +449,6 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode == "human":
             self.render()
         return obs, outcome.terms.total, outcome.terminated, truncated, info
-
-    def _physics_warning(self) -> str:
-        """A new MuJoCo warning since the last check, or "". MuJoCo's own checks of qpos,
-        qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the
-        state and count a warning, so a non-finite state shows here too."""
-        count = int(self._warning_counts.sum())
-        if count == self._warnings:
-            return ""
-        self._warnings = count
-        names = [mujoco.mjtWarning(i).name for i, n in enumerate(self._warning_counts) if n > 0]
-        texts = recent_mujoco_messages()
-        message = "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
-        warnings.warn(
-            f"{message} at t = {self._step * self.dt:.2f} s of an episode with {self.tool!r}; "
-            "the episode is truncated (info['physics_warning'])",
-            PhysicsWarning,
-            stacklevel=3,
-        )
-        return message
 
     def _info(
         self, outcome: StepOutcome, contacts: np.ndarray, warning: str, state: float
@@ -543,19 +495,3 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.__init__(render_mode=state["render_mode"], **state["kwargs"])  # type: ignore[misc]
         if state["rng_state"] is not None:
             self.np_random.bit_generator.state = state["rng_state"]
-
-
-def _resolve_tools(tools: object) -> list[ToolSpec]:
-    """The tool pool of ``TaskConfig.tools``."""
-    if isinstance(tools, str):
-        if tools not in SPLITS:
-            raise TaskConfigError(f"tools = {tools!r}: expected a split name {SPLITS}")
-        return tool_split(tools)
-    if isinstance(tools, ToolSpec):
-        return [tools]
-    if isinstance(tools, Sequence) and tools and all(isinstance(t, ToolSpec) for t in tools):
-        return list(tools)
-    raise TaskConfigError(
-        f"tools = {tools!r}: expected a split name {SPLITS}, a ToolSpec or a non-empty "
-        "list of ToolSpec"
-    )
