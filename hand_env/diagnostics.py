@@ -75,12 +75,11 @@ class WarningWatch:
         self._counts = data.warning.number
         self._seen = int(self._counts.sum())
 
-    def check(self, time: float, tool: object) -> str:
-        """A new MuJoCo warning since the last check, or "". MuJoCo's own checks of qpos,
-        qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the
-        state and count a warning, so a non-finite state shows here too. A new warning is
-        also raised as a :class:`PhysicsWarning` naming the episode's ``time`` (s) and
-        ``tool``, at the caller of the caller (the env's ``step``'s caller)."""
+    def check(self) -> str:
+        """A new MuJoCo warning since the last check, or "" (the common case costs a sum
+        and a comparison). MuJoCo's own checks of qpos, qvel and qacc (NaN, inf or huge
+        values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the state and count a warning, so a
+        non-finite state shows here too."""
         counts = self._counts
         assert counts is not None, "WarningWatch.check before start"
         count = int(counts.sum())
@@ -89,11 +88,16 @@ class WarningWatch:
         self._seen = count
         names = [mujoco.mjtWarning(i).name for i, n in enumerate(counts) if n > 0]
         texts = recent_mujoco_messages()
-        message = "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
+        return "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
+
+    @staticmethod
+    def warn(message: str, time: float, tool: object) -> None:
+        """Raise ``message`` (from :meth:`check`) as a :class:`PhysicsWarning` naming the
+        episode's ``time`` (s) and ``tool``, at the caller of the caller (the env's
+        ``step``'s caller)."""
         warnings.warn(
             f"{message} at t = {time:.2f} s of an episode with {tool!r}; the episode is "
             "truncated (info['physics_warning'])",
             PhysicsWarning,
             stacklevel=3,
         )
-        return message

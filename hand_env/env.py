@@ -435,7 +435,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         mujoco.mj_step1(world.model, d)
         self._step = t + 1
 
-        warning = self._watch.check(self._step * self.dt, self.tool)
+        warning = self._watch.check()
+        if warning:
+            self._watch.warn(warning, self._step * self.dt, self.tool)
         contacts = read.contacts_per_finger()
         state = read.tool_state()
         obs = self._obs.build(
