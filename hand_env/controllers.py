@@ -176,10 +176,11 @@ class FingertipController(Controller):
         if self._settled and np.array_equal(goal, self.targets):
             return self.joint_command
         if self._started:
-            q = self.ik.track(goal, self.joint_command, self.iterations)
+            # goal is finite (a clipped action's), the command inside the limits
+            q = self.ik.track_unchecked(goal, self.joint_command, self.iterations)
             # tracking is deterministic: once it makes no progress it never will for these
             # targets, so the command is held like a full solve's
-            settled = np.array_equal(q, self.joint_command)
+            settled = q is self.joint_command
         else:
             q, settled = self.ik.solve_command(goal).qpos, True
         if commit:

@@ -149,6 +149,10 @@ class FingertipIK:
         self._finger_of_joint = self.hand.finger_of_joint
         self._dofs = self.hand.dof_adr
         self._dq = np.zeros(self._n)
+        # track_unchecked's cache: the joint angles whose kinematics self._data holds (None
+        # once anything else computed kinematics there) and their fingertips (5, 3)
+        self._kinematics_at: np.ndarray | None = None
+        self._tips_at = np.zeros((_N_FINGERS, 3))
         self._a = np.zeros((self._n, self._n))
         self._a_diag = np.einsum("ii->i", self._a)  # a writable view of the diagonal
         self._b = np.zeros(self._n)
@@ -173,6 +177,7 @@ class FingertipIK:
         """Fingertips (5, 3) at joint angles q (21,), possibly a view into the IK's own data
         (copy it to keep it); leaves the kinematics in self._data."""
         d = self._data
+        self._kinematics_at = None
         d.qpos[self._qadr_index] = q
         mujoco.mj_kinematics(self.model, d)
         return d.site_xpos[self._site_index]
@@ -295,7 +300,8 @@ class FingertipIK:
         mujoco.mju_mulMatTMat(a, jac, jac)  # J^T J, block diagonal
         self._a_diag += lam
         b += lam * (self._posture_target - c.posture_gain * q)  # + lambda z
-        for _ in range((c.limit_passes if passes is None else passes) + 1):
+        passes = c.limit_passes if passes is None else passes
+        for done in range(passes + 1):
             chol = a.copy()
             mujoco.mju_cholFactor(chol, 0.0)  # SPD: J^T J + lambda I, lambda > 0
             mujoco.mju_cholSolve(dq, chol, b)
@@ -306,6 +312,8 @@ class FingertipIK:
             blocked = q_in != q_new
             if not blocked.any():
                 return q_new
+            if done == passes:  # no pass left to use what follows
+                break
             # fix the blocked joints at their limits and solve again without them: a row of
             # the identity pins dq_j to (limit - q_j), its column moves to the right side
             fixed = np.flatnonzero(blocked)
@@ -331,17 +339,33 @@ class FingertipIK:
         t = self._check_targets(targets)
         if not isinstance(iterations, int) or iterations < 1:
             raise IKError(f"iterations = {iterations!r}: expected a positive integer")
-        q = self._check_qpos(qpos)
-        err = t - self._tips(q)  # the kinematics at q stay in self._data for the Jacobian
+        q = self.track_unchecked(t, self._check_qpos(qpos), iterations)
+        return q if q.flags.writeable else q.copy()
+
+    def track_unchecked(self, targets: np.ndarray, qpos: np.ndarray, iterations: int) -> np.ndarray:
+        """:meth:`track` for a caller that guarantees its inputs: ``targets`` a finite (5, 3)
+        float64 array, ``qpos`` (21,) float64 inside the joint limits, ``iterations`` >= 1.
+        Returns ``qpos`` itself (the same object) when no iteration was kept, else a new
+        read-only array; called again with that array, it reuses the kinematics it has
+        already computed there."""
+        q = qpos
+        if q is self._kinematics_at:  # the IK's data still hold q's kinematics
+            err = targets - self._tips_at
+        else:
+            err = targets - self._tips(q)  # the kinematics at q stay in self._data
+        stall_tol = self.config.stall_tol
         for _ in range(iterations):
             err_sq = np.einsum("ij,ij->i", err, err)
             q_next = self._update(q, err, err_sq, self._jacobian(), passes=0)
-            err_next = t - self._tips(q_next)  # the next iteration's error, if kept
-            before = float(np.sqrt(err_sq.sum()))
-            after = float(np.sqrt(np.einsum("ij,ij->", err_next, err_next)))
-            if after > before - self.config.stall_tol:
+            tips_next = self._tips(q_next)
+            err_next = targets - tips_next  # the next iteration's error, if kept
+            before = math.sqrt(float(err_sq.sum()))
+            after = math.sqrt(float(np.einsum("ij,ij->", err_next, err_next)))
+            if after > before - stall_tol:
                 break
             q, err = q_next, err_next
+            q.flags.writeable = False  # so that the kinematics cached for it stay true
+            self._kinematics_at, self._tips_at = q, tips_next.copy()
         return q
 
     def solve(

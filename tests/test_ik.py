@@ -214,3 +214,27 @@ def test_track_moves_toward_reachable_targets_and_holds_out_of_reach_ones(ik: Fi
     assert not held.converged
     np.testing.assert_array_equal(ik.track(far, held.qpos, iterations=5), held.qpos)
     np.testing.assert_array_equal(ik.track(far + 5e-5, held.qpos), held.qpos)
+
+
+def test_track_reuses_its_kinematics_without_changing_the_commands() -> None:
+    """The fingertip controller's path (track_unchecked, fed its own output) skips the
+    forward kinematics it already has; the commands must be those of the public track, which
+    recomputes them, also after another call has used the IK's data in between."""
+    model = load_hand_model()
+    cached, plain = FingertipIK(model), FingertipIK(model)
+    rng = np.random.default_rng(4)
+    q_cached = q_plain = cached.solve_command(cached.fingertips(cached.relaxed)).qpos
+    goal = cached.fingertips(cached.relaxed)
+    hits = 0
+    for step in range(60):
+        goal = goal + rng.normal(0.0, 0.004, goal.shape)  # (m) a wandering target
+        hits += q_cached is cached._kinematics_at
+        q_next = cached.track_unchecked(goal, q_cached, 1)
+        assert (q_next is q_cached) == np.array_equal(q_next, q_cached)
+        q_cached = q_next
+        q_plain = plain.track(goal, q_plain, 1)
+        np.testing.assert_array_equal(q_cached, q_plain)
+        if step % 10 == 5:
+            cached.fingertips(cached.lower)  # other kinematics in the IK's data
+    assert hits > 20
+    assert plain.track(goal, q_plain, 1).flags.writeable  # the public result is the caller's
