@@ -293,7 +293,8 @@ class FingertipIK:
         # joints resting on a limit that the task pushes further out are pinned up front
         # (their columns dropped), so that the common case needs one solve only
         at_lower, at_upper = q <= self.lower, q >= self.upper
-        if at_lower.any() or at_upper.any():
+        # (np.count_nonzero: the cheapest test of a small boolean array)
+        if np.count_nonzero(at_lower) or np.count_nonzero(at_upper):
             pinned = (at_lower & (b < 0)) | (at_upper & (b > 0))
             jac[:, pinned] = 0.0
             b[pinned] = 0.0
@@ -310,7 +311,7 @@ class FingertipIK:
             q_new = q + dq
             q_in = np.minimum(np.maximum(q_new, self.lower), self.upper)
             blocked = q_in != q_new
-            if not blocked.any():
+            if not np.count_nonzero(blocked):
                 return q_new
             if done == passes:  # no pass left to use what follows
                 break
@@ -359,7 +360,7 @@ class FingertipIK:
             q_next = self._update(q, err, err_sq, self._jacobian(), passes=0)
             tips_next = self._tips(q_next)
             err_next = targets - tips_next  # the next iteration's error, if kept
-            before = math.sqrt(float(err_sq.sum()))
+            before = math.sqrt(float(np.add.reduce(err_sq)))  # = err_sq.sum(), cheaper
             after = math.sqrt(float(np.einsum("ij,ij->", err_next, err_next)))
             if after > before - stall_tol:
                 break
