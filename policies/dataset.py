@@ -51,10 +51,11 @@ __all__ = [
     "knowledge_base_commands",
 ]
 
-FORMAT_VERSION = 5
+FORMAT_VERSION = 6
 """Raised whenever the planner changes what it plans (2: feature siblings, planning seeds
 apart from evaluation seeds; 3: narrow plates get a shut-clamp sibling; 4: template defaults
-chosen per gesture family; 5: a task and a target state per sample, 17 gestures), so that a
+chosen per gesture family; 5: a task and a target state per sample, 17 gestures; 6: template
+defaults of their own for plans under a command), so that a
 stale knowledge base is refused, not reused."""
 CLAMP_COMMANDS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 """The openings a clamp is planned at in the use task's knowledge base (1 = 30 deg)."""

@@ -366,8 +366,27 @@ def _family(gesture: Gesture) -> str:
     return "gun" if gesture.style == ToolType.GUN else "wrap"
 
 
-def template_defaults(gesture: Gesture) -> np.ndarray:
-    """The template's default parameters (PARAMETERS order) for a gesture."""
+_COMMANDED_DEFAULTS = {
+    # template family -> (finger_angle, thumb_angle, press, thumb_x, finger_spread)
+    "carry": (0.904, 0.749, 0.003, 0.007, 1.099),
+    "gun": (0.976, 0.965, 0.009, 0.032, 1.3),
+    "open_clamp": (1.609, 0.537, 0.009, 0.028, 1.253),
+}
+"""Defaults for plans under a use-task command, chosen as ``_DEFAULTS`` were: each candidate
+(the current default, and the parameters of every successful plan of the family's gesture
+in the use task's knowledge base) held with no search on four presentations of each training
+tool under each command of the condition, counting the tool-commands held on all four. A
+carried gun (the index straight along the frame, command 0): 20 of 27 (the gun default: 3);
+a pulled trigger (0.5 and 1): 18 of 54 (11); a clamp held open by the distal grip (openings
+0.4 to 1): 32 of 108 (5). The hold task keeps ``_DEFAULTS``."""
+
+
+def template_defaults(gesture: Gesture, commanded: bool = False) -> np.ndarray:
+    """The template's default parameters (PARAMETERS order) for a gesture; ``commanded``:
+    for a plan under a use-task command (a clamp's opening, a trigger's, a switch's)."""
+    family = "carry" if gesture.name == "gun_carry" else _family(gesture)
+    if commanded and family in _COMMANDED_DEFAULTS:
+        return np.array(_COMMANDED_DEFAULTS[family])
     return np.array(_DEFAULTS[_family(gesture)])
 
 
@@ -488,7 +507,7 @@ class Teacher:
         gesture = self.gesture(tool, command)
         layout = self._scored_tools(tool, gesture)[1]
         geometry = _Geometry(layout, self.env.config.clearance, command=command)
-        p = template_defaults(gesture) if params is None else params
+        p = template_defaults(gesture, command is not None) if params is None else params
         return template_targets(
             gesture,
             geometry,
@@ -573,7 +592,7 @@ class Teacher:
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
             for k in range(c.search_seeds + c.validation_seeds)
         ]
-        default = template_defaults(gesture)
+        default = template_defaults(gesture, commanded=command is not None)
         mean, std = default.copy(), _STD.copy()
         episodes = 0
         best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None

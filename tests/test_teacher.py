@@ -97,12 +97,20 @@ def test_round_and_square_bars_of_one_envelope_get_one_template(teacher: Teacher
 
 def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None:
     for gesture in GESTURES:
-        default = template_defaults(gesture)
-        assert default.shape == (len(PARAMETERS),)
-        assert np.all(default >= _LOW) and np.all(default <= _HIGH), gesture.name
+        for commanded in (False, True):
+            default = template_defaults(gesture, commanded)
+            assert default.shape == (len(PARAMETERS),)
+            assert np.all(default >= _LOW) and np.all(default <= _HIGH), gesture.name
     by_name = {g.name: template_defaults(g) for g in GESTURES}
     assert not np.allclose(by_name["clamp_distal"], by_name["clamp_wrap"])  # own family
     assert np.allclose(by_name["gun_trigger_released"], by_name["gun_two_finger_trigger"])
+    # under a command, a carried gun (the index along the frame) has a default of its own,
+    # and a plan for a held tool (no command) keeps the hold task's
+    carry = next(g for g in GESTURES if g.name == "gun_carry")
+    pulled = next(g for g in GESTURES if g.name == "gun_trigger_pulled")
+    assert not np.allclose(template_defaults(carry, True), template_defaults(pulled, True))
+    wrap = next(g for g in GESTURES if g.name == "stick_medium_wrap")
+    np.testing.assert_array_equal(template_defaults(wrap, True), template_defaults(wrap))
 
 
 def test_config_is_checked() -> None:
@@ -164,7 +172,7 @@ def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> No
     env = ToolGraspEnv(tools="paper", task="use")
     assert isinstance(env.task, UseTask)
     teacher = Teacher(env=env)
-    gun = tool_split("test")[5]
+    gun = tool_split("test")[14]
     assert isinstance(gun, Gun)
     for command, condition in ((0.0, "trigger carry"), (1.0, "trigger full")):
         plan = teacher.plan(gun, target_state=command)
