@@ -30,6 +30,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from hand_env import PhysicsWarning, ToolGraspEnv, ToolGraspTableEnv
@@ -54,31 +55,47 @@ def _make_env(task: str, tools: str | list[ToolSpec]) -> ToolGraspEnv:
     return ToolGraspEnv(tools=tools, task=task)
 
 
-def _table_depth(env: ToolGraspEnv) -> float:
-    """(m) the deepest contact with the table now (0 without a table or a contact)."""
+def _table_depth(env: ToolGraspEnv) -> tuple[float, int]:
+    """(m) the deepest contact with the table now (0 without a table or a contact), and its
+    index in ``env.data.contact`` (-1 without one)."""
     table = env._world.table_geom
+    deepest, which = 0.0, -1
     if table < 0:
-        return 0.0
+        return deepest, which
     d = env.data
-    deepest = 0.0
     for i in range(d.ncon):
         contact = d.contact[i]
-        if contact.geom1 == table or contact.geom2 == table:
-            deepest = max(deepest, -float(contact.dist))
-    return deepest
+        if (contact.geom1 == table or contact.geom2 == table) and -float(contact.dist) > deepest:
+            deepest, which = -float(contact.dist), i
+    return deepest, which
+
+
+def _describe_table_contact(env: ToolGraspEnv, i: int) -> str:
+    """What made table contact ``i``: the other geom and how fast it moves into the table
+    (m/s, along the contact normal; at the 4 ms physics step, 1 m/s is 4 mm a step)."""
+    m, d = env.model, env.data
+    contact = d.contact[i]
+    table = env._world.table_geom
+    other = contact.geom2 if contact.geom1 == table else contact.geom1
+    name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom {other}"
+    velocity = np.zeros(6)  # (rad/s, m/s) at the geom, world frame
+    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, other, velocity, 0)
+    normal = np.asarray(contact.frame[:3])  # points from geom1 to geom2
+    into = float(velocity[3:] @ normal) * (1.0 if other == contact.geom1 else -1.0)
+    return f"{name} ({env.tool!r}), moving into the table at {into:.2f} m/s"
 
 
 def _episode(
     env: ToolGraspEnv, rng: np.random.Generator, tool: ToolSpec | None, close_all: bool
-) -> tuple[dict[str, int], str, float]:
-    """One episode; returns its counts, a description of the first problem ("" if none) and
-    the deepest contact with the table (m)."""
+) -> tuple[dict[str, int], str, float, str]:
+    """One episode; returns its counts, a description of the first problem ("" if none), the
+    deepest contact with the table (m) and what made it ("" without one)."""
     counts = _empty()
     counts["episodes"] = 1
     dim = int(env.action_space.shape[0])  # type: ignore[index]
     fist = np.zeros(dim, np.float32)
     fist[dim - 21 :] = closed_hand_action(env.joint_names)  # (the wrist still, on the table)
-    deepest = 0.0
+    deepest, deepest_what = 0.0, ""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PhysicsWarning)  # counted from info instead
@@ -89,8 +106,9 @@ def _episode(
                 action = fist if close_all else rng.uniform(-1.0, 1.0, dim).astype(np.float32)
                 obs, reward, terminated, truncated, info = env.step(action)
                 counts["steps"] += 1
-                depth = _table_depth(env)
-                deepest = max(deepest, depth)
+                depth, which = _table_depth(env)
+                if depth > deepest:
+                    deepest, deepest_what = depth, _describe_table_contact(env, which)
                 if depth > _DEEP:
                     counts["deep"] += 1
                 finite = (
@@ -101,41 +119,49 @@ def _episode(
                 )
                 if not finite:
                     counts["non_finite"] += 1
-                    return counts, f"non-finite state at step {counts['steps']}", deepest
+                    problem = f"non-finite state at step {counts['steps']}"
+                    return counts, problem, deepest, deepest_what
                 if info["physics_warning"]:
                     counts["warnings"] += 1
-                    return counts, info["physics_warning"], deepest
+                    return counts, info["physics_warning"], deepest, deepest_what
                 if terminated or truncated:
-                    return counts, "", deepest
+                    return counts, "", deepest, deepest_what
     except Exception as err:  # a crash is what this script counts
         counts["crashes"] += 1
-        return counts, f"{type(err).__name__}: {err}", deepest
+        return counts, f"{type(err).__name__}: {err}", deepest, deepest_what
 
 
 def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
     task, split, steps, seed = job
     env = _make_env(task, split)
     rng = np.random.default_rng(seed)
-    totals, problems, deepest = _empty(), [], 0.0
+    totals, problems, deepest, deepest_what = _empty(), [], 0.0, ""
     while totals["steps"] < steps:
-        counts, problem, depth = _episode(env, rng, None, close_all=False)
-        deepest = max(deepest, depth)
+        counts, problem, depth, what = _episode(env, rng, None, close_all=False)
+        if depth > deepest:
+            deepest, deepest_what = depth, what
         for key in _COUNTS:
             totals[key] += counts[key]
         if problem:
             problems.append(f"{env.tool!r}: {problem}")
-    return {"counts": totals, "problems": problems, "deepest_mm": 1000.0 * deepest}
+    return {
+        "counts": totals,
+        "problems": problems,
+        "deepest_mm": 1000.0 * deepest,
+        "deepest_contact": deepest_what,
+    }
 
 
 def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
     task, kind, tools, seed = job
     env = _make_env(task, tools[:1])
     rng = np.random.default_rng(seed)
-    totals, problems, deepest = _empty(), [], 0.0
+    totals, problems, deepest, deepest_what = _empty(), [], 0.0, ""
     for tool in tools:
         for close_all in (True, False):
-            counts, problem, depth = _episode(env, rng, tool, close_all)
-            deepest = max(deepest, depth)
+            counts, problem, depth, what = _episode(env, rng, tool, close_all)
+            if depth > deepest:
+                deepest, deepest_what = depth, what
             for key in _COUNTS:
                 totals[key] += counts[key]
             if problem:
@@ -147,6 +173,7 @@ def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
         "counts": totals,
         "problems": problems,
         "deepest_mm": 1000.0 * deepest,
+        "deepest_contact": deepest_what,
     }
 
 
@@ -217,10 +244,13 @@ def main(argv: list[str] | None = None) -> int:
                         "counts": _empty(),
                         "problems": [],
                         "deepest_mm": 0.0,
+                        "deepest_contact": "",
                     },
                 )
                 row["tools"] += part["tools"]
-                row["deepest_mm"] = max(row["deepest_mm"], part["deepest_mm"])
+                if part["deepest_mm"] > row["deepest_mm"]:
+                    row["deepest_mm"] = part["deepest_mm"]
+                    row["deepest_contact"] = part["deepest_contact"]
                 for key in _COUNTS:
                     row["counts"][key] += part["counts"][key]
                 row["problems"] += part["problems"]
@@ -241,19 +271,26 @@ def main(argv: list[str] | None = None) -> int:
                 for key in _COUNTS:
                     counts[key] += part["counts"][key]
             problems = [p for part in parts for p in part["problems"]]
-            deepest = max(part["deepest_mm"] for part in parts)
+            deepest_part = max(parts, key=lambda part: part["deepest_mm"])
             rows = [
                 {
                     "kind": f"split {args.tools}",
                     "counts": counts,
                     "problems": problems,
-                    "deepest_mm": deepest,
+                    "deepest_mm": deepest_part["deepest_mm"],
+                    "deepest_contact": deepest_part["deepest_contact"],
                 }
             ]
             label = f"{steps} random-action steps on the {args.tools} split"
     wall = time.perf_counter() - start
     print(f"soak: {label}; {args.task} task, {args.workers} workers, {wall:.0f} s\n")
     total = _print_table(rows)
+    deepest_row = max(rows, key=lambda row: row["deepest_mm"])
+    if deepest_row["deepest_contact"]:
+        print(
+            f"\ndeepest table contact: {deepest_row['deepest_mm']:.2f} mm, "
+            f"{deepest_row['deepest_contact']}"
+        )
     problems = [p for row in rows for p in row["problems"]]
     for problem in problems[:20]:
         print(f"- {problem}")

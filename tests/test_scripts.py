@@ -306,6 +306,27 @@ def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
     assert not (ROOT / "MUJOCO_LOG.TXT").exists()
 
 
+def test_table_soak_names_what_made_its_deepest_table_contact(tmp_path: Path) -> None:
+    out = tmp_path / "soak.json"
+    result = run(
+        str(ROOT / "scripts" / "soak.py"),
+        "--task",
+        "table",
+        "--steps",
+        "400",
+        "--workers",
+        "1",
+        "--json",
+        str(out),
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["deepest_mm"] > 0.0  # random arm motions put the hand or the tool on the table
+    geom, _, speed = row["deepest_contact"].partition("moving into the table at ")
+    assert geom.split(" ")[0].startswith(("rh_", "tool/")) and speed.endswith(" m/s")
+    assert f"deepest table contact: {row['deepest_mm']:.2f} mm" in result.stdout
+
+
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_record_writes_an_episode_with_its_overlay(tmp_path: Path, suffix: str) -> None:
     out = tmp_path / f"episode{suffix}"
