@@ -349,6 +349,7 @@ gesture's tools keeps the search away from them, so the plans vary smoothly with
 which is what the network learns: with these defaults the planner held all 240 training
 tools (98.3 % before), and the BPNN's success on unseen test presentations rose from 93.0 to
 98.7 % (with TrainConfig's fingertip goal)."""
+_DEFAULTS["carry"] = _DEFAULTS["gun"]  # a carried gun is planned only under a command
 _STD = np.array([0.35, 0.5, 0.003, 0.012, 0.15])
 _LOW = np.array([0.0, -0.8, 0.0, -0.02, 0.6])
 _HIGH = np.array([3.0, 3.3, 0.015, 0.06, 1.3])
@@ -358,7 +359,7 @@ def _family(gesture: Gesture) -> str:
     if gesture.name == "stick_hook":
         return "hook"
     if gesture.name == "gun_carry":  # the gun's wrap, the index straight along the frame
-        return "gun"
+        return "carry"
     if set(gesture.contacts) != set(FINGERS):
         return "pinch"
     if gesture.name == "clamp_distal":
@@ -384,10 +385,9 @@ a pulled trigger (0.5 and 1): 18 of 54 (11); a clamp held open by the distal gri
 def template_defaults(gesture: Gesture, commanded: bool = False) -> np.ndarray:
     """The template's default parameters (PARAMETERS order) for a gesture; ``commanded``:
     for a plan under a use-task command (a clamp's opening, a trigger's, a switch's)."""
-    family = "carry" if gesture.name == "gun_carry" else _family(gesture)
-    if commanded and family in _COMMANDED_DEFAULTS:
-        return np.array(_COMMANDED_DEFAULTS[family])
-    return np.array(_DEFAULTS[_family(gesture)])
+    family = _family(gesture)
+    table = _COMMANDED_DEFAULTS if commanded and family in _COMMANDED_DEFAULTS else _DEFAULTS
+    return np.array(table[family])
 
 
 USE_VARIANTS = ("", "carry", "switch_on")

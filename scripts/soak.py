@@ -85,17 +85,22 @@ def _describe_table_contact(env: ToolGraspEnv, i: int) -> str:
     return f"{name} ({env.tool!r}), moving into the table at {into:.2f} m/s"
 
 
+Deepest = tuple[float, str]
+"""The deepest table contact: its depth (m) and what made it ("" without one); the deeper of
+two is their ``max``."""
+
+
 def _episode(
     env: ToolGraspEnv, rng: np.random.Generator, tool: ToolSpec | None, close_all: bool
-) -> tuple[dict[str, int], str, float, str]:
-    """One episode; returns its counts, a description of the first problem ("" if none), the
-    deepest contact with the table (m) and what made it ("" without one)."""
+) -> tuple[dict[str, int], str, Deepest]:
+    """One episode; returns its counts, a description of the first problem ("" if none) and
+    its deepest table contact."""
     counts = _empty()
     counts["episodes"] = 1
     dim = int(env.action_space.shape[0])  # type: ignore[index]
     fist = np.zeros(dim, np.float32)
     fist[dim - 21 :] = closed_hand_action(env.joint_names)  # (the wrist still, on the table)
-    deepest, deepest_what = 0.0, ""
+    deepest: Deepest = (0.0, "")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PhysicsWarning)  # counted from info instead
@@ -107,8 +112,8 @@ def _episode(
                 obs, reward, terminated, truncated, info = env.step(action)
                 counts["steps"] += 1
                 depth, which = _table_depth(env)
-                if depth > deepest:
-                    deepest, deepest_what = depth, _describe_table_contact(env, which)
+                if depth > deepest[0]:
+                    deepest = (depth, _describe_table_contact(env, which))
                 if depth > _DEEP:
                     counts["deep"] += 1
                 finite = (
@@ -120,48 +125,45 @@ def _episode(
                 if not finite:
                     counts["non_finite"] += 1
                     problem = f"non-finite state at step {counts['steps']}"
-                    return counts, problem, deepest, deepest_what
+                    return counts, problem, deepest
                 if info["physics_warning"]:
                     counts["warnings"] += 1
-                    return counts, info["physics_warning"], deepest, deepest_what
+                    return counts, info["physics_warning"], deepest
                 if terminated or truncated:
-                    return counts, "", deepest, deepest_what
+                    return counts, "", deepest
     except Exception as err:  # a crash is what this script counts
         counts["crashes"] += 1
-        return counts, f"{type(err).__name__}: {err}", deepest, deepest_what
+        return counts, f"{type(err).__name__}: {err}", deepest
 
 
 def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
     task, split, steps, seed = job
     env = _make_env(task, split)
     rng = np.random.default_rng(seed)
-    totals, problems, deepest, deepest_what = _empty(), [], 0.0, ""
+    totals, problems, deepest = _empty(), [], (0.0, "")
     while totals["steps"] < steps:
-        counts, problem, depth, what = _episode(env, rng, None, close_all=False)
-        if depth > deepest:
-            deepest, deepest_what = depth, what
+        counts, problem, episode_deepest = _episode(env, rng, None, close_all=False)
+        deepest = max(deepest, episode_deepest)
         for key in _COUNTS:
             totals[key] += counts[key]
         if problem:
             problems.append(f"{env.tool!r}: {problem}")
-    return {
-        "counts": totals,
-        "problems": problems,
-        "deepest_mm": 1000.0 * deepest,
-        "deepest_contact": deepest_what,
-    }
+    return {"counts": totals, "problems": problems, **_deepest_entries(deepest)}
+
+
+def _deepest_entries(deepest: Deepest) -> dict[str, Any]:
+    return {"deepest_mm": 1000.0 * deepest[0], "deepest_contact": deepest[1]}
 
 
 def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
     task, kind, tools, seed = job
     env = _make_env(task, tools[:1])
     rng = np.random.default_rng(seed)
-    totals, problems, deepest, deepest_what = _empty(), [], 0.0, ""
+    totals, problems, deepest = _empty(), [], (0.0, "")
     for tool in tools:
         for close_all in (True, False):
-            counts, problem, depth, what = _episode(env, rng, tool, close_all)
-            if depth > deepest:
-                deepest, deepest_what = depth, what
+            counts, problem, episode_deepest = _episode(env, rng, tool, close_all)
+            deepest = max(deepest, episode_deepest)
             for key in _COUNTS:
                 totals[key] += counts[key]
             if problem:
@@ -172,8 +174,7 @@ def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
         "tools": len(tools),
         "counts": totals,
         "problems": problems,
-        "deepest_mm": 1000.0 * deepest,
-        "deepest_contact": deepest_what,
+        **_deepest_entries(deepest),
     }
 
 
