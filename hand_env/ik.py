@@ -354,20 +354,47 @@ class FingertipIK:
             err = targets - self._tips_at
         else:
             err = targets - self._tips(q)  # the kinematics at q stay in self._data
+        err_sq = np.einsum("ij,ij->i", err, err)
         stall_tol = self.config.stall_tol
         for _ in range(iterations):
-            err_sq = np.einsum("ij,ij->i", err, err)
-            q_next = self._update(q, err, err_sq, self._jacobian(), passes=0)
+            q_next = self._track_update(q, err, err_sq, self._jacobian())
             tips_next = self._tips(q_next)
             err_next = targets - tips_next  # the next iteration's error, if kept
+            err_sq_next = np.einsum("ij,ij->i", err_next, err_next)
             before = math.sqrt(float(np.add.reduce(err_sq)))  # = err_sq.sum(), cheaper
-            after = math.sqrt(float(np.einsum("ij,ij->", err_next, err_next)))
+            after = math.sqrt(float(np.add.reduce(err_sq_next)))
             if after > before - stall_tol:
                 break
-            q, err = q_next, err_next
+            q, err, err_sq = q_next, err_next, err_sq_next
             q.flags.writeable = False  # so that the kinematics cached for it stay true
             self._kinematics_at, self._tips_at = q, tips_next.copy()
         return q
+
+    def _track_update(
+        self, q: np.ndarray, err: np.ndarray, err_sq: np.ndarray, jac: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`_update` without limit passes (``passes=0``), in fewer array operations:
+        the same arithmetic, so the same angles to the bit. Returns a new array."""
+        c = self.config
+        lam = err_sq.take(self._finger_of_joint)
+        lam *= c.error_damping
+        lam += c.damping  # (21,) per-joint damping, constant within a finger
+        a, b, dq = self._a, self._b, self._dq
+        mujoco.mju_mulMatTVec(b, jac, err.reshape(-1))  # J^T e
+        # pin the joints resting on a limit that the task pushes further out
+        pinned = ((q <= self.lower) & (b < 0)) | ((q >= self.upper) & (b > 0))
+        np.copyto(jac, 0.0, where=pinned)
+        np.copyto(b, 0.0, where=pinned)
+        mujoco.mju_mulMatTMat(a, jac, jac)  # J^T J (every entry written)
+        self._a_diag += lam
+        b += lam * (self._posture_target - c.posture_gain * q)  # + lambda z
+        mujoco.mju_cholFactor(a, 0.0)  # in place: a is rebuilt on the next call
+        mujoco.mju_cholSolve(dq, a, b)
+        np.minimum(dq, c.max_step, out=dq)
+        np.maximum(dq, -c.max_step, out=dq)
+        q_new = np.add(q, dq)
+        np.maximum(q_new, self.lower, out=q_new)
+        return np.minimum(q_new, self.upper, out=q_new)
 
     def solve(
         self,

@@ -238,3 +238,24 @@ def test_track_reuses_its_kinematics_without_changing_the_commands() -> None:
             cached.fingertips(cached.lower)  # other kinematics in the IK's data
     assert hits > 20
     assert plain.track(goal, q_plain, 1).flags.writeable  # the public result is the caller's
+
+
+def test_tracking_step_equals_the_general_step_to_the_bit(ik: FingertipIK) -> None:
+    """Tracking's lean step (``_track_update``) must compute what the general one
+    (``_update`` without limit passes) computes, also with joints resting on their limits
+    and pushed outward (pinned) or inward."""
+    rng = np.random.default_rng(7)
+    pinned_cases = 0
+    for case in range(200):
+        q = rng.uniform(ik.lower, ik.upper)
+        at_limit = rng.random(q.shape) < 0.3
+        q[at_limit] = np.where(rng.random(q.shape) < 0.5, ik.lower, ik.upper)[at_limit]
+        targets = ik.fingertips(rng.uniform(ik.lower, ik.upper))
+        err = targets - ik.fingertips(q)
+        err_sq = np.einsum("ij,ij->i", err, err)
+        general = ik._update(q, err, err_sq, ik.jacobian(q).copy(), passes=0)
+        b = ik.jacobian(q).T @ err.reshape(-1)
+        pinned_cases += bool(np.any(((q <= ik.lower) & (b < 0)) | ((q >= ik.upper) & (b > 0))))
+        lean = ik._track_update(q, err, err_sq, ik.jacobian(q).copy())
+        np.testing.assert_array_equal(lean, general, err_msg=f"case {case}")
+    assert pinned_cases > 150
