@@ -36,7 +36,7 @@ from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import from_dict, tool_split
 from policies.bpnn import BPNNPolicy
-from policies.dataset import knowledge_base_commands
+from policies.dataset import FORMAT_VERSION, knowledge_base_commands
 from policies.executors import Executor
 from policies.files import write_json
 from policies.scripted import closed_hand_action
@@ -215,12 +215,14 @@ def _plan_head_row(
 def head_source(split: str, n: int) -> dict[str, Any]:
     """What a head built by :func:`build_head` from the first ``n`` tools of ``split`` is
     made of: the split, the number of tools, the table planner's settings and those of the
-    in-hand planner it starts from."""
+    in-hand planner it starts from, and the knowledge-base format that marks what that
+    planner plans (:data:`policies.dataset.FORMAT_VERSION`)."""
     return {
         "split": split,
         "tools": n,
         "planner": dataclasses.asdict(TablePlannerConfig()),
         "hand_planner": dataclasses.asdict(TeacherConfig()),
+        "hand_planner_version": FORMAT_VERSION,
     }
 
 

@@ -390,10 +390,35 @@ a pulled trigger (0.5 and 1): 18 of 54 (11); a clamp held open by the distal gri
 0.4 to 1): 32 of 108 (5). The hold task keeps ``_DEFAULTS``."""
 
 
-def template_defaults(gesture: Gesture, commanded: bool = False) -> np.ndarray:
+_USE_STICK_WRAP_DEFAULT = (1.75, 0.5, 0.006, 0.020, 1.0)
+"""The use task's default for a stick-style wrap (``stick_large_wrap``, ``stick_medium_wrap``;
+PARAMETERS order): the wrap's, with the thumb 15 mm nearer the fingers along the axis (x 20
+mm instead of 35), off where a flashlight's switch sits (x 45 mm, 30 deg from the far side).
+The network cannot tell a flashlight commanded off from a handle of its radius, so their
+plans must be one grasp, and one that a few millimetres of regression error do not turn into
+a press. Measured on the 108 training handles, hammers, screwdrivers and switched-off
+flashlights, each held with no search on one presentation with the template's targets and
+on two more with 2 mm of Gaussian noise added to every target coordinate: the wrap's default
+held 86 of 108 clean and 158 of 216 noisy (flashlights 7 and 16: the thumb presses the
+switch; screwdrivers 25 and 36), this one 108 and 200 (flashlights 27 and 53, screwdrivers 27
+and 46, hammers 27 and 47 against 52, handles 27 and 54 both). Thumb x 15 or 25 mm, or the
+thumb 0.15 rad higher or lower on the tube, held 196-199 noisy, 10 mm 193, 35 mm with the
+thumb 0.3 rad lower 128."""
+
+
+_USE_STICK_WRAPS = ("stick_large_wrap", "stick_medium_wrap")
+
+
+def template_defaults(
+    gesture: Gesture, commanded: bool = False, use_task: bool = False
+) -> np.ndarray:
     """The template's default parameters (PARAMETERS order) for a gesture; ``commanded``:
-    for a plan under a use-task command (a clamp's opening, a trigger's, a switch's)."""
+    for a plan under a use-task command (a clamp's opening, a trigger's, a switch's);
+    ``use_task``: for a plan in the use task (a stick-style wrap keeps its thumb off a
+    switch, :data:`_USE_STICK_WRAP_DEFAULT`)."""
     family = _family(gesture)
+    if use_task and gesture.name in _USE_STICK_WRAPS:
+        return np.array(_USE_STICK_WRAP_DEFAULT)
     table = _COMMANDED_DEFAULTS if commanded and family in _COMMANDED_DEFAULTS else _DEFAULTS
     return np.array(table[family])
 
@@ -515,7 +540,7 @@ class Teacher:
         gesture = self.gesture(tool, command)
         layout = self._scored_tools(tool, gesture)[1]
         geometry = _Geometry(layout, self.env.config.clearance, command=command)
-        p = template_defaults(gesture, command is not None) if params is None else params
+        p = template_defaults(gesture, command is not None, self.use) if params is None else params
         return template_targets(
             gesture,
             geometry,
@@ -603,7 +628,7 @@ class Teacher:
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
             for k in range(c.search_seeds + c.validation_seeds)
         ]
-        default = template_defaults(gesture, commanded=command is not None)
+        default = template_defaults(gesture, commanded=command is not None, use_task=self.use)
         mean, std = default.copy(), _STD.copy()
         episodes = 0
         best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None

@@ -99,8 +99,8 @@ def test_round_and_square_bars_of_one_envelope_get_one_template(teacher: Teacher
 
 def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None:
     for gesture in GESTURES:
-        for commanded in (False, True):
-            default = template_defaults(gesture, commanded)
+        for commanded, use_task in ((False, False), (True, False), (False, True), (True, True)):
+            default = template_defaults(gesture, commanded, use_task)
             assert default.shape == (len(PARAMETERS),)
             assert np.all(default >= _LOW) and np.all(default <= _HIGH), gesture.name
     by_name = {g.name: template_defaults(g) for g in GESTURES}
@@ -113,6 +113,35 @@ def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None
     assert not np.allclose(template_defaults(carry, True), template_defaults(pulled, True))
     wrap = next(g for g in GESTURES if g.name == "stick_medium_wrap")
     np.testing.assert_array_equal(template_defaults(wrap, True), template_defaults(wrap))
+
+
+@pytest.mark.parametrize(
+    ("radius", "length", "gesture"),
+    [(0.014, 0.13, "stick_medium_wrap"), (0.018, 0.16, "stick_large_wrap")],
+)
+def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
+    radius: float, length: float, gesture: str
+) -> None:
+    """In the use task a stick-style wrap's default holds a flashlight commanded off without
+    pressing its switch, where the hold task's default (thumb further along the tube)
+    presses it; a handle of the same features gets the same targets."""
+    teacher = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
+    light = Stick(variant="flashlight", radius=radius, length=length)
+    wrap = teacher.gesture(*teacher._command(light, 0.0))
+    assert wrap.name == gesture
+    held = {}
+    for task, default in (
+        ("use", template_defaults(wrap, commanded=True, use_task=True)),
+        ("hold", template_defaults(wrap)),
+    ):
+        _, action = teacher._action(teacher.targets(light, default, target_state=0.0))
+        presented, command = teacher._command(light, 0.0)
+        held[task] = teacher.score(presented, PLANNING_SEEDS, action, command)[1]
+    assert held == {"use": True, "hold": False}
+    handle = Stick(variant="handle", radius=radius, length=length)
+    np.testing.assert_allclose(
+        teacher.targets(handle), teacher.targets(light, target_state=0.0), atol=1e-9
+    )
 
 
 def test_config_is_checked() -> None:
