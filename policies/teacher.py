@@ -390,20 +390,21 @@ a pulled trigger (0.5 and 1): 18 of 54 (11); a clamp held open by the distal gri
 0.4 to 1): 32 of 108 (5). The hold task keeps ``_DEFAULTS``."""
 
 
-_USE_STICK_WRAP_DEFAULT = (1.75, 0.5, 0.006, 0.020, 1.0)
+_USE_STICK_WRAP_DEFAULT = (1.75, 0.5, 0.012, 0.020, 1.0)
 """The use task's default for a stick-style wrap (``stick_large_wrap``, ``stick_medium_wrap``;
 PARAMETERS order): the wrap's, with the thumb 15 mm nearer the fingers along the axis (x 20
-mm instead of 35), off where a flashlight's switch sits (x 45 mm, 30 deg from the far side).
-The network cannot tell a flashlight commanded off from a handle of its radius, so their
-plans must be one grasp, and one that a few millimetres of regression error do not turn into
-a press. Measured on the 108 training handles, hammers, screwdrivers and switched-off
-flashlights, each held with no search on one presentation with the template's targets and
-on two more with 2 mm of Gaussian noise added to every target coordinate: the wrap's default
-held 86 of 108 clean and 158 of 216 noisy (flashlights 7 and 16: the thumb presses the
-switch; screwdrivers 25 and 36), this one 108 and 200 (flashlights 27 and 53, screwdrivers 27
-and 46, hammers 27 and 47 against 52, handles 27 and 54 both). Thumb x 15 or 25 mm, or the
-thumb 0.15 rad higher or lower on the tube, held 196-199 noisy, 10 mm 193, 35 mm with the
-thumb 0.3 rad lower 128."""
+mm instead of 35), off where a flashlight's switch sits (x 45 mm, 30 deg from the far side),
+and pressed 12 mm in instead of 6, which a square bar held by a thumb so placed needs. The
+network cannot tell a flashlight commanded off from a handle or a square bar of its radius, so
+their plans must be one grasp, and one that a few millimetres of regression error do not turn
+into a press or a slip. Measured on the 160 training tools planned with these gestures (26
+boxes, 26 cylinders, 27 each of handles, hammers, screwdrivers and flashlights commanded off),
+each held with no search on two presentations, one with the template's targets and one with
+Gaussian noise of 2 mm on every target coordinate: the wrap's default held 265 of the 320
+(flashlights 13 of 54: the switch pressed; screwdrivers 44, boxes 50, hammers 52), this one
+320; with 4 mm of noise 259 and 315. The thumb at 20 mm pressed 6 mm in held 289 (boxes 26 of
+52: they turn in the grasp), 9 mm 308; the thumb at 25-35 mm, 0.3-0.9 rad around the tube,
+pressed 6 mm in, held 239-284 (the switch pressed, or boxes turning)."""
 
 
 _USE_STICK_WRAPS = ("stick_large_wrap", "stick_medium_wrap")
