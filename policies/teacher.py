@@ -410,18 +410,45 @@ pressed 6 mm in, held 239-284 (the switch pressed, or boxes turning)."""
 _USE_STICK_WRAPS = ("stick_large_wrap", "stick_medium_wrap")
 
 
+_USE_CLAMP_WRAP_DEFAULT = (1.75, 0.2, 0.009, 0.015, 1.0)
+"""The default of ``clamp_wrap`` under a command (a clamp held shut or nearly: openings 0 and
+0.2; PARAMETERS order): the thumb low on the near handle (0.2 rad from distal), 15 mm along
+it instead of 35, pressed 9 mm in. Measured on the 36 training tool-commands of this gesture
+(openings 0 and 0.2), each held with no search on two presentations, one with the template's
+targets and one with 2 mm of Gaussian noise on every target coordinate: the wrap's default
+held 0 of the 72 (the clamp's spring opened it: the fingers squeezed too little), this one 52
+(48 with 4 mm of noise); thumb 10-15 mm along, 0.1-0.3 rad, 8-10 mm in held 49-56, 20-25 mm
+along 28-46, the wrap's thumb position pressed 12 mm in at most 14."""
+
+_OPEN_CLAMP_THUMB_X = (0.015, 0.026)
+"""(m, m per unit of opening) the open clamp's default thumb position along the handle under a
+command: ``0.015 + 0.026 * max(0, opening - 0.5)``, 15 mm up to half open and 28 mm (the
+previous default for all openings) at the widest. Measured as ``_USE_CLAMP_WRAP_DEFAULT``
+was, on the 104 training tool-commands of ``clamp_distal`` (openings 0.4-1), thumb at 15, 22
+or 28 mm, pressed 6, 9 or 12 mm in: pressed 9 mm in, the best thumb position grew with the
+opening (0.4: 15 mm, 35 of 46 held; 0.6: 15 mm, 33 of 54; 0.8: 22 mm, 39 of 54; 1: 28 mm,
+26 of 54); the previous default, 28 mm at every opening, held 91 of the 208."""
+
+
 def template_defaults(
-    gesture: Gesture, commanded: bool = False, use_task: bool = False
+    gesture: Gesture, command: float | None = None, use_task: bool = False
 ) -> np.ndarray:
-    """The template's default parameters (PARAMETERS order) for a gesture; ``commanded``:
-    for a plan under a use-task command (a clamp's opening, a trigger's, a switch's);
-    ``use_task``: for a plan in the use task (a stick-style wrap keeps its thumb off a
-    switch, :data:`_USE_STICK_WRAP_DEFAULT`)."""
+    """The template's default parameters (PARAMETERS order) for a gesture; ``command``: the
+    use task's commanded state of the plan (a clamp's opening, a trigger's, a switch's; None
+    for none); ``use_task``: for a plan in the use task (a stick-style wrap keeps its thumb off
+    a switch, :data:`_USE_STICK_WRAP_DEFAULT`)."""
     family = _family(gesture)
     if use_task and gesture.name in _USE_STICK_WRAPS:
         return np.array(_USE_STICK_WRAP_DEFAULT)
+    if command is not None and gesture.name == "clamp_wrap":
+        return np.array(_USE_CLAMP_WRAP_DEFAULT)
+    commanded = command is not None
     table = _COMMANDED_DEFAULTS if commanded and family in _COMMANDED_DEFAULTS else _DEFAULTS
-    return np.array(table[family])
+    params = np.array(table[family])
+    if command is not None and family == "open_clamp":
+        base, slope = _OPEN_CLAMP_THUMB_X
+        params[3] = base + slope * max(0.0, command - 0.5)
+    return params
 
 
 USE_VARIANTS = ("", "carry", "switch_on")
@@ -541,7 +568,7 @@ class Teacher:
         gesture = self.gesture(tool, command)
         layout = self._scored_tools(tool, gesture)[1]
         geometry = _Geometry(layout, self.env.config.clearance, command=command)
-        p = template_defaults(gesture, command is not None, self.use) if params is None else params
+        p = template_defaults(gesture, command, self.use) if params is None else params
         return template_targets(
             gesture,
             geometry,
@@ -629,7 +656,7 @@ class Teacher:
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)
             for k in range(c.search_seeds + c.validation_seeds)
         ]
-        default = template_defaults(gesture, commanded=command is not None, use_task=self.use)
+        default = template_defaults(gesture, command, use_task=self.use)
         mean, std = default.copy(), _STD.copy()
         episodes = 0
         best: tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None

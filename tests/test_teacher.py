@@ -101,8 +101,14 @@ def test_round_and_square_bars_of_one_envelope_get_one_template(teacher: Teacher
 
 def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None:
     for gesture in GESTURES:
-        for commanded, use_task in ((False, False), (True, False), (False, True), (True, True)):
-            default = template_defaults(gesture, commanded, use_task)
+        for command, use_task in (
+            (None, False),
+            (None, True),
+            (0.0, True),
+            (0.5, True),
+            (1.0, True),
+        ):
+            default = template_defaults(gesture, command, use_task)
             assert default.shape == (len(PARAMETERS),)
             assert np.all(default >= _LOW) and np.all(default <= _HIGH), gesture.name
     by_name = {g.name: template_defaults(g) for g in GESTURES}
@@ -112,9 +118,13 @@ def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None
     # and a plan for a held tool (no command) keeps the hold task's
     carry = next(g for g in GESTURES if g.name == "gun_carry")
     pulled = next(g for g in GESTURES if g.name == "gun_trigger_pulled")
-    assert not np.allclose(template_defaults(carry, True), template_defaults(pulled, True))
+    assert not np.allclose(template_defaults(carry, 0.0), template_defaults(pulled, 1.0))
     wrap = next(g for g in GESTURES if g.name == "stick_medium_wrap")
-    np.testing.assert_array_equal(template_defaults(wrap, True), template_defaults(wrap))
+    np.testing.assert_array_equal(template_defaults(wrap, 0.0), template_defaults(wrap))
+    # an open clamp's thumb moves along the handle as the commanded opening grows
+    distal = next(g for g in GESTURES if g.name == "clamp_distal")
+    thumb_x = [template_defaults(distal, c, True)[3] for c in (0.4, 0.5, 0.8, 1.0)]
+    assert thumb_x[0] == thumb_x[1] < thumb_x[2] < thumb_x[3] == pytest.approx(0.028)
 
 
 @pytest.mark.parametrize(
@@ -134,7 +144,7 @@ def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
     assert wrap.name == gesture
     held = {}
     for task, default in (
-        ("use", template_defaults(wrap, commanded=True, use_task=True)),
+        ("use", template_defaults(wrap, 0.0, use_task=True)),
         ("hold", template_defaults(wrap)),
     ):
         _, action = teacher._action(teacher.targets(light, default, target_state=0.0))
@@ -149,6 +159,22 @@ def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
     bar = Box(side=radius * math.sqrt(2), length=length)
     _, action = teacher._action(teacher.targets(bar))
     assert teacher.score(bar, PLANNING_SEEDS, action)[1]
+
+
+def test_a_commanded_clamp_wrap_squeezes_enough_to_hold_the_opening() -> None:
+    """The use task's default for a clamp wrapped nearly shut (opening 0.2) holds the
+    opening against the clamp's spring; the hold task's wrap default lets the spring open
+    it."""
+    teacher = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
+    clamp = Clamp(size_x=0.014, size_y=0.016)
+    presented, command = teacher._command(clamp, 0.2)
+    wrap = teacher.gesture(presented, command)
+    assert wrap.name == "clamp_wrap"
+    held = []
+    for default in (template_defaults(wrap, command, use_task=True), template_defaults(wrap)):
+        _, action = teacher._action(teacher.targets(clamp, default, target_state=command))
+        held.append(teacher.score(presented, PLANNING_SEEDS, action, command)[1])
+    assert held == [True, False]
 
 
 def test_config_is_checked() -> None:
