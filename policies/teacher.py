@@ -410,21 +410,30 @@ pressed 6 mm in, held 239-284 (the switch pressed, or boxes turning)."""
 _USE_STICK_WRAPS = ("stick_large_wrap", "stick_medium_wrap")
 
 
-_USE_CLAMP_WRAP_DEFAULT = (1.75, 0.2, 0.009, 0.015, 1.0)
-"""The default of ``clamp_wrap`` under a command (a clamp held shut or nearly: openings 0 and
-0.2; PARAMETERS order): the thumb low on the near handle (0.2 rad from distal), 15 mm along
-it instead of 35, pressed 9 mm in. Measured on the 36 training tool-commands of this gesture
-(openings 0 and 0.2), each held with no search on two presentations, one with the template's
-targets and one with 2 mm of Gaussian noise on every target coordinate: the wrap's default
-held 0 of the 72 (the clamp's spring opened it: the fingers squeezed too little), this one 52
-(48 with 4 mm of noise); thumb 10-15 mm along, 0.1-0.3 rad, 8-10 mm in held 49-56, 20-25 mm
-along 28-46, the wrap's thumb position pressed 12 mm in at most 14."""
+_COMMANDED_CLAMP_DEFAULTS = {
+    # gesture -> (finger_angle, thumb_angle, press, thumb_x, finger_spread)
+    "clamp_wrap": (1.75, 0.2, 0.009, 0.015, 1.0),
+    "clamp_tripod": (1.6, 2.4, 0.010, 0.02, 1.0),
+}
+"""Defaults of the gestures that hold a clamp shut or nearly (openings 0 and 0.2) under a
+command. Measured on the training tool-commands of each gesture at these openings, each held
+with no search on two presentations, one with the template's targets and one with 2 mm of
+Gaussian noise on every target coordinate:
+
+- ``clamp_wrap`` (36 tool-commands): the thumb low on the near handle (0.2 rad from distal),
+  15 mm along it instead of 35, pressed 9 mm in: 52 of the 72 held (48 with 4 mm of noise);
+  the wrap's default 0 (the clamp's spring opened it: the fingers squeezed too little);
+  thumb 10-15 mm along, 0.1-0.3 rad, 8-10 mm in 49-56; 20-25 mm along 28-46; the wrap's
+  thumb position pressed 12 mm in at most 14;
+- ``clamp_tripod`` (16): the pinch's default pressed 10 mm in instead of 4: 17 of 32 (15 with
+  4 mm of noise), the pinch's default 2; 13 or 16 mm in 15, 7 mm 14, the thumb 25 mm along at
+  most 4. Nearly all of them at opening 0: at 0.2 at most 2 of 10 with any default."""
 
 _OPEN_CLAMP_THUMB_X = (0.015, 0.026)
 """(m, m per unit of opening) the open clamp's default thumb position along the handle under a
 command: ``0.015 + 0.026 * max(0, opening - 0.5)``, 15 mm up to half open and 28 mm (the
-previous default for all openings) at the widest. Measured as ``_USE_CLAMP_WRAP_DEFAULT``
-was, on the 104 training tool-commands of ``clamp_distal`` (openings 0.4-1), thumb at 15, 22
+previous default for all openings) at the widest. Measured as ``_COMMANDED_CLAMP_DEFAULTS``
+were, on the 104 training tool-commands of ``clamp_distal`` (openings 0.4-1), thumb at 15, 22
 or 28 mm, pressed 6, 9 or 12 mm in: pressed 9 mm in, the best thumb position grew with the
 opening (0.4: 15 mm, 35 of 46 held; 0.6: 15 mm, 33 of 54; 0.8: 22 mm, 39 of 54; 1: 28 mm,
 26 of 54); the previous default, 28 mm at every opening, held 91 of the 208."""
@@ -440,8 +449,8 @@ def template_defaults(
     family = _family(gesture)
     if use_task and gesture.name in _USE_STICK_WRAPS:
         return np.array(_USE_STICK_WRAP_DEFAULT)
-    if command is not None and gesture.name == "clamp_wrap":
-        return np.array(_USE_CLAMP_WRAP_DEFAULT)
+    if command is not None and gesture.name in _COMMANDED_CLAMP_DEFAULTS:
+        return np.array(_COMMANDED_CLAMP_DEFAULTS[gesture.name])
     commanded = command is not None
     table = _COMMANDED_DEFAULTS if commanded and family in _COMMANDED_DEFAULTS else _DEFAULTS
     params = np.array(table[family])

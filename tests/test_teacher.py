@@ -161,17 +161,21 @@ def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
     assert teacher.score(bar, PLANNING_SEEDS, action)[1]
 
 
-def test_a_commanded_clamp_wrap_squeezes_enough_to_hold_the_opening() -> None:
-    """The use task's default for a clamp wrapped nearly shut (opening 0.2) holds the
-    opening against the clamp's spring; the hold task's wrap default lets the spring open
-    it."""
+@pytest.mark.parametrize(
+    ("clamp", "opening", "gesture"),
+    [(Clamp(size_x=0.014, size_y=0.016), 0.2, "clamp_wrap"), (Clamp(), 0.0, "clamp_tripod")],
+)
+def test_a_commanded_clamp_is_squeezed_enough_to_hold_its_opening(
+    clamp: Clamp, opening: float, gesture: str
+) -> None:
+    """The use task's defaults for a clamp held shut or nearly hold the opening against the
+    clamp's spring; the hold task's defaults of these gestures let the spring open it."""
     teacher = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
-    clamp = Clamp(size_x=0.014, size_y=0.016)
-    presented, command = teacher._command(clamp, 0.2)
-    wrap = teacher.gesture(presented, command)
-    assert wrap.name == "clamp_wrap"
+    presented, command = teacher._command(clamp, opening)
+    grasp = teacher.gesture(presented, command)
+    assert grasp.name == gesture
     held = []
-    for default in (template_defaults(wrap, command, use_task=True), template_defaults(wrap)):
+    for default in (template_defaults(grasp, command, use_task=True), template_defaults(grasp)):
         _, action = teacher._action(teacher.targets(clamp, default, target_state=command))
         held.append(teacher.score(presented, PLANNING_SEEDS, action, command)[1])
     assert held == [True, False]
