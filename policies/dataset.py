@@ -52,7 +52,7 @@ __all__ = [
     "knowledge_base_commands",
 ]
 
-FORMAT_VERSION = 11
+FORMAT_VERSION = 12
 """Raised whenever the planner changes what it plans (2: feature siblings, planning seeds
 apart from evaluation seeds; 3: narrow plates get a shut-clamp sibling; 4: template defaults
 chosen per gesture family; 5: a task and a target state per sample, 17 gestures; 6: template
@@ -60,8 +60,8 @@ defaults of their own for plans under a command; 7: scoring episodes end once th
 succeed, and the planner's settings are in the meta; 8: the use task's stick wraps keep the
 thumb off a flashlight's switch; 9: and press 12 mm in; 10: commanded clamps' defaults: a
 wrap pressed deeper, the thumb nearer the fingers, an open clamp's thumb along the handle with
-the opening; 11: a commanded shut clamp's tripod pressed deeper), so that a stale knowledge
-base is refused, not reused."""
+the opening; 11: a commanded shut clamp's tripod pressed deeper; 12: the stick wraps pressed
+6 mm in again), so that a stale knowledge base is refused, not reused."""
 CLAMP_COMMANDS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 """The openings a clamp is planned at in the use task's knowledge base (1 = 30 deg)."""
 _ARRAYS = (

@@ -390,21 +390,23 @@ a pulled trigger (0.5 and 1): 18 of 54 (11); a clamp held open by the distal gri
 0.4 to 1): 32 of 108 (5). The hold task keeps ``_DEFAULTS``."""
 
 
-_USE_STICK_WRAP_DEFAULT = (1.75, 0.5, 0.012, 0.020, 1.0)
+_USE_STICK_WRAP_DEFAULT = (1.75, 0.5, 0.006, 0.020, 1.0)
 """The use task's default for a stick-style wrap (``stick_large_wrap``, ``stick_medium_wrap``;
 PARAMETERS order): the wrap's, with the thumb 15 mm nearer the fingers along the axis (x 20
-mm instead of 35), off where a flashlight's switch sits (x 45 mm, 30 deg from the far side),
-and pressed 12 mm in instead of 6, which a square bar held by a thumb so placed needs. The
-network cannot tell a flashlight commanded off from a handle or a square bar of its radius, so
-their plans must be one grasp, and one that a few millimetres of regression error do not turn
-into a press or a slip. Measured on the 160 training tools planned with these gestures (26
+mm instead of 35), off where a flashlight's switch sits (x 45 mm, 30 deg from the far side).
+The network cannot tell a flashlight commanded off from a handle or a square bar of its
+radius, so their plans must be one grasp, and one that a few millimetres of regression error
+do not turn into a press. Measured on the 160 training tools planned with these gestures (26
 boxes, 26 cylinders, 27 each of handles, hammers, screwdrivers and flashlights commanded off),
 each held with no search on two presentations, one with the template's targets and one with
 Gaussian noise of 2 mm on every target coordinate: the wrap's default held 265 of the 320
 (flashlights 13 of 54: the switch pressed; screwdrivers 44, boxes 50, hammers 52), this one
-320; with 4 mm of noise 259 and 315. The thumb at 20 mm pressed 6 mm in held 289 (boxes 26 of
-52: they turn in the grasp), 9 mm 308; the thumb at 25-35 mm, 0.3-0.9 rad around the tube,
-pressed 6 mm in, held 239-284 (the switch pressed, or boxes turning)."""
+289 (flashlights 54; boxes 26: they turn in the grasp, and the search moves their plans
+away from the default). The thumb at 25-35 mm, 0.3-0.9 rad around the tube, held 239-284
+(the switch pressed, or boxes turning). Pressed 12 mm in instead of 6, the default held all
+320 (315 with 4 mm of noise), but in the README's benchmark run the network trained on those
+plans fell from 63.6 % to 39.2 % over the ood conditions (65.4 % against 64.4 % on test): its
+deeper squeeze, extrapolated beyond the training radii, no longer held the ood tools."""
 
 
 _USE_STICK_WRAPS = ("stick_large_wrap", "stick_medium_wrap")

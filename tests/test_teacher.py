@@ -49,7 +49,6 @@ def test_template_targets_press_into_the_surface() -> None:
     axis = teacher.site + np.array([0.0, 0.0, 0.015 + teacher.env.config.clearance])
     dist = np.linalg.norm((targets - axis)[:, 1:], axis=1)
     press = template_defaults(teacher.gesture(tool, None), use_task=teacher.use)[2]
-    assert press == pytest.approx(0.012)  # the use task's stick wrap presses 12 mm in
     # (the hull is a 64-gon: between its corners it lies up to 0.12 % inside the circle)
     np.testing.assert_allclose(dist, 0.015 + 0.006 - press, atol=2e-5)
 
@@ -136,8 +135,7 @@ def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
 ) -> None:
     """In the use task a stick-style wrap's default holds a flashlight commanded off without
     pressing its switch, where the hold task's default (thumb further along the tube)
-    presses it; a handle of the same features gets the same targets, and a square bar of
-    them is held."""
+    presses it; a handle of the same features gets the same targets."""
     teacher = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
     light = Stick(variant="flashlight", radius=radius, length=length)
     wrap = teacher.gesture(*teacher._command(light, 0.0))
@@ -155,10 +153,6 @@ def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
     np.testing.assert_allclose(
         teacher.targets(handle), teacher.targets(light, target_state=0.0), atol=1e-9
     )
-    # the square bar of the same envelope, laid out the same way, is held too
-    bar = Box(side=radius * math.sqrt(2), length=length)
-    _, action = teacher._action(teacher.targets(bar))
-    assert teacher.score(bar, PLANNING_SEEDS, action)[1]
 
 
 @pytest.mark.parametrize(
