@@ -427,3 +427,25 @@ def test_the_paper_change_measure_counts_the_joints_that_open_the_papers_way() -
     half = closed + (opened - closed) / 2  # half the paper's change: still a third or more
     assert module.change_agreement(closed, half)[:2] == (11, 11)
     assert module.change_agreement(closed, closed - (opened - closed))[:2] == (0, 11)
+
+
+def test_probe_defaults_tells_a_commanded_clamps_default_from_the_hold_tasks(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "probe.json"
+    script = str(ROOT / "scripts" / "probe_defaults.py")
+    result = run(
+        script, "--gesture", "clamp_wrap", "--params", "default", "hold", "--tools", "40",
+        "--workers", "1", "--json", str(out),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    counts = json.loads(out.read_text())["counts"]
+    clamps = {
+        name: [c for group, c in groups.items() if " clamp " in group]
+        for name, groups in counts.items()
+    }
+    held = {name: sum(c.get("held", 0) for c in cs) for name, cs in clamps.items()}
+    total = sum(sum(c.values()) for c in clamps["hold"])
+    assert total >= 4 and held["hold"] == 0 < held["default"], counts
+    bad = run(script, "--gesture", "clamp_wrap", "--params", "1,2")
+    assert bad.returncode == 2 and "expected 'default', 'hold' or 5" in bad.stderr
