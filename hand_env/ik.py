@@ -273,6 +273,29 @@ class FingertipIK:
         jac = self._jacobian()  # (15, 21)
         return self._update(q, err, err_sq, jac, passes), err_sq, worst
 
+    def _damped_system(
+        self, q: np.ndarray, err: np.ndarray, err_sq: np.ndarray, jac: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The damped least-squares system of the step from q, ``J^T J + lambda I`` and ``J^T e
+        + lambda z``, in the IK's buffers (valid until the next call), for fingertip errors
+        err (5, 3), their squared norms err_sq and the (15, 21) contiguous Jacobian jac
+        (modified in place). Joints resting on a limit that the task pushes further out are
+        pinned up front (their columns dropped), so that the common case needs one solve."""
+        c = self.config
+        lam = err_sq.take(self._finger_of_joint)
+        lam *= c.error_damping
+        lam += c.damping  # (21,) per-joint damping, constant within a finger
+        a, b = self._a, self._b
+        mujoco.mju_mulMatTVec(b, jac, err.reshape(-1))  # J^T e, the descent direction
+        # (masks, not a test and boolean indexing: fewer array operations, the same values)
+        pinned = ((q <= self.lower) & (b < 0)) | ((q >= self.upper) & (b > 0))
+        np.copyto(jac, 0.0, where=pinned)
+        np.copyto(b, 0.0, where=pinned)
+        mujoco.mju_mulMatTMat(a, jac, jac)  # J^T J, block diagonal (every entry written)
+        self._a_diag += lam
+        b += lam * (self._posture_target - c.posture_gain * q)  # + lambda z
+        return a, b
+
     def _update(
         self,
         q: np.ndarray,
@@ -282,25 +305,12 @@ class FingertipIK:
         passes: int | None = None,
     ) -> np.ndarray:
         """The damped least-squares step from q for fingertip errors err (5, 3) (squared
-        norms err_sq) with the (15, 21) contiguous Jacobian jac (modified in place); returns
-        the new angles."""
+        norms err_sq) with the (15, 21) contiguous Jacobian jac (modified in place), with
+        ``passes`` limit re-solves (default ``config.limit_passes``); returns the new
+        angles."""
         c = self.config
-        lam = err_sq.take(self._finger_of_joint)
-        lam *= c.error_damping
-        lam += c.damping  # (21,) per-joint damping, constant within a finger
-        a, b, dq = self._a, self._b, self._dq
-        mujoco.mju_mulMatTVec(b, jac, err.reshape(-1))  # J^T e, the descent direction
-        # joints resting on a limit that the task pushes further out are pinned up front
-        # (their columns dropped), so that the common case needs one solve only
-        at_lower, at_upper = q <= self.lower, q >= self.upper
-        # (np.count_nonzero: the cheapest test of a small boolean array)
-        if np.count_nonzero(at_lower) or np.count_nonzero(at_upper):
-            pinned = (at_lower & (b < 0)) | (at_upper & (b > 0))
-            jac[:, pinned] = 0.0
-            b[pinned] = 0.0
-        mujoco.mju_mulMatTMat(a, jac, jac)  # J^T J, block diagonal
-        self._a_diag += lam
-        b += lam * (self._posture_target - c.posture_gain * q)  # + lambda z
+        a, b = self._damped_system(q, err, err_sq, jac)
+        dq = self._dq
         passes = c.limit_passes if passes is None else passes
         for done in range(passes + 1):
             chol = a.copy()
@@ -376,20 +386,10 @@ class FingertipIK:
         """:meth:`_update` without limit passes (``passes=0``), in fewer array operations:
         the same arithmetic, so the same angles to the bit. Returns a new array."""
         c = self.config
-        lam = err_sq.take(self._finger_of_joint)
-        lam *= c.error_damping
-        lam += c.damping  # (21,) per-joint damping, constant within a finger
-        a, b, dq = self._a, self._b, self._dq
-        mujoco.mju_mulMatTVec(b, jac, err.reshape(-1))  # J^T e
-        # pin the joints resting on a limit that the task pushes further out
-        pinned = ((q <= self.lower) & (b < 0)) | ((q >= self.upper) & (b > 0))
-        np.copyto(jac, 0.0, where=pinned)
-        np.copyto(b, 0.0, where=pinned)
-        mujoco.mju_mulMatTMat(a, jac, jac)  # J^T J (every entry written)
-        self._a_diag += lam
-        b += lam * (self._posture_target - c.posture_gain * q)  # + lambda z
+        a, b = self._damped_system(q, err, err_sq, jac)
         mujoco.mju_cholFactor(a, 0.0)  # in place: a is rebuilt on the next call
-        mujoco.mju_cholSolve(dq, a, b)
+        mujoco.mju_cholSolve(self._dq, a, b)
+        dq = self._dq
         np.minimum(dq, c.max_step, out=dq)
         np.maximum(dq, -c.max_step, out=dq)
         q_new = np.add(q, dq)

@@ -379,7 +379,7 @@ _COMMANDED_DEFAULTS = {
     # template family -> (finger_angle, thumb_angle, press, thumb_x, finger_spread)
     "carry": (0.904, 0.749, 0.003, 0.007, 1.099),
     "gun": (0.976, 0.965, 0.009, 0.032, 1.3),
-    "open_clamp": (1.609, 0.537, 0.009, 0.028, 1.253),
+    "open_clamp": (1.609, 0.537, 0.009, 0.028, 1.253),  # thumb_x: _OPEN_CLAMP_THUMB_X
 }
 """Defaults for plans under a use-task command, chosen as ``_DEFAULTS`` were: each candidate
 (the current default, and the parameters of every successful plan of the family's gesture
@@ -460,12 +460,12 @@ def template_defaults(
     family = _family(gesture)
     if use_task and gesture.name in _USE_STICK_WRAPS:
         return np.array(_USE_STICK_WRAP_DEFAULT)
-    if command is not None and gesture.name in _COMMANDED_CLAMP_DEFAULTS:
+    if command is None:
+        return np.array(_DEFAULTS[family])
+    if gesture.name in _COMMANDED_CLAMP_DEFAULTS:
         return np.array(_COMMANDED_CLAMP_DEFAULTS[gesture.name])
-    commanded = command is not None
-    table = _COMMANDED_DEFAULTS if commanded and family in _COMMANDED_DEFAULTS else _DEFAULTS
-    params = np.array(table[family])
-    if command is not None and family == "open_clamp":
+    params = np.array(_COMMANDED_DEFAULTS.get(family, _DEFAULTS[family]))
+    if family == "open_clamp":  # the thumb's place along the handle follows the opening
         base, slope = _OPEN_CLAMP_THUMB_X
         params[3] = base + slope * max(0.0, command - 0.5)
     return params

@@ -48,9 +48,8 @@ def test_template_targets_press_into_the_surface() -> None:
     # contact fingers sit a pad radius minus the press depth off the cylinder's axis
     axis = teacher.site + np.array([0.0, 0.0, 0.015 + teacher.env.config.clearance])
     dist = np.linalg.norm((targets - axis)[:, 1:], axis=1)
-    press = template_defaults(teacher.gesture(tool, None), use_task=teacher.use)[2]
     # (the hull is a 64-gon: between its corners it lies up to 0.12 % inside the circle)
-    np.testing.assert_allclose(dist, 0.015 + 0.006 - press, atol=2e-5)
+    np.testing.assert_allclose(dist, 0.015 + 0.006 - 0.006, atol=2e-5)
 
 
 @pytest.mark.parametrize(
