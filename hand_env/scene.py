@@ -68,8 +68,10 @@ TABLE_CENTRE = (0.06, 0.0)
 TABLE_HALF_SIZE = (0.50, 0.50, 0.05)
 """(m) half-sizes of the table's box: a 1 x 1 m top, 10 cm thick, standing on the floor (the
 longest tool of the bounds, laid at any yaw within the placement range, stays on it)."""
-TABLE_FRICTION = (0.8, 0.005, 0.002)
-"""The table top's friction: sliding, torsional (m), rolling (m)."""
+TABLE_FRICTION = (0.8, 0.01, 0.002)
+"""The table top's friction: sliding, torsional (m), rolling (m). The table's contacts take
+its parameters alone (its geom ``priority``), so a tool on the table slides, turns and rolls
+with these: sliding and torsional as the tools' own, rolling resistance added."""
 TABLE_CONTACT_MARGIN = 0.002
 """(m) the table's contacts act from this far above its face (MuJoCo's geom ``margin``): a
 finger or a tool closing on the table at 1-2 m/s travels 4-8 mm in one physics step, so a
@@ -133,10 +135,12 @@ def _world_spec(tool: ToolSpec, table: bool = False) -> mujoco.MjSpec:
             contype=2,
             conaffinity=3,
             # as stiff as the physics step allows (MuJoCo keeps a contact's time constant at
-            # two steps or more), and weighted over the tools' softer defaults (solmix), so
-            # that the arm's 50 N through a fingertip or a tool sinks less than 5 mm
+            # two steps or more), and above the tools' and the hand's softer defaults: a
+            # higher priority makes a contact take the table's parameters alone (MuJoCo 4.1
+            # dropped the per-geom solmix weight), so that the arm's 50 N through a fingertip
+            # or a tool sinks less than 5 mm
             solref=[0.004, 1.0],
-            solmix=10.0,
+            priority=1,
             margin=TABLE_CONTACT_MARGIN,
             # rolling resistance (condim 6) stops a round tool from rolling for ever: a
             # flashlight's wider head would roll it round in circles on a frictionless top

@@ -18,16 +18,17 @@ class ToolGraspTableEnv(ToolGraspEnv):
     (:class:`~hand_env.env.ToolGraspEnv`, whose docstring gives what is not repeated here).
 
     ## Scene
-    A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.scene.TABLE_TOP` = 10 cm
-    above the floor, its centre :data:`~hand_env.scene.TABLE_CENTRE` under the palm when the
-    arm is at home; friction 0.8 sliding, 5 mm torsional, 2 mm rolling (condim 6: round tools
-    come to rest); its contacts act from :data:`~hand_env.scene.TABLE_CONTACT_MARGIN` = 2 mm
-    above its face, so that a finger driven fast onto it stops within a physics step, and a
-    tool at rest lies that far above the face. The tool lies on it in a stable rest pose of
-    its own (:mod:`hand_env.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
-    flashlight along the table, its switch on top; every other tool along the table, its z
-    axis down), found by letting it settle once per tool. Each episode turns it by a yaw
-    drawn uniformly over the full circle and places its centre of mass uniformly within
+    A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.scene.TABLE_TOP` = 10 cm above
+    the floor, its centre :data:`~hand_env.scene.TABLE_CENTRE` under the palm when the arm is at
+    home; friction 0.8 sliding, 10 mm torsional, 2 mm rolling (condim 6: round tools come to
+    rest); its contacts take these and its stiffness alone (a higher geom priority than the
+    hand's and the tools'), and act from :data:`~hand_env.scene.TABLE_CONTACT_MARGIN` = 2 mm
+    above its face, so that a finger driven fast onto it stops within a physics step, and a tool
+    at rest lies that far above the face. The tool lies on it in a stable rest pose of its own
+    (:mod:`hand_env.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
+    flashlight along the table, its switch on top; every other tool along the table, its z axis
+    down), found by letting it settle once per tool. Each episode turns it by a yaw drawn
+    uniformly over the full circle and places its centre of mass uniformly within
     ``table_position_range`` (5 cm) of the table's centre per horizontal axis.
 
     ## The arm
