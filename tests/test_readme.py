@@ -24,11 +24,32 @@ def test_ci_installs_and_tests_as_the_readme_says() -> None:
     test_command = next(b for b in blocks if "pytest" in b and "benchmark.py" not in b)
     steps = [step.strip() for step in test_command.strip().split("&&")]
     installs = [step for step in steps if step.startswith("pip install")]
-    assert installs == ["pip install torch==2.13.0", 'pip install -e ".[dev]"']
+    assert installs == [
+        "pip install torch==2.13.0",
+        'pip install -e ".[dev]" -c constraints.txt',
+    ]
     ci = (README.parent / ".ci" / "run").read_text().splitlines()
     ci_installs = [line.replace(" -q", "") for line in ci if line.startswith("pip install")]
     assert ci_installs == installs
     assert steps[-1] in ci
+
+
+def test_constraints_pin_every_dependency_the_readme_installs() -> None:
+    """The README's installs take ``-c constraints.txt`` so that a rerun gets the published
+    numbers: every dependency of the project and of its dev extra must be pinned there."""
+    import tomllib
+
+    project = tomllib.loads((README.parent / "pyproject.toml").read_text())["project"]
+    wanted = project["dependencies"] + project["optional-dependencies"]["dev"]
+    names = {re.split(r"[<>=!~\[; ]", req, maxsplit=1)[0] for req in wanted}
+    pins = {}
+    for line in (README.parent / "constraints.txt").read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            name, _, version = line.partition("==")
+            pins[re.sub(r"[-_.]+", "-", name).lower()] = version
+    unpinned = sorted(n for n in names if re.sub(r"[-_.]+", "-", n).lower() not in pins)
+    assert not unpinned, f"constraints.txt pins no version of {unpinned}"
+    assert all(pins.values()), "constraints.txt: expected name==version lines"
 
 
 @pytest.mark.parametrize("index", range(len(python_blocks())))
