@@ -68,24 +68,24 @@ class WarningWatch:
 
     def __init__(self) -> None:
         self._counts: np.ndarray | None = None  # a live view into the watched MjData
-        self._seen = 0
+        self._seen = b""  # the counters' bytes at the last check
 
     def start(self, data: mujoco.MjData) -> None:
         """Watch ``data`` from now on (a live view of ``mjData.warning[].number``)."""
         self._counts = data.warning.number
-        self._seen = int(self._counts.sum())
+        self._seen = self._counts.tobytes()
 
     def check(self) -> str:
-        """A new MuJoCo warning since the last check, or "" (the common case costs a sum
-        and a comparison). MuJoCo's own checks of qpos, qvel and qacc (NaN, inf or huge
-        values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the state and count a warning, so a
-        non-finite state shows here too."""
+        """A new MuJoCo warning since the last check, or "" (the common case costs a copy of
+        the counters' bytes and a comparison, less than any numpy reduction). MuJoCo's own
+        checks of qpos, qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL /
+        BADQACC) reset the state and count a warning, so a non-finite state shows here too."""
         counts = self._counts
         assert counts is not None, "WarningWatch.check before start"
-        count = int(counts.sum())
-        if count == self._seen:
+        seen = counts.tobytes()
+        if seen == self._seen:
             return ""
-        self._seen = count
+        self._seen = seen
         names = [mujoco.mjtWarning(i).name for i, n in enumerate(counts) if n > 0]
         texts = recent_mujoco_messages()
         return "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")

@@ -35,6 +35,15 @@ __all__ = ["ToolGraspEnv"]
 _RESET_OPTIONS = ("tool", "target_state")
 
 
+def _index_or_slice(index: np.ndarray) -> np.ndarray | slice:
+    """``index`` as a slice when it is a contiguous ascending run (a slice's write into
+    ``ctrl`` costs less than a fancy-indexed one), else unchanged."""
+    start = int(index[0]) if len(index) else 0
+    if np.array_equal(index, np.arange(start, start + len(index))):
+        return slice(start, start + len(index))
+    return index
+
+
 class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     """A human-sized five-finger hand grasps a tool, holds it through release and
     perturbation, and uses it: the use commands the tool's state, its loads and which finger
@@ -257,7 +266,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         hand = self._world.hand
         self.joint_names: tuple[str, ...] = hand.joint_names
         # the fingers' actuators, then (on the table) the arm's
-        self._actuators = np.concatenate([hand.actuator_ids, self._world.arm_actuators])
+        self._actuators = _index_or_slice(
+            np.concatenate([hand.actuator_ids, self._world.arm_actuators])
+        )
         self.codec = ActionCodec.for_hand()
         self.fingertip_workspace = self.codec.workspace  # (5, 2, 3) (m, wrist frame)
         # the IK runs on the hand alone: the fingers' kinematics are the same in every world
@@ -278,6 +289,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         dim = self.controller.action_dim
         self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
         self._action_buffer = np.zeros(dim)
+        self._action_low, self._action_high = np.full(dim, -1.0), np.full(dim, 1.0)
         self._obs = ObservationBuilder(hand.joint_range, table=self._on_table)
         self.observation_structure: dict[str, slice] = dict(self._obs.structure)
         self.observation_space = spaces.Box(
@@ -286,6 +298,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._step = 0
         self._needs_reset = True
         self._target_state = 0.0
+        self._tool_kind = ""
         self._watch = WarningWatch()
 
     def _readouts_for(self, world: ToolWorld) -> Readouts:
@@ -319,19 +332,24 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     # -- actions ----------------------------------------------------------------------------
 
     def _check_action(self, action: np.ndarray) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self._action_buffer.shape:
-            raise ValueError(
-                f"action has shape {a.shape}: expected {self._action_buffer.shape} normalized "
-                f"{self.controller.what} in [-1, 1] (action_mode={self.config.action_mode!r})"
-            )
-        # a finite sum rules out NaN and inf cheaply; only then look element by element
-        if not math.isfinite(float(a.sum())) and not bool(np.all(np.isfinite(a))):
+        a = action
+        if type(a) is not np.ndarray or a.dtype.kind != "f" or a.shape != self._action_buffer.shape:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != self._action_buffer.shape:
+                raise ValueError(
+                    f"action has shape {a.shape}: expected {self._action_buffer.shape} "
+                    f"normalized {self.controller.what} in [-1, 1] "
+                    f"(action_mode={self.config.action_mode!r})"
+                )
+        # a finite dot product rules out NaN and inf cheaply (a huge finite value can
+        # overflow it: only then look element by element)
+        if not math.isfinite(a.dot(a)) and not bool(np.isfinite(a).all()):
             bad = np.flatnonzero(~np.isfinite(a)).tolist()
             raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
-        # np.minimum / np.maximum: the ufuncs np.clip calls, without its Python wrapper
-        np.maximum(a, -1.0, out=self._action_buffer)
-        return np.minimum(self._action_buffer, 1.0, out=self._action_buffer)
+        # the clip as two ufuncs on array bounds (np.clip's Python wrapper and scalar bounds
+        # cost more than the arithmetic)
+        np.maximum(a, self._action_low, out=self._action_buffer)
+        return np.minimum(self._action_buffer, self._action_high, out=self._action_buffer)
 
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The actuator targets (rad, in ``joint_names`` order; on the table followed by the
@@ -411,6 +429,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._watch.start(d)
         self._features = self.task.features(presented, self._target_state)
         self._features_array = self._features.as_array()
+        self._tool_kind = world.tool.topology
         self._obs.set_episode_constants(self._features, self._target_state)
         state = read.tool_state()
         obs = self._obs.build(d.sensordata, read.observation_index, state, outcome.phase, 0.0)
@@ -455,19 +474,18 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     def _info(
         self, outcome: StepOutcome, contacts: np.ndarray, warning: str, state: float
     ) -> dict[str, Any]:
-        info: dict[str, Any] = {
+        return {
             "phase": outcome.phase.label,
             "is_success": bool(outcome.success),
             "tool_features": self._features_array.copy(),
-            "tool_kind": self.tool.topology,
+            "tool_kind": self._tool_kind,
             "contacts": contacts,
             "tool_state": state,
             "target_state": self._target_state,
             "physics_warning": warning,
+            **outcome.info,
+            **outcome.terms.as_info(),
         }
-        info.update(outcome.info)
-        info.update(outcome.terms.as_info())
-        return info
 
     # -- rendering --------------------------------------------------------------------------
 

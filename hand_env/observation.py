@@ -116,7 +116,7 @@ class ObservationBuilder:
         s = self.structure = dict(TABLE_OBSERVATION_STRUCTURE if table else OBSERVATION_STRUCTURE)
         self.size = size = s["phase_progress"].stop
         self._obs = np.zeros(size)
-        self._clipped = np.zeros(size)
+        self._clipped = np.zeros(size, dtype=np.float32)
         self._n_sensed = sum(layout[name] for name in (TABLE_SENSED if table else SENSED))
         self._i_tool_state = s["tool_state"].start
         self._i_progress = s["phase_progress"].start
@@ -171,11 +171,11 @@ class ObservationBuilder:
     ) -> np.ndarray:
         """A fresh float32 observation (never a view of an internal buffer)."""
         o = self._obs
-        np.take(sensordata, sensor_index, out=o[: self._n_sensed])
+        # fancy indexing, then a slice copy: cheaper than np.take(..., out=)
+        o[: self._n_sensed] = sensordata[sensor_index]
         o[self._i_tool_state] = tool_state
         o[self._phase] = 0.0
         o[self._phase.start + int(phase)] = 1.0
         o[self._i_progress] = min(1.0, progress)
-        np.maximum(o, self.low, out=self._clipped)  # np.clip without its Python wrapper
-        np.minimum(self._clipped, self.high, out=self._clipped)
-        return self._clipped.astype(np.float32)
+        # clipped in float64, cast to float32 on the way out (as clip, then astype)
+        return o.clip(self.low, self.high, out=self._clipped).copy()

@@ -39,6 +39,7 @@ class RewardTerms:
         return self.contact + self.stability + self.operation + self.gate + self.success + self.drop
 
     def as_info(self) -> dict[str, float]:
+        """The terms as ``info``'s ``reward_*`` entries."""
         return {
             "reward_contact": self.contact,
             "reward_stability": self.stability,

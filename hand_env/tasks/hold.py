@@ -100,12 +100,12 @@ class HoldTask(Task):
             self._ref_pose = readouts.tool_pose_list()
             d.eq_active[world.support_eq] = 0
         pulse = self.pulses[step]
-        xfrc = d.xfrc_applied[world.tool_body]
         if pulse >= 0:
             rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)
-            xfrc[:3] = (rot @ PERTURB_DIRECTIONS[pulse]) * self._pulse_force
+            force = (rot @ PERTURB_DIRECTIONS[pulse]) * self._pulse_force
+            d.xfrc_applied[world.tool_body, :3] = force
         elif step == sched.operate_start:
-            xfrc[:] = 0.0
+            d.xfrc_applied[world.tool_body] = 0.0
 
     POSE_CHECKED: tuple[Phase, ...] = (Phase.RELEASE, Phase.PERTURB)
     """The phases through which the tool must keep its pose at release."""

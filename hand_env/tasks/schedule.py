@@ -42,9 +42,12 @@ PERTURB_DIRECTIONS = np.array(
 
 
 class _Labelled(enum.IntEnum):
-    @property
-    def label(self) -> str:
-        return self.name.lower()
+    label: str
+    """The phase's name in lower case, as ``info["phase"]`` reports it (set once per member:
+    the env reads it every step)."""
+
+    def __init__(self, value: int) -> None:
+        self.label = self.name.lower()
 
 
 class Phase(_Labelled):

@@ -322,7 +322,7 @@ class UseTask(HoldTask):
     def _use_info(self, state_ok: bool, state_error: float) -> dict[str, object]:
         return {
             "use_condition": self._condition,
-            "gates": dict(self._gates),
+            "gates": self._gates,  # a new dict each step (_gate_values), never changed after
             "state_ok": state_ok,
             "state_error": state_error,
             "state_held": self._state_held,
