@@ -52,6 +52,25 @@ def test_constraints_pin_every_dependency_the_readme_installs() -> None:
     assert all(pins.values()), "constraints.txt: expected name==version lines"
 
 
+def test_the_readme_names_the_run_its_tables_come_from() -> None:
+    """The commit the README names for its tables is the one ``docs/benchmark.json`` was
+    produced at, and that run's packages are the ones ``constraints.txt`` pins (so a reader
+    who installs the README's way reruns the published numbers)."""
+    import json
+
+    report = json.loads((README.parent / "docs" / "benchmark.json").read_text())
+    named = re.search(r"fresh clone of commit `([0-9a-f]{7,40})`", README.read_text())
+    assert named, "the README names no commit for its tables"
+    assert report["provenance"]["git"]["commit"].startswith(named[1])
+    pins = dict(
+        line.split("==", 1)
+        for line in (README.parent / "constraints.txt").read_text().splitlines()
+        if "==" in line and not line.startswith("#")
+    )
+    for package in ("mujoco", "gymnasium", "numpy"):
+        assert report["provenance"]["packages"][package] == pins[package], package
+
+
 @pytest.mark.parametrize("index", range(len(python_blocks())))
 def test_readme_example_runs(index: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from policies.bpnn import BPNNPolicy
