@@ -171,9 +171,11 @@ class TableTask(UseTask):
         terms.success = c.success_reward_weight if success else 0.0
         reach = _reach(world)
         if c.reward_type == "dense":
-            touching = int(np.count_nonzero(contacts))
+            groups = contacts.tolist()  # the fingers' and the palm's contact counts
+            touching = len(groups) - groups.count(0)
             terms.reach = c.reach_reward_weight * (1.0 - math.tanh(_REACH_SCALE * reach))
-            terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
+            fingers = 5 - groups[:5].count(0)
+            terms.contact = c.contact_reward_weight * float(fingers) / 5.0
             if touching >= 2:
                 terms.lift = c.lift_reward_weight * min(1.0, max(0.0, lift) / c.lift_height)
             if checked:

@@ -137,7 +137,11 @@ class UseTask(HoldTask):
         self._state_held = True
         self._gates_held = True
         self._load_size = 0.0
-        self._part_row: dict[str, int] = {}
+        self._state_tolerance = config.switch_tolerance
+        self._gate_kind = "none"  # opposition, trigger, switch, free or none
+        self._gate_rows: tuple[int, ...] = ()  # where each gated part's counts start
+        self._free_names: tuple[str, ...] = ()  # the free gates, in _gate_rows' order
+        self._switch_row = -1
 
     # -- the command ----------------------------------------------------------------------
 
@@ -198,8 +202,8 @@ class UseTask(HoldTask):
             head_mass = float(m.geom_size[head].prod()) * 8.0 * tool.head_density  # (kg)
             self._load_size = head_mass * self.config.strike_speed
         outcome = super()._begin(world, readouts, target_state)
-        # where each gated part's contact counts start in the readouts' block (6 per part)
-        self._part_row = {n: N_CONTACT_GROUPS * i for i, n in enumerate(readouts.part_names)}
+        self._state_tolerance = self._tolerance_of(self._states)
+        self._plan_gates(readouts, tool)
         self._gates = self._gate_values(readouts, tool)
         outcome.info.update(self._use_info(True, 0.0))
         return outcome
@@ -252,7 +256,7 @@ class UseTask(HoldTask):
         if gates and self._gates:
             terms.gate = c.gate_reward_weight * sum(self._gates.values()) / len(self._gates)
         if self._states:
-            scaled = state_error / (5.0 * self.state_tolerance)
+            scaled = state_error / (5.0 * self._state_tolerance)
             terms.operation = c.operation_reward_weight * max(0.0, 1.0 - scaled)
 
     def _judge_use(
@@ -262,7 +266,7 @@ class UseTask(HoldTask):
         Returns (state_ok, state_error, success): success once the operate phase has begun
         and the pose, the state and every gate have held at every checked step."""
         state_error = abs(state - self._target) if self._states else 0.0
-        state_ok = state_error <= self.state_tolerance
+        state_ok = state_error <= self._state_tolerance
         self._gates = self._gate_values(readouts, world.tool)
         if checked:
             self._state_held = self._state_held and state_ok
@@ -287,37 +291,65 @@ class UseTask(HoldTask):
     @property
     def state_tolerance(self) -> float:
         """The accepted error of this episode's commanded state (0..1 units)."""
+        return self._state_tolerance
+
+    def _tolerance_of(self, states: str) -> float:
         c = self.config
-        if self._states == "opening":
+        if states == "opening":
             return c.clamp_tolerance / CLAMP_MAX_OPEN
-        if self._states == "trigger":
+        if states == "trigger":
             return c.trigger_tolerance
         return c.switch_tolerance
 
     def _gate_values(self, readouts: Readouts, tool: ToolSpec) -> dict[str, bool]:
         """This step's contact gates of ``tool``, by name (every step: plain Python over the
-        few contact counts, which costs less than array operations on them)."""
+        few contact counts, which costs less than array operations on them; the rows each
+        gate reads are found once per episode, by :meth:`_plan_gates`)."""
         # contacts of each gated part with the thumb, index..little, palm: 6 per part
         counts = readouts.data.sensordata[readouts.parts].tolist()
-        row = self._part_row
-        if isinstance(tool, Clamp):
-            fixed, moving = row["fixed_handle"], row["moving_handle"]
+        kind = self._gate_kind
+        if kind == "opposition":
+            fixed, moving = self._gate_rows[0], self._gate_rows[1]
 
             def holds(one: int, other: int) -> bool:
-                fingers = sum(1 for n in counts[other + _INDEX : other + _PALM] if n > 0)
+                # counts are never negative: a count is 0 or touching
+                fingers = 4 - counts[other + _INDEX : other + _PALM].count(0.0)
                 return (counts[one + _THUMB] > 0 or counts[one + _PALM] > 0) and fingers >= 2
 
             return {"opposition": holds(fixed, moving) or holds(moving, fixed)}
-        if isinstance(tool, Gun):
-            return {"index_on_trigger": counts[row["trigger"] + _INDEX] > 0} if self._target else {}
+        if kind == "trigger":
+            return {"index_on_trigger": counts[self._gate_rows[0] + _INDEX] > 0}
+        if kind == "none":
+            return {}
         gates = {
-            f"{name}_free": not any(n > 0 for n in counts[row[name] : row[name] + N_CONTACT_GROUPS])
-            for name in ("lens", "head", "shaft")
-            if name in row
+            name: not any(counts[row : row + N_CONTACT_GROUPS])
+            for name, row in zip(self._free_names, self._gate_rows, strict=True)
         }
-        if self._states == "switch" and self._target:
-            gates["thumb_on_switch"] = counts[row["switch"] + _THUMB] > 0
+        if kind == "switch":
+            gates["thumb_on_switch"] = counts[self._switch_row + _THUMB] > 0
         return gates
+
+    def _plan_gates(self, readouts: Readouts, tool: ToolSpec) -> None:
+        """Which gates this episode's tool has, and where each reads its contact counts."""
+        # where each gated part's contact counts start in the readouts' block (6 per part)
+        row = {n: N_CONTACT_GROUPS * i for i, n in enumerate(readouts.part_names)}
+        self._free_names = ()
+        self._switch_row = -1
+        if isinstance(tool, Clamp):
+            self._gate_kind = "opposition"
+            self._gate_rows = (row["fixed_handle"], row["moving_handle"])
+        elif isinstance(tool, Gun):
+            # a carried gun (a target of 0) has no gate
+            self._gate_kind = "trigger" if self._target else "none"
+            self._gate_rows = (row["trigger"],)
+        else:
+            free = [name for name in ("lens", "head", "shaft") if name in row]
+            self._free_names = tuple(f"{name}_free" for name in free)
+            self._gate_rows = tuple(row[name] for name in free)
+            on = self._states == "switch" and bool(self._target)
+            self._gate_kind = "switch" if on else "free"
+            if on:
+                self._switch_row = row["switch"]
 
     def _use_info(self, state_ok: bool, state_error: float) -> dict[str, object]:
         return {
