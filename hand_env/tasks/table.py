@@ -91,6 +91,8 @@ class TableTask(UseTask):
         super().__init__(config, dt)
         self._rest_height = 0.0  # (m) the tool frame's origin above the table top, at rest
         self._lift = 0.0
+        # per control step: whether the pose, the lift and the use are checked (hold on)
+        self._checked = [phase >= TablePhase.HOLD for phase in self.phases]
 
     def _make_schedule(self, config: TaskConfig, dt: float) -> PhaseSchedule:
         return TableSchedule.from_config(config, dt)
@@ -150,7 +152,7 @@ class TableTask(UseTask):
         phase = self.phases[step]
         height = readouts.tool_height()
         lift = self._lift = height - self._rest_height
-        checked = phase >= TablePhase.HOLD
+        checked = self._checked[step]
         displacement = rotation = 0.0
         if checked:
             pose = readouts.tool_pose_list()  # palm frame
@@ -186,9 +188,12 @@ class TableTask(UseTask):
                 self._use_terms(terms, state_error, gates=True)
             if dropped:
                 terms.drop = -c.drop_penalty_weight
-        info = self._info(displacement, rotation, state_ok)
-        info.update(self._use_info(state_ok, state_error))
-        info.update({"lift": lift, "reach_distance": reach})
+        info = {
+            **self._info(displacement, rotation, state_ok),
+            **self._use_info(state_ok, state_error),
+            "lift": lift,
+            "reach_distance": reach,
+        }
         return StepOutcome(phase, success, dropped, terms, info)
 
     def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:

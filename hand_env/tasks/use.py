@@ -244,8 +244,10 @@ class UseTask(HoldTask):
         if c.reward_type == "dense":
             # the operation term every step, so that the close phase learns the command
             self._use_terms(terms, state_error, gates=phase != Phase.CLOSE)
-        info = self._info(displacement, rotation, state_ok)
-        info.update(self._use_info(state_ok, state_error))
+        info = {
+            **self._info(displacement, rotation, state_ok),
+            **self._use_info(state_ok, state_error),
+        }
         return StepOutcome(phase, success, dropped, terms, info)
 
     def _use_terms(self, terms: RewardTerms, state_error: float, gates: bool) -> None:
