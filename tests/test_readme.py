@@ -34,6 +34,21 @@ def test_ci_installs_and_tests_as_the_readme_says() -> None:
     assert steps[-1] in ci
 
 
+def constraint_pins() -> dict[str, str]:
+    """constraints.txt's pins: normalized package name -> version ("" for a line without
+    one)."""
+    pins = {}
+    for line in (README.parent / "constraints.txt").read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            name, _, version = line.partition("==")
+            pins[normalized(name)] = version
+    return pins
+
+
+def normalized(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
 def test_constraints_pin_every_dependency_the_readme_installs() -> None:
     """The README's installs take ``-c constraints.txt`` so that a rerun gets the published
     numbers: every dependency of the project and of its dev extra must be pinned there."""
@@ -42,12 +57,8 @@ def test_constraints_pin_every_dependency_the_readme_installs() -> None:
     project = tomllib.loads((README.parent / "pyproject.toml").read_text())["project"]
     wanted = project["dependencies"] + project["optional-dependencies"]["dev"]
     names = {re.split(r"[<>=!~\[; ]", req, maxsplit=1)[0] for req in wanted}
-    pins = {}
-    for line in (README.parent / "constraints.txt").read_text().splitlines():
-        if line.strip() and not line.startswith("#"):
-            name, _, version = line.partition("==")
-            pins[re.sub(r"[-_.]+", "-", name).lower()] = version
-    unpinned = sorted(n for n in names if re.sub(r"[-_.]+", "-", n).lower() not in pins)
+    pins = constraint_pins()
+    unpinned = sorted(n for n in names if normalized(n) not in pins)
     assert not unpinned, f"constraints.txt pins no version of {unpinned}"
     assert all(pins.values()), "constraints.txt: expected name==version lines"
 
@@ -62,11 +73,7 @@ def test_the_readme_names_the_run_its_tables_come_from() -> None:
     named = re.search(r"fresh clone of commit `([0-9a-f]{7,40})`", README.read_text())
     assert named, "the README names no commit for its tables"
     assert report["provenance"]["git"]["commit"].startswith(named[1])
-    pins = dict(
-        line.split("==", 1)
-        for line in (README.parent / "constraints.txt").read_text().splitlines()
-        if "==" in line and not line.startswith("#")
-    )
+    pins = constraint_pins()
     for package in ("mujoco", "gymnasium", "numpy"):
         assert report["provenance"]["packages"][package] == pins[package], package
 

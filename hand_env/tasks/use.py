@@ -137,7 +137,7 @@ class UseTask(HoldTask):
         self._state_held = True
         self._gates_held = True
         self._load_size = 0.0
-        self._state_tolerance = config.switch_tolerance
+        self._state_tolerance = self._tolerance_of(self._states)
         self._gate_kind = "none"  # opposition, trigger, switch, free or none
         self._gate_rows: tuple[int, ...] = ()  # where each gated part's counts start
         self._free_names: tuple[str, ...] = ()  # the free gates, in _gate_rows' order
@@ -204,7 +204,7 @@ class UseTask(HoldTask):
         outcome = super()._begin(world, readouts, target_state)
         self._state_tolerance = self._tolerance_of(self._states)
         self._plan_gates(readouts, tool)
-        self._gates = self._gate_values(readouts, tool)
+        self._gates = self._gate_values(readouts)
         outcome.info.update(self._use_info(True, 0.0))
         return outcome
 
@@ -269,7 +269,7 @@ class UseTask(HoldTask):
         and the pose, the state and every gate have held at every checked step."""
         state_error = abs(state - self._target) if self._states else 0.0
         state_ok = state_error <= self._state_tolerance
-        self._gates = self._gate_values(readouts, world.tool)
+        self._gates = self._gate_values(readouts)
         if checked:
             self._state_held = self._state_held and state_ok
             self._gates_held = self._gates_held and all(self._gates.values())
@@ -303,10 +303,10 @@ class UseTask(HoldTask):
             return c.trigger_tolerance
         return c.switch_tolerance
 
-    def _gate_values(self, readouts: Readouts, tool: ToolSpec) -> dict[str, bool]:
-        """This step's contact gates of ``tool``, by name (every step: plain Python over the
-        few contact counts, which costs less than array operations on them; the rows each
-        gate reads are found once per episode, by :meth:`_plan_gates`)."""
+    def _gate_values(self, readouts: Readouts) -> dict[str, bool]:
+        """This step's contact gates of the episode's tool, by name (every step: plain Python
+        over the few contact counts, which costs less than array operations on them; the rows
+        each gate reads are found once per episode, by :meth:`_plan_gates`)."""
         # contacts of each gated part with the thumb, index..little, palm: 6 per part
         counts = readouts.data.sensordata[readouts.parts].tolist()
         kind = self._gate_kind
