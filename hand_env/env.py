@@ -81,10 +81,13 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Episode phases (control steps at ``1 / dt`` Hz; ``dt = frame_skip * 0.004`` s)
     | phase | default length | what happens |
     |---|---|---|
-    | ``close`` | 1.0 s (25 steps) | the tool hangs on the support; the fingers close |
+    | ``close`` | 1.0 s (25 steps) | the tool hangs on the support (below); the fingers close |
     | ``release`` | 0.4 s (10 steps) | the support lets go; gravity acts |
     | ``perturb`` | 6 x 0.2 s (30 steps) | pulses of the tool's weight, palm +x -x +y -y +z -z |
     | ``operate`` | 1.0 s (25 steps) | use: the twist, the strike; hold: squeeze, pull |
+
+    In the use task the support yields over the close phase's last ``support_yield_time``
+    (0.2 s): its weld softens, so that the grasp has taken the tool's weight at release.
 
     ## Action space
     ``action_mode="joint"``: ``Box(-1, 1, (21,), float32)``, absolute position targets of the
@@ -206,7 +209,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     name or list of ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or
     ``"fingertip"``), ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (10),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
-    ``operate_time`` (1.0 s), ``reward_type`` (``"dense"``), ``contact_reward_weight``
+    ``operate_time`` (1.0 s), ``support_yield_time`` (None: 0.2 s in the use task, 0 in
+    the hold task), ``reward_type`` (``"dense"``), ``contact_reward_weight``
     (0.2), ``stability_reward_weight`` (0.5), ``operation_reward_weight`` (0.5),
     ``success_reward_weight`` (1.0), ``drop_penalty_weight`` (10.0), ``position_tolerance``
     (0.02 m), ``rotation_tolerance`` (15 deg), ``drop_distance`` (0.06 m),

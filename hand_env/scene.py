@@ -58,6 +58,7 @@ __all__ = [
 
 SUPPORT_BODY = "tool_support"
 SUPPORT_WELD = "tool_support"
+SUPPORT_TIMECONST = 0.01  # (s) the support weld's time constant (solref, critically damped)
 CAMERA = "closeup"
 TABLE_GEOM = "table"
 TABLE_SITE = "table_centre"
@@ -179,7 +180,7 @@ def _world_spec(tool: ToolSpec, table: bool = False) -> mujoco.MjSpec:
     data[6] = 1.0  # relpose: identity (pos 3:6, quat 6:10)
     data[10] = 1.0  # torquescale
     weld.data = data
-    weld.solref = [0.01, 1.0]
+    weld.solref = [SUPPORT_TIMECONST, 1.0]
     _add_sensors(spec, tool)
     if table:
         _add_table_sensors(spec)

@@ -212,6 +212,55 @@ def test_the_use_loads_act_in_the_operate_phase() -> None:
             assert all(not np.any(f) for f in use[1:])
 
 
+def test_the_support_yields_so_that_the_grasp_carries_the_tool_at_release() -> None:
+    """Over the close phase's last 0.2 s the support's weld softens tenfold in time constant
+    and is restored for the next episode; a fist on a gun then barely moves at release,
+    where with the support letting go at once it drops by millimetres."""
+    from hand_env.scene import SUPPORT_TIMECONST
+
+    first_release_displacement = {}
+    for yield_time in (0.0, None):
+        env = use_env(Gun(), support_yield_time=yield_time)
+        world = env._world
+        env.reset(seed=0, options={"target_state": 1.0})
+        timeconsts = []
+        while True:
+            *_, info = env.step(fist(env))
+            timeconsts.append(float(env.model.eq_solref[world.support_eq, 0]))
+            if info["phase"] == "release":
+                first_release_displacement[yield_time] = info["displacement"]
+                break
+        close = env.task.schedule.close
+        if yield_time is None:  # five control steps of 40 ms, growing to 10x
+            expected = [SUPPORT_TIMECONST * 10 ** (k / 5) for k in range(1, 6)]
+            np.testing.assert_allclose(timeconsts[close - 5 : close], expected)
+            assert timeconsts[: close - 5] == [SUPPORT_TIMECONST] * (close - 5)
+        else:
+            assert timeconsts[:close] == [SUPPORT_TIMECONST] * close
+        assert timeconsts[close] == SUPPORT_TIMECONST  # restored as the weld goes off
+    assert first_release_displacement[0.0] > 1e-3  # (m)
+    assert first_release_displacement[None] < 0.25 * first_release_displacement[0.0]
+
+
+def test_the_support_yield_is_configurable_and_checked() -> None:
+    from hand_env.tasks import TaskConfig, TaskConfigError
+
+    assert TaskConfig().support_yield_time is None
+    hold = ToolGraspEnv(tools=[Gun()], task="hold", support_yield_time=0.2)
+    assert sum(t > 0 for t in hold.task._support_timeconst) == 5  # the hold task honours it
+    assert not any(ToolGraspEnv(tools=[Gun()], task="hold").task._support_timeconst)
+    for bad, says in (
+        (-0.1, r"support_yield_time = -0.1: expected None or a time in \[0, close_time"),
+        (2.0, r"support_yield_time = 2.0: expected None or a time in \[0, close_time = 1.0\]"),
+        (float("nan"), "support_yield_time = nan"),
+        ("0.2", "support_yield_time = '0.2'"),
+    ):
+        with pytest.raises(TaskConfigError, match=says):
+            TaskConfig(support_yield_time=bad)  # type: ignore[arg-type]
+    with pytest.raises(TaskConfigError, match="the table task has no support"):
+        TaskConfig(task="table", support_yield_time=0.1)
+
+
 def test_use_conditions() -> None:
     assert use_condition(Clamp(), 0.1) == "clamp shut"
     assert use_condition(Clamp(), 0.5) == "clamp half"

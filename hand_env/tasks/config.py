@@ -46,6 +46,13 @@ class TaskConfig:
         frame_skip: physics steps (4 ms) per control step; 10 gives 25 Hz control.
         close_time, release_time, pulse_time, operate_time: phase durations (s); the
             perturb phase lasts 6 x pulse_time.
+        support_yield_time: (s) how long before release the support starts to let go: over
+            the close phase's last ``support_yield_time`` its weld softens (its time constant
+            grows geometrically to 10 x its own), so that the grasp has taken the tool's
+            weight before the checks begin at release, where the weld is switched off. None:
+            the task's own (:attr:`~hand_env.tasks.hold.HoldTask.support_yield_time`: 0.2 s
+            in the use task, 0 in the hold task, whose support lets go at once); the table
+            task has no support (None or 0 only).
         grasp_time, lift_time, hold_time: table task: durations (s) of its first three
             phases (reach and grasp, lift, hold lifted); pulses and operate follow.
         reward_type: ``dense`` (shaping terms + success bonus) or ``sparse`` (success alone).
@@ -105,6 +112,7 @@ class TaskConfig:
     release_time: float = 0.4  # (s)
     pulse_time: float = 0.2  # (s)
     operate_time: float = 1.0  # (s)
+    support_yield_time: float | None = None  # (s)
     grasp_time: float = 3.0  # (s)
     lift_time: float = 1.0  # (s)
     hold_time: float = 1.0  # (s)
@@ -209,6 +217,17 @@ class TaskConfig:
                 f"position_noise = {self.position_noise!r} (at most 0.02 m) and rotation_noise "
                 f"= {self.rotation_noise!r} (at most pi) keep the tool inside the hand"
             )
+        if self.support_yield_time is not None:
+            value = self.support_yield_time
+            limit = 0.0 if self.task == "table" else self.close_time
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not (ok and math.isfinite(value) and 0 <= value <= limit):
+                where = (
+                    "the table task has no support: expected None or 0"
+                    if self.task == "table"
+                    else f"expected None or a time in [0, close_time = {self.close_time}] s"
+                )
+                raise TaskConfigError(f"support_yield_time = {value!r}: {where}")
         if self.table_position_range > 0.15 or self.lift_height > 0.25:
             raise TaskConfigError(
                 f"table_position_range = {self.table_position_range!r} (at most 0.15 m) and "

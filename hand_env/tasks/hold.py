@@ -4,9 +4,10 @@ pulses, then operate clamps and guns to their default targets.
 The pose the tool has relative to the palm at the moment of release is the reference: through
 release and perturb the tool must stay within ``position_tolerance`` and
 ``rotation_tolerance`` of it. A tool farther than ``drop_distance`` from the palm's grasp site
-has dropped, which ends the episode. In the operate phase a clamp must be at its target opening
-(within ``clamp_tolerance``) and a trigger at its target travel (within
-``trigger_tolerance``); the default targets are a clamp squeezed shut and a trigger pulled
+has dropped, which ends the episode. The support lets go at once, at release (the use task's
+yields over the close phase's end: ``support_yield_time``). In the operate phase a clamp must
+be at its target opening (within ``clamp_tolerance``) and a trigger at its target travel
+(within ``trigger_tolerance``); the default targets are a clamp squeezed shut and a trigger pulled
 fully.
 """
 
@@ -18,10 +19,10 @@ import mujoco
 import numpy as np
 
 from hand_env.readouts import Readouts, quat_angle_between
-from hand_env.scene import ToolWorld
+from hand_env.scene import SUPPORT_TIMECONST, ToolWorld
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.config import TaskConfig
-from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, TablePhase
+from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, TablePhase, control_steps
 from hand_env.tools.base import ToolSpec, ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 
@@ -42,11 +43,25 @@ class HoldTask(Task):
     """Grasp, hold through release and pulses, operate (see the module docstring)."""
 
     name = "hold"
+    support_yield_time = 0.0
+    """(s) the task's own ``support_yield_time`` (TaskConfig's None): the hold task's support
+    lets go at once, at release."""
 
     def __init__(self, config: TaskConfig, dt: float) -> None:
         super().__init__(config, dt)
         steps = range(self.schedule.length)
         self.pulses = [self.schedule.pulse_index(t) for t in steps]  # -1: no pulse
+        yield_time = config.support_yield_time
+        if yield_time is None:
+            yield_time = self.support_yield_time
+        n = min(control_steps(yield_time, dt), self.schedule.reference_step) if yield_time else 0
+        # the support weld's time constant per control step (s), from the n steps before
+        # release on: growing geometrically to 10 x its own at the last one (0: unchanged)
+        self._support_timeconst = [0.0] * self.schedule.length
+        for k in range(n):
+            self._support_timeconst[self.schedule.reference_step - n + k] = (
+                SUPPORT_TIMECONST * 10.0 ** ((k + 1) / n)
+            )
         self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # palm frame, at release
         self._held = True
         self._dropped = False
@@ -76,6 +91,7 @@ class HoldTask(Task):
         norm = float(np.linalg.norm(axis))
         axis *= rng.uniform(0.0, c.rotation_noise) / max(norm, 1e-12)
         world.present_tool(c.clearance, offset, axis)
+        world.model.eq_solref[world.support_eq, 0] = SUPPORT_TIMECONST  # a yield undone
 
     def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
         """Start the episode's judgement (the world is in its starting state)."""
@@ -99,6 +115,9 @@ class HoldTask(Task):
             # the moment of release: the reference pose, then the support lets go
             self._ref_pose = readouts.tool_pose_list()
             d.eq_active[world.support_eq] = 0
+            world.model.eq_solref[world.support_eq, 0] = SUPPORT_TIMECONST
+        elif self._support_timeconst[step]:  # the support yields before release
+            world.model.eq_solref[world.support_eq, 0] = self._support_timeconst[step]
         pulse = self.pulses[step]
         if pulse >= 0:
             rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)

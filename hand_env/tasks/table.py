@@ -86,6 +86,7 @@ class TableTask(UseTask):
 
     name = "table"
     on_table = True
+    support_yield_time = 0.0  # the tool lies on the table: no support
 
     def __init__(self, config: TaskConfig, dt: float) -> None:
         super().__init__(config, dt)

@@ -14,11 +14,13 @@ fixes the state) and observed as ``target_state`` (and, as the BPNN's second inp
 | hammer | | | a strike on the head, in one control step (``strike_speed``) |
 | others | | | (held, as in the hold task) |
 
-From the end of the close phase on (release, the six pulses, the operate phase), at every
-step: the tool keeps its pose at release within ``position_tolerance`` and
-``rotation_tolerance``; its state stays at the target (a clamp within ``clamp_tolerance``,
-a trigger within ``trigger_tolerance``, a switch within ``switch_tolerance``); and every
-contact gate of the tool holds:
+The support yields over the close phase's last ``support_yield_time`` (0.2 s; the hold
+task's lets go at once): the grasp takes the tool's weight before the checks begin. From the
+end of the close phase on (release, the six pulses, the operate phase), at every step: the
+tool keeps its pose at release within ``position_tolerance`` and ``rotation_tolerance``; its
+state stays at the target (a clamp within ``clamp_tolerance``, a trigger within
+``trigger_tolerance``, a switch within ``switch_tolerance``); and every contact gate of the
+tool holds:
 
 - ``opposition`` (clamps): the thumb or the palm on one handle, at least two of the other
   fingers on the other;
@@ -128,6 +130,7 @@ class UseTask(HoldTask):
 
     name = "use"
     POSE_CHECKED = (Phase.RELEASE, Phase.PERTURB, Phase.OPERATE)
+    support_yield_time = 0.2  # (s)
 
     def __init__(self, config: TaskConfig, dt: float) -> None:
         super().__init__(config, dt)
