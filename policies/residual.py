@@ -8,8 +8,10 @@ BPNN plans the tool from the observation's features; every step the agent's acti
 
 in the env's fingertip units (each coordinate normalized to its finger's workspace box, so
 ``scale = 0.2`` lets the agent move a fingertip target by up to a tenth of its box). With
-``r = 0`` the wrapped env behaves exactly as the BPNN alone. With ``include_base_action``
-(the default) the BPNN's action is appended to the observation.
+``r = 0`` the wrapped env behaves exactly as the BPNN alone. The BPNN may come with its
+trigger servo (a :class:`~policies.servo.ServoedPolicy`, as the benchmark runs it): its
+action then changes from step to step, so it is asked again after each step. With
+``include_base_action`` (the default) the BPNN's action is appended to the observation.
 
 In ``ToolGraspTable-v0`` (joint mode) the policy is a
 :class:`~policies.table_bpnn.BPNNTablePolicy`: its action (the wrist's motion, then the
@@ -26,6 +28,7 @@ import numpy as np
 from gymnasium import spaces
 
 from policies.bpnn import BPNNPolicy
+from policies.servo import ServoedPolicy
 from policies.table_bpnn import BPNNTablePolicy
 
 __all__ = ["BPNNResidualWrapper"]
@@ -37,7 +40,8 @@ class BPNNResidualWrapper(gym.Wrapper):
     Args:
         env: ToolGrasp-v0 in fingertip mode, or ToolGraspTable-v0 in joint mode (possibly
             wrapped, e.g. by a TimeLimit).
-        policy: the trained BPNN (ToolGrasp-v0), or the BPNN's table policy.
+        policy: the trained BPNN (ToolGrasp-v0; alone or with its trigger servo), or the
+            BPNN's table policy.
         scale: residual scale in fingertip units (> 0).
         include_base_action: append the BPNN's 15-value action to the observation.
     """
@@ -45,7 +49,7 @@ class BPNNResidualWrapper(gym.Wrapper):
     def __init__(
         self,
         env: gym.Env,
-        policy: BPNNPolicy | BPNNTablePolicy,
+        policy: BPNNPolicy | ServoedPolicy | BPNNTablePolicy,
         scale: float = 0.2,
         include_base_action: bool = True,
     ) -> None:
@@ -60,12 +64,17 @@ class BPNNResidualWrapper(gym.Wrapper):
                 "BPNNResidualWrapper needs ToolGrasp-v0 with action_mode='fingertip' or "
                 f"ToolGraspTable-v0 with action_mode='joint', got {env.unwrapped!r}"
             )
-        if on_table != isinstance(policy, BPNNTablePolicy):
+        in_hand = isinstance(policy, BPNNPolicy) or (
+            isinstance(policy, ServoedPolicy) and isinstance(policy.policy, BPNNPolicy)
+        )
+        if (on_table and not isinstance(policy, BPNNTablePolicy)) or (not on_table and not in_hand):
             raise ValueError(
                 f"policy {type(policy).__name__} on {type(env.unwrapped).__name__}: expected "
-                "a BPNNPolicy on ToolGrasp-v0 and a BPNNTablePolicy on ToolGraspTable-v0"
+                "a BPNNPolicy (alone or in a ServoedPolicy) on ToolGrasp-v0 and a "
+                "BPNNTablePolicy on ToolGraspTable-v0"
             )
-        self._per_step = on_table  # the table policy's action moves every step
+        # the table policy's action and a servoed one move every step
+        self._per_step = not isinstance(policy, BPNNPolicy)
         if not (np.isfinite(scale) and scale > 0):
             raise ValueError(f"scale = {scale!r}: expected a positive number")
         self.policy = policy

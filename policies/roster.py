@@ -197,10 +197,12 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
             from policies.scripted import ScriptedClosePolicy
 
             return ScriptedClosePolicy(env.joint_names), env
-        if spec.kind == "planner":
+        if spec.kind == "planner":  # its plans executed with the trigger servo
+            from policies.servo import ServoedPolicy, TriggerServo
             from policies.teacher import PlannerPolicy, Teacher
 
-            return PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env), env
+            planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env)
+            return ServoedPolicy(planner, TriggerServo.for_env(env)), env
         from policies.dataset import GraspDataset
 
         data = GraspDataset.load(spec.dataset)
@@ -208,9 +210,11 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
             env.codec.joints_to_action(data["joint_targets"]), episodes_per_tool
         ), env
     from policies.bpnn import BPNNPolicy
+    from policies.servo import ServoedPolicy, TriggerServo
 
     tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=spec.task)
-    bpnn = BPNNPolicy.load(spec.bpnn)
+    # the BPNN's fingertips executed with the trigger servo (alone and under the residual)
+    bpnn = ServoedPolicy(BPNNPolicy.load(spec.bpnn), TriggerServo.for_env(tip_env))
     if spec.kind == "bpnn":
         return bpnn, tip_env
     if spec.kind == "bpnn+ppo":

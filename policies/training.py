@@ -241,8 +241,11 @@ def make_env(
                 assert isinstance(table_env, ToolGraspTableEnv)
                 base = BPNNTablePolicy(bpnn, WristHead.load(config.head), table_env)
                 env = BPNNResidualWrapper(env, base, config.residual_scale)
-            else:
-                env = BPNNResidualWrapper(env, bpnn, config.residual_scale)
+            else:  # with its trigger servo, as the benchmark evaluates it
+                from policies.servo import ServoedPolicy, TriggerServo
+
+                servoed = ServoedPolicy(bpnn, TriggerServo.for_env(env))
+                env = BPNNResidualWrapper(env, servoed, config.residual_scale)
         env.reset(seed=config.seed + rank)
         return env
 

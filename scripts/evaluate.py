@@ -12,6 +12,9 @@ centre grasp (:mod:`policies.table_scripted`) and ``planner`` the table planner 
 motion executor (:mod:`policies.table_planner`), ``bpnn`` the network with its wrist head
 (``--head``, :mod:`policies.table_bpnn`), ``bpnn+ppo`` and ``ppo`` a table run's agent
 (``--agent``, the residual's scale read from its run's ``config.json``).
+
+In ``ToolGrasp-v0`` the planner and the BPNN run with the trigger servo, as the benchmark runs
+them (:mod:`policies.servo`); ``--no-servo`` runs their grasps open-loop.
 """
 
 from __future__ import annotations
@@ -62,13 +65,23 @@ def _make(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
     if name == "bpnn":
         if args.bpnn is None:
             raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
-        return BPNNPolicy.load(args.bpnn), _env(args, "fingertip")
+        env = _env(args, "fingertip")
+        return _servoed(BPNNPolicy.load(args.bpnn), env, args), env
     env = _env(args, "joint")
     if name == "random":
         return RandomPolicy(len(env.joint_names), args.seed), env
     if name == "scripted":
         return ScriptedClosePolicy(env.joint_names), env
-    return PlannerPolicy(Teacher(), env), env
+    return _servoed(PlannerPolicy(Teacher(), env), env, args), env
+
+
+def _servoed(policy: Any, env: gym.Env, args: argparse.Namespace) -> Any:
+    """``policy`` with the trigger servo of ``env``'s action mode (unless ``--no-servo``)."""
+    if args.no_servo:
+        return policy
+    from policies.servo import ServoedPolicy, TriggerServo
+
+    return ServoedPolicy(policy, TriggerServo.for_env(env))
 
 
 def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
@@ -126,6 +139,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--agent", type=Path, help="SB3 model zip for --task table --policies bpnn+ppo / ppo"
+    )
+    parser.add_argument(
+        "--no-servo",
+        action="store_true",
+        help="ToolGrasp-v0: the planner's and the BPNN's grasps open-loop (no trigger servo)",
     )
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)

@@ -51,6 +51,10 @@ def tool_from_text(text: str) -> ToolSpec:
 
 
 def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
+    """The policy and its env; the planner and the BPNN with the trigger servo, as the
+    benchmark runs them."""
+    from policies.servo import ServoedPolicy, TriggerServo
+
     size = {"width": args.width, "height": args.height, "render_mode": "rgb_array"}
     if args.policy in ("scripted", "planner"):
         env = ToolGraspEnv(tools="paper", task=args.task, **size)
@@ -60,13 +64,14 @@ def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
             return ScriptedClosePolicy(env.joint_names), env
         from policies.teacher import PlannerPolicy, Teacher
 
-        return PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=args.task)), env), env
+        planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=args.task)), env)
+        return ServoedPolicy(planner, TriggerServo.for_env(env)), env
     if args.bpnn is None:
         raise ValueError(f"--policy {args.policy} needs --bpnn CHECKPOINT")
     from policies.bpnn import BPNNPolicy
 
     env = ToolGraspEnv(tools="paper", task=args.task, action_mode="fingertip", **size)
-    bpnn = BPNNPolicy.load(args.bpnn)
+    bpnn = ServoedPolicy(BPNNPolicy.load(args.bpnn), TriggerServo.for_env(env))
     if args.policy == "bpnn":
         return bpnn, env
     if args.agent is None:

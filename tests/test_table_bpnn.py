@@ -114,7 +114,8 @@ def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: P
         w_obs, w_reward, *_ = wrapped.step(np.zeros(27, np.float32))
         np.testing.assert_array_equal(a_obs, w_obs[: len(a_obs)])
         assert a_reward == w_reward
-    with pytest.raises(ValueError, match="expected a BPNNPolicy on ToolGrasp-v0"):
+    expected = r"expected a BPNNPolicy \(alone or in a ServoedPolicy\) on ToolGrasp-v0"
+    with pytest.raises(ValueError, match=expected):
         BPNNResidualWrapper(ToolGraspTableEnv(tools=[Gun()]), bpnn, 0.2)
 
 

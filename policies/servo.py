@@ -1,0 +1,191 @@
+"""The trigger servo: closed-loop control of a commanded trigger on top of an open-loop grasp.
+
+The planner's plan and the BPNN's fingertips are one posture, held for the whole episode. A
+trigger commanded to half travel is held by the index alone against its spring, within 0.2
+of its travel (about 2 mm) either way: a grasp that settles the gun in the palm by a
+millimetre or two, or a fingertip target a few millimetres off, moves it out of tolerance.
+The servo reads the trigger's observed state and its command (the observation's
+``tool_state`` and ``target_state``) and bends the index toward the closed hand while the
+trigger lags the command, and straightens it while the trigger leads. Every control step
+from ``start`` of the close phase on:
+
+    u <- clip(u + gain * (target - state), -limit, limit)
+    action[index] <- clip(action[index] + u * (closed[index] - open[index]), -1, 1)
+
+where ``closed`` and ``open`` are the closed and the open hand's actions in the env's action
+mode (joint targets, or fingertip targets) and ``index`` the index finger's flexion joints
+(or its fingertip's three coordinates). It acts on guns commanded to a pull (a target of
+:data:`~hand_env.tasks.CARRY_BELOW` or more); every other tool, and a carried gun, gets the
+action unchanged. The knowledge base's plans are searched and validated without it: it is
+part of how the planner's and the BPNN's grasps are executed, not of what they are.
+
+Measured on the test split with the main job's checkpoint (three presentations per tool,
+the benchmark's seeds): the BPNN held 14 % of half-pulled triggers without it and 86 % with
+it, 80 and 90 % of full ones; the planner 57 and 86 % of half-pulled ones. Acting on the
+fingers of a clamp's moving handle in the same way (the opening against its command) lost
+more clamps than it saved (BPNN: clamp shut 86 -> 29 %, open 100 -> 22 %), so clamps are
+left alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hand_env.hand import FINGERS, HandIndex, load_hand_model
+from hand_env.ik import FingertipIK
+from hand_env.observation import OBSERVATION_STRUCTURE
+from hand_env.tasks import CARRY_BELOW
+from hand_env.tools.base import ToolType
+from policies.scripted import closed_hand_action
+
+__all__ = ["ServoConfig", "ServoedPolicy", "TriggerServo"]
+
+_S = OBSERVATION_STRUCTURE
+_SIZE = _S["phase_progress"].stop
+_GUN = int(ToolType.GUN)
+
+
+@dataclass(frozen=True)
+class ServoConfig:
+    """Attributes:
+    gain: the change of ``u`` per control step per unit of trigger error (a fraction of the
+        way from the open hand's action to the closed hand's).
+    limit: the largest ``|u|``.
+    start: the fraction of the close phase after which the servo acts (before it, the
+        fingers are still closing onto the gun and the trigger's error says nothing).
+    """
+
+    gain: float = 0.02
+    limit: float = 0.3
+    start: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name, high in (("gain", math.inf), ("limit", 1.0), ("start", 1.0)):
+            value = getattr(self, name)
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not (ok and math.isfinite(value) and 0.0 <= value <= high):
+                bound = "a finite number >= 0" if high == math.inf else f"a number in [0, {high}]"
+                raise ValueError(f"ServoConfig {name} = {value!r}: expected {bound}")
+
+
+class TriggerServo:
+    """The servo of one env's action mode (see the module docstring); :meth:`for_env` makes
+    it for a ``ToolGrasp-v0`` env.
+
+    Args:
+        closed, open_hand: the closed and the open hand's actions, of the action's shape.
+        index_mask: which action coordinates the index finger's flexion is.
+        config: gain, limit and start.
+    """
+
+    def __init__(
+        self,
+        closed: np.ndarray,
+        open_hand: np.ndarray,
+        index_mask: np.ndarray,
+        config: ServoConfig | None = None,
+    ) -> None:
+        closed = np.asarray(closed, dtype=np.float64)
+        open_hand = np.asarray(open_hand, dtype=np.float64)
+        mask = np.asarray(index_mask, dtype=bool)
+        if closed.ndim != 1 or closed.shape != open_hand.shape or closed.shape != mask.shape:
+            raise ValueError(
+                f"closed {closed.shape}, open_hand {open_hand.shape} and index_mask "
+                f"{mask.shape}: expected three arrays of one action's shape"
+            )
+        self.config = config or ServoConfig()
+        self._direction = np.where(mask, closed - open_hand, 0.0)  # per unit of u
+        self._u = 0.0
+
+    @classmethod
+    def for_env(cls, env: Any, config: ServoConfig | None = None) -> TriggerServo:
+        """The servo of ``env`` (a ToolGrasp-v0 env, possibly wrapped), in its action mode."""
+        from hand_env.env import ToolGraspEnv
+
+        base = getattr(env, "unwrapped", env)
+        if not isinstance(base, ToolGraspEnv) or base.config.task == "table":
+            raise ValueError(
+                f"the trigger servo acts in ToolGrasp-v0 (the in-hand tasks), got {base!r}"
+            )
+        model = load_hand_model()
+        hand = HandIndex(model)
+        closed_action = closed_hand_action(hand.joint_names)
+        open_action = base.codec.joints_to_action(hand.open_posture)
+        if base.config.action_mode == "joint":
+            mask = np.array(
+                [n.startswith("rh_index_") and not n.endswith("_abd") for n in hand.joint_names]
+            )
+            return cls(closed_action, open_action, mask, config)
+        ik = FingertipIK(model)
+        closed_q = base.codec.action_to_joints(closed_action)
+        closed_tips = base.codec.targets_to_units(ik.fingertips(closed_q))
+        open_tips = base.codec.targets_to_units(ik.fingertips(hand.open_posture))
+        mask = np.repeat(np.array(FINGERS) == "index", 3)
+        return cls(closed_tips, open_tips, mask, config)
+
+    def reset(self) -> None:
+        """Forget the correction (at an episode's start)."""
+        self._u = 0.0
+
+    def correct(self, observation: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """The action corrected for this step's observation (float32, in [-1, 1]); updates
+        the servo's state. Call once per control step, with the step's observation."""
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape != (_SIZE,):
+            raise ValueError(
+                f"observation of shape {obs.shape}: the trigger servo reads one ToolGrasp-v0 "
+                f"observation, shape ({_SIZE},)"
+            )
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._direction.shape:
+            raise ValueError(
+                f"action of shape {a.shape}: expected {self._direction.shape} (the env's "
+                "action mode the servo was made for)"
+            )
+        target = float(obs[_S["target_state"].start])
+        is_gun = obs[_S["tool_type"].start + _GUN - 1] == 1.0
+        if not is_gun or target < CARRY_BELOW:
+            return np.clip(a, -1.0, 1.0).astype(np.float32)
+        closing = obs[_S["phase"].start] == 1.0
+        if not closing or obs[_S["phase_progress"].start] > self.config.start:
+            error = target - float(obs[_S["tool_state"].start])
+            limit = self.config.limit
+            self._u = min(limit, max(-limit, self._u + self.config.gain * error))
+        return np.clip(a + self._u * self._direction, -1.0, 1.0).astype(np.float32)
+
+
+class ServoedPolicy:
+    """A policy whose every action goes through a :class:`TriggerServo`, with the same
+    SB3-like ``predict``; the servo is reset at each episode's first observation (its phase
+    progress 0). Other attributes are the wrapped policy's."""
+
+    def __init__(self, policy: Any, servo: TriggerServo) -> None:
+        self.policy = policy
+        self.servo = servo
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: object = None,
+        episode_start: object = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation)
+        if obs.ndim != 1:
+            raise ValueError(
+                f"observation of shape {obs.shape}: a servoed policy acts in one env (the "
+                "servo keeps state per episode), one observation at a time"
+            )
+        action, _ = self.policy.predict(observation, deterministic=deterministic)
+        if float(obs[_S["phase_progress"].start]) == 0.0:  # an episode's first step
+            self.servo.reset()
+        return self.servo.correct(obs, action), None
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("policy", "servo"):  # not set yet (unpickling)
+            raise AttributeError(name)
+        return getattr(self.policy, name)
