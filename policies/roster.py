@@ -198,11 +198,11 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
 
             return ScriptedClosePolicy(env.joint_names), env
         if spec.kind == "planner":  # its plans executed with the trigger servo
-            from policies.servo import ServoedPolicy, TriggerServo
+            from policies.servo import ServoedPolicy
             from policies.teacher import PlannerPolicy, Teacher
 
             planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env)
-            return ServoedPolicy(planner, TriggerServo.for_env(env)), env
+            return ServoedPolicy.for_env(planner, env), env
         from policies.dataset import GraspDataset
 
         data = GraspDataset.load(spec.dataset)
@@ -210,11 +210,11 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
             env.codec.joints_to_action(data["joint_targets"]), episodes_per_tool
         ), env
     from policies.bpnn import BPNNPolicy
-    from policies.servo import ServoedPolicy, TriggerServo
+    from policies.servo import ServoedPolicy
 
     tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=spec.task)
     # the BPNN's fingertips executed with the trigger servo (alone and under the residual)
-    bpnn = ServoedPolicy(BPNNPolicy.load(spec.bpnn), TriggerServo.for_env(tip_env))
+    bpnn = ServoedPolicy.for_env(BPNNPolicy.load(spec.bpnn), tip_env)
     if spec.kind == "bpnn":
         return bpnn, tip_env
     if spec.kind == "bpnn+ppo":

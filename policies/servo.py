@@ -167,6 +167,11 @@ class ServoedPolicy:
         self.policy = policy
         self.servo = servo
 
+    @classmethod
+    def for_env(cls, policy: Any, env: Any, config: ServoConfig | None = None) -> ServoedPolicy:
+        """``policy`` acting in ``env`` through the servo of ``env``'s action mode."""
+        return cls(policy, TriggerServo.for_env(env, config))
+
     def predict(
         self,
         observation: np.ndarray,

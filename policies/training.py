@@ -242,9 +242,9 @@ def make_env(
                 base = BPNNTablePolicy(bpnn, WristHead.load(config.head), table_env)
                 env = BPNNResidualWrapper(env, base, config.residual_scale)
             else:  # with its trigger servo, as the benchmark evaluates it
-                from policies.servo import ServoedPolicy, TriggerServo
+                from policies.servo import ServoedPolicy
 
-                servoed = ServoedPolicy(bpnn, TriggerServo.for_env(env))
+                servoed = ServoedPolicy.for_env(bpnn, env)
                 env = BPNNResidualWrapper(env, servoed, config.residual_scale)
         env.reset(seed=config.seed + rank)
         return env

@@ -79,9 +79,9 @@ def _servoed(policy: Any, env: gym.Env, args: argparse.Namespace) -> Any:
     """``policy`` with the trigger servo of ``env``'s action mode (unless ``--no-servo``)."""
     if args.no_servo:
         return policy
-    from policies.servo import ServoedPolicy, TriggerServo
+    from policies.servo import ServoedPolicy
 
-    return ServoedPolicy(policy, TriggerServo.for_env(env))
+    return ServoedPolicy.for_env(policy, env)
 
 
 def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:

@@ -53,7 +53,7 @@ def tool_from_text(text: str) -> ToolSpec:
 def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
     """The policy and its env; the planner and the BPNN with the trigger servo, as the
     benchmark runs them."""
-    from policies.servo import ServoedPolicy, TriggerServo
+    from policies.servo import ServoedPolicy
 
     size = {"width": args.width, "height": args.height, "render_mode": "rgb_array"}
     if args.policy in ("scripted", "planner"):
@@ -65,13 +65,13 @@ def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
         from policies.teacher import PlannerPolicy, Teacher
 
         planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=args.task)), env)
-        return ServoedPolicy(planner, TriggerServo.for_env(env)), env
+        return ServoedPolicy.for_env(planner, env), env
     if args.bpnn is None:
         raise ValueError(f"--policy {args.policy} needs --bpnn CHECKPOINT")
     from policies.bpnn import BPNNPolicy
 
     env = ToolGraspEnv(tools="paper", task=args.task, action_mode="fingertip", **size)
-    bpnn = ServoedPolicy(BPNNPolicy.load(args.bpnn), TriggerServo.for_env(env))
+    bpnn = ServoedPolicy.for_env(BPNNPolicy.load(args.bpnn), env)
     if args.policy == "bpnn":
         return bpnn, env
     if args.agent is None:

@@ -95,9 +95,9 @@ def test_a_servoed_bpnn_under_a_zero_residual_is_the_servoed_bpnn_alone() -> Non
     bpnn = BPNNPolicy.fit(features, gestures, tips)[0]
     gun = tool_split("test")[[isinstance(t, Gun) for t in tool_split("test")].index(True)]
     plain = ToolGraspEnv(tools=[gun], action_mode="fingertip")
-    alone = ServoedPolicy(bpnn, TriggerServo.for_env(plain))
+    alone = ServoedPolicy.for_env(bpnn, plain)
     inner = ToolGraspEnv(tools=[gun], action_mode="fingertip")
-    wrapped = BPNNResidualWrapper(inner, ServoedPolicy(bpnn, TriggerServo.for_env(inner)))
+    wrapped = BPNNResidualWrapper(inner, ServoedPolicy.for_env(bpnn, inner))
     options = {"target_state": 0.5}
     obs_a, _ = plain.reset(seed=1, options=options)
     obs_b, _ = wrapped.reset(seed=1, options=options)

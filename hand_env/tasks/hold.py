@@ -7,8 +7,8 @@ release and perturb the tool must stay within ``position_tolerance`` and
 has dropped, which ends the episode. The support lets go at once, at release (the use task's
 yields over the close phase's end: ``support_yield_time``). In the operate phase a clamp must
 be at its target opening (within ``clamp_tolerance``) and a trigger at its target travel
-(within ``trigger_tolerance``); the default targets are a clamp squeezed shut and a trigger pulled
-fully.
+(within ``trigger_tolerance``); the default targets are a clamp squeezed shut and a trigger
+pulled fully.
 """
 
 from __future__ import annotations
