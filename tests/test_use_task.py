@@ -158,6 +158,7 @@ def test_a_switch_pressed_by_the_palm_does_not_count(monkeypatch: pytest.MonkeyP
     # a switch facing the palm's centre: the fist's palm presses it, the thumb never does
     monkeypatch.setattr(stick_module, "SWITCH_ANGLE", math.pi)
     monkeypatch.setattr(stick_module, "SWITCH_RADIAL", 0.01)
+    monkeypatch.setattr(stick_module, "SWITCH_BOSS", 0.0)  # (no housing between tube and palm)
     facing_palm = Stick(variant="flashlight", length=0.1431)  # a spec of its own (no cache)
     env = use_env(facing_palm)
     info = run_episode(env, fist(env), target_state=1.0)
@@ -273,3 +274,32 @@ def test_use_conditions() -> None:
     assert use_condition(FLASHLIGHT, 1.0) == "switch on"
     assert use_condition(Stick(variant="screwdriver"), 0.0) == "twist"
     assert use_condition(Cylinder(), 0.0) == "hold"
+
+
+def _switched_on_by_template(lights: list[Stick]) -> list[bool]:
+    """Each light commanded on, held with the teacher's template switch grasp (no search)."""
+    from policies.teacher import Teacher
+
+    env = ToolGraspEnv(tools=lights)
+    teacher = Teacher(env=ToolGraspEnv(tools=lights))
+    held = []
+    for light in lights:
+        q = teacher.ik.solve_command(teacher.targets(light, target_state=1.0)).qpos
+        info = run_episode(env, env.codec.joints_to_action(q), target_state=1.0, tool=light)
+        held.append(bool(info["is_success"]))
+    return held
+
+
+def test_the_switch_housing_brings_the_switch_under_the_wrapped_thumb(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the test's flashlights, one presentation each: on its housing the thumb presses the
+    # switch of lights whose bare switch it cannot reach (its proximal phalanx meets the tube)
+    lights = [t for t in tool_split("test") if isinstance(t, Stick) and t.variant == "flashlight"]
+    with_housing = _switched_on_by_template(lights)
+    monkeypatch.setattr(stick_module, "SWITCH_BOSS", 0.0)
+    # the same sizes as new specs, so that no world built with the housing is reused
+    bare = [Stick(**{**vars(t), "length": t.length + 1e-6}) for t in lights]
+    without = _switched_on_by_template(bare)
+    print(f"switched on: {sum(with_housing)} with the housing, {sum(without)} without")
+    assert sum(with_housing) >= sum(without) + 2

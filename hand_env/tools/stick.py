@@ -30,6 +30,11 @@ SWITCH_ANGLE = math.radians(30.0)
 toward +y (distal), under the pad of a thumb wrapped over the tube."""
 SWITCH_FROM_END = 0.012  # (m) the switch's centre to the radial end of the tube, at least
 SWITCH_RADIAL = 0.045  # (m) the switch's x in the tool frame, at most (where the thumb lies)
+SWITCH_BOSS = 0.006
+"""(m) how far the switch's housing stands proud of the tube (side switches of hand-held lights
+sit on a raised boss or boot, a few millimetres high): the wrapped thumb's tip reaches it
+before its proximal phalanx meets the tube."""
+SWITCH_BOSS_RADIUS = 0.0065  # (m) the housing's radius, around the button's 10 x 8 mm face
 SWITCH_ARMATURE = 0.005  # (kg) the switch mechanism's reflected mass, at least
 
 
@@ -44,8 +49,9 @@ class Stick(ToolSpec):
     - ``handle``: the handle alone (a broom stick, a tool handle);
     - ``flashlight``: a tube with a wider head (1.25 x radius, a fifth of the length: the lens
       end) and a sprung push switch on the tube, under the thumb (``SWITCH_ANGLE`` from +z
-      toward +y, at x = min(0.045, length / 2 - 0.012)): a button on a slide into the tube,
-      ``switch_travel`` deep, whose spring needs ``switch_force`` to hold it pressed;
+      toward +y, at x = min(0.045, length / 2 - 0.012)): a button on a slide into a housing
+      ``SWITCH_BOSS`` proud of the tube, ``switch_travel`` deep, whose spring needs
+      ``switch_force`` to hold it pressed;
     - ``screwdriver``: a handle with a steel shaft of ``shaft_length`` (radius 0.25 x handle);
     - ``hammer``: a long handle with a steel head across it (along y) at the far end.
 
@@ -116,7 +122,8 @@ class Stick(ToolSpec):
     def switch_position(self) -> tuple[float, float, float]:
         """Centre (m, tool frame) of the released switch button's top face."""
         x = min(SWITCH_RADIAL, self.length / 2 - SWITCH_FROM_END)
-        top = self.radius + self.switch_travel + 0.001  # proud of the tube by travel + 1 mm
+        # proud of its housing by travel + 1 mm
+        top = self.radius + SWITCH_BOSS + self.switch_travel + 0.001
         return (x, top * math.sin(SWITCH_ANGLE), top * math.cos(SWITCH_ANGLE))
 
     def build(self, body: Any) -> None:
@@ -161,10 +168,22 @@ class Stick(ToolSpec):
 
     def _add_switch(self, body: Any) -> None:
         """The push switch: a button body on a slide along -n (into the tube), n the outward
-        normal at ``SWITCH_ANGLE``; collisions with the tube are filtered (parent and child)."""
+        normal at ``SWITCH_ANGLE``, in a housing (a cylinder along n, part of the tube, from
+        half the radius in to ``SWITCH_BOSS`` out); collisions with the tube are filtered
+        (parent and child)."""
         normal = (0.0, math.sin(SWITCH_ANGLE), math.cos(SWITCH_ANGLE))
         half_height = 0.002  # (m)
         top = self.switch_position()
+        if SWITCH_BOSS > 0:
+            inner, outer = 0.5 * self.radius, self.radius + SWITCH_BOSS
+            self._geom(
+                body,
+                "tool/switch_boss",
+                _CYL,
+                (SWITCH_BOSS_RADIUS, 0.0),
+                fromto=(top[0], inner * normal[1], inner * normal[2])
+                + (top[0], outer * normal[1], outer * normal[2]),
+            )
         centre = [top[0], *(t - half_height * n for t, n in zip(top[1:], normal[1:], strict=True))]
         tilt = (math.cos(-SWITCH_ANGLE / 2), math.sin(-SWITCH_ANGLE / 2), 0.0, 0.0)  # about x
         button = body.add_body(name="tool/switch_button", pos=centre, quat=list(tilt))
