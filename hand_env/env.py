@@ -259,6 +259,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._readouts: dict[str, Readouts] = {}
         self._renderer = WorldRenderer(c.width, c.height)
         self._world = self._worlds.get(self._pool.tools[0])
+        self._obs = ObservationBuilder(self._world.hand.joint_range, table=self._on_table)
         self._read = self._readouts_for(self._world)
 
         self.frame_skip = c.frame_skip
@@ -294,7 +295,6 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
         self._action_buffer = np.zeros(dim)
         self._action_low, self._action_high = np.full(dim, -1.0), np.full(dim, 1.0)
-        self._obs = ObservationBuilder(hand.joint_range, table=self._on_table)
         self.observation_structure: dict[str, slice] = dict(self._obs.structure)
         self.observation_space = spaces.Box(
             self._obs.low.astype(np.float32), self._obs.high.astype(np.float32)
@@ -309,6 +309,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         read = self._readouts.get(world.topology)
         if read is None or read.world is not world:
             read = self._readouts[world.topology] = Readouts(world)
+            self._obs.check_sensor_runs(read.observation_runs)
         return read
 
     @property
@@ -436,7 +437,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._tool_kind = world.tool.topology
         self._obs.set_episode_constants(self._features, self._target_state)
         state = read.tool_state()
-        obs = self._obs.build(d.sensordata, read.observation_index, state, outcome.phase, 0.0)
+        obs = self._obs.build(d.sensordata, read.observation_runs, state, outcome.phase, 0.0)
         info = self._info(outcome, read.contacts_per_finger(), "", state)
         if self.render_mode == "human":
             self.render()
@@ -464,7 +465,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         contacts = read.contacts_per_finger()
         state = read.tool_state()
         obs = self._obs.build(
-            d.sensordata, read.observation_index, state, self.task.phases[t], self.task.progress[t]
+            d.sensordata, read.observation_runs, state, self.task.phases[t], self.task.progress[t]
         )
         outcome = self.task.after_step(world, read, t, contacts, state)
         truncated = bool(warning) or self._step >= self.task.length

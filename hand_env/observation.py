@@ -10,6 +10,8 @@ after ``touch`` (the wrist's and the tool's pose in the table frame) and has fiv
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from hand_env.hand import FINGERS
@@ -112,12 +114,11 @@ class ObservationBuilder:
     the table task's layout)."""
 
     def __init__(self, joint_range: np.ndarray, table: bool = False) -> None:
-        layout = TABLE_LAYOUT if table else LAYOUT
         s = self.structure = dict(TABLE_OBSERVATION_STRUCTURE if table else OBSERVATION_STRUCTURE)
         self.size = size = s["phase_progress"].stop
+        self._n_sensed = s[(TABLE_SENSED if table else SENSED)[-1]].stop
         self._obs = np.zeros(size)
-        self._clipped = np.zeros(size, dtype=np.float32)
-        self._n_sensed = sum(layout[name] for name in (TABLE_SENSED if table else SENSED))
+        self._clipped = np.zeros(size)  # (float64)
         self._i_tool_state = s["tool_state"].start
         self._i_progress = s["phase_progress"].start
         self._phase = s["phase"]
@@ -152,6 +153,22 @@ class ObservationBuilder:
                 lo[s[name]], hi[s[name]] = -1.0, 1.0
         return lo, hi
 
+    def check_sensor_runs(self, sensor_runs: Sequence[tuple[slice, slice]]) -> None:
+        """Raise unless ``sensor_runs`` fill the sensed slices exactly, in order (checked once
+        per world: :meth:`build` trusts them)."""
+        covered = [(dst.start, dst.stop, src.stop - src.start) for dst, src in sensor_runs]
+        starts = [0] + [stop for _, stop, _ in covered[:-1]]
+        if (
+            not covered
+            or [a for a, _, _ in covered] != starts
+            or covered[-1][1] != self._n_sensed
+            or any(b - a != n for a, b, n in covered)
+        ):
+            raise ValueError(
+                f"sensor runs {covered} (start, stop, length): expected consecutive runs "
+                f"filling the observation's first {self._n_sensed} entries"
+            )
+
     def set_episode_constants(self, features: ToolFeatures, target_state: float) -> None:
         """The entries that stay fixed through an episode."""
         s, o = self.structure, self._obs
@@ -164,18 +181,22 @@ class ObservationBuilder:
     def build(
         self,
         sensordata: np.ndarray,
-        sensor_index: np.ndarray,
+        sensor_runs: Sequence[tuple[slice, slice]],
         tool_state: float,
         phase: Phase | TablePhase,
         progress: float,
     ) -> np.ndarray:
-        """A fresh float32 observation (never a view of an internal buffer)."""
+        """A fresh float32 observation (never a view of an internal buffer). ``sensor_runs``:
+        the sensed slices' (observation slice, ``sensordata`` slice) pairs, in order, covering
+        the sensed slices at the observation's start (``Readouts.observation_runs``)."""
         o = self._obs
-        # fancy indexing, then a slice copy: cheaper than np.take(..., out=)
-        o[: self._n_sensed] = sensordata[sensor_index]
+        for dst, src in sensor_runs:  # slice copies: cheaper than one gather
+            o[dst] = sensordata[src]
         o[self._i_tool_state] = tool_state
         o[self._phase] = 0.0
         o[self._phase.start + int(phase)] = 1.0
         o[self._i_progress] = min(1.0, progress)
-        # clipped in float64, cast to float32 on the way out (as clip, then astype)
-        return o.clip(self.low, self.high, out=self._clipped).copy()
+        # clipped in float64, rounded to float32 on the way out (two ufuncs: the values of
+        # clip-then-astype, without clip's Python wrapper; min commutes with the rounding)
+        np.maximum(o, self.low, out=self._clipped)
+        return np.minimum(self._clipped, self.high, dtype=np.float32)

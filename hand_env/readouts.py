@@ -43,6 +43,17 @@ def quat_to_matrix(quat: Sequence[float] | np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)
 
 
+def _contiguous_runs(index: np.ndarray) -> tuple[tuple[slice, slice], ...]:
+    """``index`` (a gather's indices) as (destination slice, source slice) pairs, one per run
+    of consecutive indices: ``out[dst] = src[s]`` over the pairs equals ``out[:] = src[index]``."""
+    breaks = [0, *(np.flatnonzero(np.diff(index) != 1) + 1).tolist(), len(index)]
+    return tuple(
+        (slice(a, b), slice(int(index[a]), int(index[b - 1]) + 1))
+        for a, b in zip(breaks[:-1], breaks[1:], strict=True)
+        if b > a
+    )
+
+
 class Readouts:
     """Readouts of one world; sensor addresses are looked up once."""
 
@@ -68,6 +79,9 @@ class Readouts:
             + [np.arange(adr[g].start, adr[g].stop) for g in table_groups if world.table]
         )
         """sensordata indices of the env observation's sensed slices, in order."""
+        self.observation_runs = _contiguous_runs(self.observation_index)
+        """:attr:`observation_index` as ``(slice into the observation, slice of sensordata)``
+        pairs, one per contiguous run (slice copies cost less than a gather)."""
         self.tool_table_pos = adr.get("tool_table_pos", slice(0, 0))
         """Table worlds: the tool frame's origin in the table frame (m; world axes, origin at
         the table top's centre)."""

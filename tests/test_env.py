@@ -103,6 +103,27 @@ def test_observation_reads_the_state() -> None:
     assert m.nq == 21 + 7 + 1  # hand, tool free joint, clamp hinge
 
 
+def test_the_sensed_slices_are_the_sensors_gathered_in_order() -> None:
+    from hand_env import ToolGraspTableEnv
+
+    for env in (make(tools="test"), ToolGraspTableEnv(tools="test")):
+        env.reset(seed=3)
+        fist = np.zeros(env.action_space.shape, np.float32)
+        fist[-21:] = closed_hand_action(env.joint_names)
+        for _ in range(20):
+            obs, *_ = env.step(fist)
+        read, builder = env._read, env._obs
+        index = read.observation_index
+        gathered = np.clip(
+            env.data.sensordata[index], builder.low[: len(index)], builder.high[: len(index)]
+        )
+        np.testing.assert_array_equal(obs[: len(index)], gathered.astype(np.float32))
+        assert len(read.observation_runs) > 1  # the touch sensors come first in sensordata
+        gap = ((slice(0, 10), slice(0, 10)), (slice(11, len(index)), slice(11, len(index))))
+        with pytest.raises(ValueError, match="expected consecutive runs"):
+            builder.check_sensor_runs(gap)
+
+
 def test_fingertip_positions_returns_a_copy() -> None:
     env = make(tools="paper")
     env.reset(seed=0)
