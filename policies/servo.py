@@ -16,8 +16,8 @@ where ``closed`` and ``open`` are the closed and the open hand's actions in the 
 mode (joint targets, or fingertip targets) and ``index`` the index finger's flexion joints
 (or its fingertip's three coordinates). It acts on guns commanded to a pull (a target of
 :data:`~hand_env.tasks.CARRY_BELOW` or more); every other tool, and a carried gun, gets the
-action unchanged. The knowledge base's plans are searched and validated without it: it is
-part of how the planner's and the BPNN's grasps are executed, not of what they are.
+action unchanged. The planner scores its candidates through it (``TeacherConfig.servo``),
+so the knowledge base's plans are searched and validated as the benchmark executes them.
 
 Measured on the test split with the main job's checkpoint (three presentations per tool,
 the benchmark's seeds): the BPNN held 14 % of half-pulled triggers without it and 86 % with

@@ -55,6 +55,7 @@ from hand_env.tools.shapes import Box, Cylinder, Plate
 from hand_env.tools.splits import CLAMP_SIZE_X, CLAMP_SIZE_Y, PLATE_THICKNESS
 from hand_env.tools.stick import SWITCH_ANGLE, Stick
 from policies.gestures import Gesture, gesture_for
+from policies.servo import TriggerServo
 
 __all__ = [
     "PARAMETERS",
@@ -99,6 +100,10 @@ class TeacherConfig:
     siblings: spread the presentations over the tool and its :func:`feature_siblings`, and
         lay the template out on the one nearest the palm, so that the knowledge base is a
         function of the features (what the network can learn).
+    servo: score the use task's candidates as the benchmark executes them, through the
+        trigger servo (:class:`~policies.servo.TriggerServo`, which acts on guns commanded to
+        a pull only). On every third training gun, plans validated at half travel: 9 of 9
+        against 4 of 9 without it; at full travel 7 of 9 either way.
     stop_at_failure: end a scoring episode at the first step after which it cannot succeed
         (the pose left its tolerance, the tool dropped, or, in the use task, the state or a
         gate failed after the close phase) and grade it on the steps run. Three in four
@@ -119,6 +124,7 @@ class TeacherConfig:
     command_population: int = 12
     command_iterations: int = 10
     siblings: bool = True
+    servo: bool = True
     stop_at_failure: bool = True
 
     def __post_init__(self) -> None:
@@ -565,6 +571,7 @@ class Teacher:
         self.curled_tips = self.ik.fingertips(closed)  # fingers without contact curl in
         self.straight_tips = self.ik.fingertips(hand.open_posture)  # the open hand's
         self.use = self.env.config.task == "use"
+        self._servo = TriggerServo.for_env(self.env) if self.use and self.config.servo else None
 
     def _command(self, tool: ToolSpec, target_state: float | None) -> tuple[ToolSpec, float | None]:
         """The tool as presented and the commanded state (None: the hold task, or a tool
@@ -619,18 +626,23 @@ class Teacher:
         self, tool: ToolSpec, seed: int, action: np.ndarray, command: float | None = None
     ) -> tuple[float, bool]:
         """Run one episode holding ``action`` (in the use task, a tool with a commanded state
-        under ``command``, 0 when None); (score, success)."""
+        under ``command``, 0 when None; through the trigger servo with ``config.servo``);
+        (score, success)."""
         env = self.env
         options: dict[str, object] = {"tool": tool}
         if self.use and commanded_states(tool):
             # a tool's own command, or, for a feature sibling of a tool without one (the shut
             # clamp of a plate), the state its features say: 0
             options["target_state"] = 0.0 if command is None else command
-        env.reset(seed=seed, options=options)
+        obs, _ = env.reset(seed=seed, options=options)
+        servo = self._servo
+        if servo is not None:
+            servo.reset()
         max_disp = max_rot = max_state_error = 0.0
         stop = self.config.stop_at_failure
         while True:
-            _, _, terminated, truncated, info = env.step(action)
+            step_action = action if servo is None else servo.correct(obs, action)
+            obs, _, terminated, truncated, info = env.step(step_action)
             if info["phase"] in ("release", "perturb"):
                 max_disp = max(max_disp, info["displacement"])
                 max_rot = max(max_rot, info["rotation"])
