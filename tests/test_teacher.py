@@ -293,3 +293,18 @@ def test_a_scoring_episode_ends_once_it_cannot_succeed() -> None:
     full_score = running.score(Gun(), PLANNING_SEEDS, plan.action, 1.0)
     assert full_score[1]
     assert stopping.score(Gun(), PLANNING_SEEDS, plan.action, 1.0) == full_score
+
+
+def test_the_planner_scores_commanded_triggers_through_the_servo() -> None:
+    """Scoring a gun's template grasp at half travel: through the trigger servo (the default,
+    as the benchmark executes plans) it holds episodes the open-loop score fails."""
+    guns = [t for t in tool_split("test") if isinstance(t, Gun)]
+    held = {}
+    for servo in (True, False):
+        teacher = Teacher(TeacherConfig(servo=servo), env=ToolGraspEnv(tools="paper"))
+        wins = 0
+        for gun in guns:
+            _, action = teacher._action(teacher.targets(gun, target_state=0.5))
+            wins += teacher.score(gun, seed=1, action=action, command=0.5)[1]
+        held[servo] = wins
+    assert held[True] >= held[False] + 3, held  # 7 of 7 against 3
