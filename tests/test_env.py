@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hand_env
-from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv
+from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv, ToolGraspTableEnv
 from hand_env.diagnostics import install_mujoco_warning_handler
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, MAX_EPISODE_STEPS
 from hand_env.tasks import HoldTask, TaskConfig, TaskConfigError
@@ -104,8 +104,6 @@ def test_observation_reads_the_state() -> None:
 
 
 def test_the_sensed_slices_are_the_sensors_gathered_in_order() -> None:
-    from hand_env import ToolGraspTableEnv
-
     for env in (make(tools="test"), ToolGraspTableEnv(tools="test")):
         env.reset(seed=3)
         fist = np.zeros(env.action_space.shape, np.float32)

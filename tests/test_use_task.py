@@ -15,6 +15,7 @@ from hand_env.registration import ENV_ID
 from hand_env.tasks import TRIGGER_TARGETS, UseTask, use_condition
 from hand_env.tools import CLAMP_MAX_OPEN, tool_split
 from policies.scripted import closed_hand_action
+from policies.teacher import Teacher
 from tests.test_env import run_episode
 
 FLASHLIGHT = Stick(variant="flashlight")
@@ -278,8 +279,6 @@ def test_use_conditions() -> None:
 
 def _switched_on_by_template(lights: list[Stick]) -> list[bool]:
     """Each light commanded on, held with the teacher's template switch grasp (no search)."""
-    from policies.teacher import Teacher
-
     env = ToolGraspEnv(tools=lights)
     teacher = Teacher(env=ToolGraspEnv(tools=lights))
     held = []
