@@ -53,8 +53,9 @@ def seed_spread(seeds: list[int], rates: list[float]) -> dict[str, Any]:
 
 
 def seed_table(across_seeds: dict[str, Any]) -> str:
-    """The RL agents' success per seed, with their spread, and (where the run reported it)
-    the step of each seed's model kept (``best_model.zip``)."""
+    """The learned policies' success per training seed, with their spread, and (where the run
+    reported it) the step of each agent's model kept (``best_model.zip``; "-" for the BPNN,
+    which has no evaluations to keep a model from)."""
     kept = any("kept_steps" in s for per_split in across_seeds.values() for s in per_split.values())
     columns = ["policy", "split", "mean", "std", "range", "per seed"]
     columns += ["model kept at (steps)"] if kept else []
@@ -67,7 +68,8 @@ def seed_table(across_seeds: dict[str, Any]) -> str:
                 f"{100 * s['min']:.1f}-{100 * s['max']:.1f} | {each} |"
             )
             if kept:
-                row += " " + ", ".join(str(k) for k in s.get("kept_steps", [])) + " |"
+                steps = s.get("kept_steps")
+                row += " " + (", ".join(str(k) for k in steps) if steps else "-") + " |"
             lines.append(row)
     return "\n".join(lines)
 
@@ -136,8 +138,8 @@ def render(report: dict[str, Any], which: str) -> str:
         report = report["envs"][env_id]
     elif env_id:
         raise KeyError(f"table {env_id}:{which}: this benchmark.json holds one env, no 'envs'")
-    if which == "seeds":
-        return seed_table(report["rl_seeds"])
+    if which == "seeds":  # "rl_seeds" in files written before the BPNN had seeds
+        return seed_table(report["seeds"] if "seeds" in report else report["rl_seeds"])
     if which.startswith("use-"):
         return condition_table(report["conditions"], which.removeprefix("use-"))
     return table(report["policies"], which)

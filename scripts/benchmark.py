@@ -8,7 +8,8 @@ per use condition (clamp shut / half / open, trigger carry / half / full, switch
 twist, strike, hold), with the mean over conditions as the headline (each counts once however
 many episodes it has) beside the pooled rate, and per tool kind.
 
-Builds what is missing (the knowledge-base datasets, resumable), trains the BPNN, builds the
+Builds what is missing (the knowledge-base datasets, resumable), trains the BPNN (a network
+per seed of ``--seeds``, all from the one knowledge base), builds the
 BPNN's wrist head for the table (the table planner on the first ``--head-tools`` training
 tools), trains the RL agents of both envs with a small budget (``--full``: the 200k-step
 budget of the headline numbers; ``--use-saved``: keep agents and a head already in --out; an
@@ -26,7 +27,8 @@ presentations of each tool. Writes into --out: ``benchmark.md`` (the tables), ``
 (every number, each env's under its id in ``envs``: per policy, split and tool kind,
 ``success_rate``, ``ci95``, ``episodes``, ``mean_return``, ``seconds_per_plan``; with the
 commands, ``conditions`` holds the same per use condition, ``mean_over_conditions`` and
-its interval; ``rl_seeds`` the agents' spread over seeds and the step of each model kept),
+its interval; ``seeds`` the learned policies' spread over their training seeds and the step of
+each agent's model kept),
 ``success_per_kind.png`` and ``learning_curves.png`` (``table_success_per_kind.png`` and
 ``table_learning_curves.png`` for the table).
 """
@@ -85,7 +87,12 @@ from policies.training import (  # noqa: E402
 
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 RL_POLICIES = ("bpnn+ppo", "ppo")
-"""The policies trained with several seeds (--seeds)."""
+"""The RL agents: one training run per seed (--seeds)."""
+SEEDED_POLICIES = ("bpnn", *RL_POLICIES)
+"""The learned policies, each trained with every seed of --seeds and evaluated once per seed
+(their episodes pooled in the tables, each seed's rate in the seed table): the BPNN (its
+weights' initialization, ``TrainConfig.seed``) and the agents; the residual agent of seed s
+fine-tunes the BPNN of seed s."""
 PLANNER_PART_TOOLS = {"use": 20, "hold": 20, "table": 10}
 """Tools per evaluation job of the live planners, by task (about a minute of planning)."""
 
@@ -173,21 +180,21 @@ def summarise_env(
     evaluated: dict[tuple[str, ...], list[EpisodeResult]],
     env_id: str,
     splits: list[str],
-    rl_seeds: list[int],
+    seeds: list[int],
     seed: int,
     by_condition: bool,
 ) -> dict[str, Any]:
     """One env's part of ``benchmark.json``: per policy and split, per tool kind
-    (``policies``), per use condition (``conditions``) and across the RL seeds
-    (``rl_seeds``)."""
+    (``policies``), per use condition (``conditions``) and across the training seeds of the
+    learned policies (``seeds``)."""
     report: dict[str, Any] = {}
     conditions: dict[str, Any] = {}
     across_seeds: dict[str, Any] = {}
     for name in POLICIES:
-        seeds = rl_seeds if name in RL_POLICIES else [seed]
+        trained = seeds if name in SEEDED_POLICIES else [seed]
         report[name] = {}
         for split in splits:
-            per_seed = [evaluated[(env_id, name, str(s), split)] for s in seeds]
+            per_seed = [evaluated[(env_id, name, str(s), split)] for s in trained]
             pooled = [r for results in per_seed for r in results]
             report[name][split] = {k: v.as_dict() for k, v in summarise(pooled).items()}
             if by_condition:
@@ -197,19 +204,19 @@ def summarise_env(
                     "mean_over_conditions_ci95": list(mean_over_groups_interval(groups)),
                     "groups": {k: v.as_dict() for k, v in groups.items()},
                 }
-            if name in RL_POLICIES:
+            if name in SEEDED_POLICIES:
                 rates = [
                     mean_over_groups(summarise(results, by="use_condition"))
                     if by_condition
                     else summarise(results)["all"].success_rate
                     for results in per_seed
                 ]
-                across_seeds.setdefault(name, {})[split] = seed_spread(rl_seeds, rates)
-    return {"policies": report, "conditions": conditions, "rl_seeds": across_seeds}
+                across_seeds.setdefault(name, {})[split] = seed_spread(seeds, rates)
+    return {"policies": report, "conditions": conditions, "seeds": across_seeds}
 
 
 def env_markdown(
-    plan: EnvPlan, part: dict[str, Any], splits: list[str], rl_seeds: list[int]
+    plan: EnvPlan, part: dict[str, Any], splits: list[str], seeds: list[int]
 ) -> list[str]:
     """The tables of one env."""
     md = [f"## {plan.env_id} (task {plan.task}, {plan.episodes_per_tool} per tool)", ""]
@@ -229,11 +236,12 @@ def env_markdown(
             "",
         ]
     md += [
-        f"### RL agents across seeds {rl_seeds} (the tables above pool their episodes; "
+        f"### Learned policies across training seeds {seeds} (the BPNN's and the agents'; the "
+        "tables above pool their episodes; "
         + ("success: the mean over use conditions" if part["conditions"] else "success: pooled")
         + ")",
         "",
-        seed_table(part["rl_seeds"]),
+        seed_table(part["seeds"]),
         "",
     ]
     return md
@@ -264,7 +272,10 @@ def main(argv: list[str] | None = None) -> int:
     add_executor_arguments(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--seeds", type=int, default=None, help="RL seeds per agent (default 3; --full: 5)"
+        "--seeds",
+        type=int,
+        default=None,
+        help="training seeds of the BPNN and of each RL agent (default 3; --full: 5)",
     )
     parser.add_argument("--json", type=Path, default=None, help="default: OUT/benchmark.json")
     parser.add_argument("--train-tools", type=int, default=None, help="default: 240")
@@ -317,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
     if steps < 1000:
         parser.error(f"--steps {steps}: expected at least 1000")
     n_seeds = args.seeds if args.seeds is not None else (5 if args.full else 3)
-    rl_seeds = [args.seed + k for k in range(n_seeds)]
+    seeds = [args.seed + k for k in range(n_seeds)]
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -382,18 +393,25 @@ def main(argv: list[str] | None = None) -> int:
 
     stage(
         "BPNN (the paper's training rule; fingertip network to "
-        f"E < {TrainConfig().fingertip_goal}, see TrainConfig)"
+        f"E < {TrainConfig().fingertip_goal}, see TrainConfig; seeds {seeds})"
     )
-    checkpoint = out / "bpnn.pt"
+    # one network per seed, from the same knowledge base; the first seed's is bpnn.pt
+    checkpoints = {s: out / ("bpnn.pt" if s == args.seed else f"bpnn_seed{s}.pt") for s in seeds}
     ok = train["success"]
-    policy, result_m, result_f = BPNNPolicy.fit(
-        train["features"][ok], train["gesture"][ok], train["fingertips"][ok], TrainConfig()
-    )
-    policy.save(checkpoint)
-    print(
-        f"  membership: {result_m.iterations} iterations (converged {result_m.converged}); "
-        f"fingertips: {result_f.iterations} (converged {result_f.converged}); {checkpoint}"
-    )
+    for s, checkpoint in checkpoints.items():
+        policy, result_m, result_f = BPNNPolicy.fit(
+            train["features"][ok],
+            train["gesture"][ok],
+            train["fingertips"][ok],
+            TrainConfig(seed=s),
+        )
+        policy.save(checkpoint)
+        print(
+            f"  seed {s}: membership {result_m.iterations} iterations (converged "
+            f"{result_m.converged}); fingertips {result_f.iterations} (converged "
+            f"{result_f.converged}); {checkpoint}",
+            flush=True,
+        )
 
     head_path = out / "table_head.json"
     head_summary: dict[str, Any] = {}
@@ -432,14 +450,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"succeeded, {head_summary['seconds_per_plan']:.1f} s per plan (median)"
             )
 
-    stage(f"RL agents, {steps} steps each, seeds {rl_seeds}")
+    stage(f"RL agents, {steps} steps each, seeds {seeds}")
     runs = {
         (plan.env_id, name, seed): RunConfig(
             mode=plan.agent_modes[name],
             task=plan.task,
             steps=steps,
             seed=seed,
-            bpnn=str(checkpoint),
+            bpnn=str(checkpoints[seed]),
             head=str(head_path) if plan.task == "table" else None,
             out=str(plan.runs_dir / name.replace("+", "_") / f"seed{seed}"),
             eval_every=min(steps, max(500, steps // plan.curve_points)),
@@ -448,7 +466,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         for plan in envs
         for name in RL_POLICIES
-        for seed in rl_seeds
+        for seed in seeds
     }
     todo = {
         key: config
@@ -496,12 +514,12 @@ def main(argv: list[str] | None = None) -> int:
         if name in ("random", "scripted", "planner"):
             return PolicySpec(name, seed=args.seed, task=task)
         if name == "bpnn":
-            return PolicySpec(name, bpnn=str(checkpoint), task=task, head=head)
+            return PolicySpec(name, bpnn=str(checkpoints[seed]), task=task, head=head)
         agent = str(Path(runs[(plan.env_id, name, seed)].out) / "best_model.zip")
         scale = residual_scale[(plan.env_id, seed)] if name == "bpnn+ppo" else 0.0
         return PolicySpec(
             name,
-            bpnn=str(checkpoint),
+            bpnn=str(checkpoints[seed]),
             agent=agent,
             residual_scale=scale,
             task=task,
@@ -511,7 +529,7 @@ def main(argv: list[str] | None = None) -> int:
     jobs = []
     for plan in envs:
         for name in POLICIES:
-            for seed in rl_seeds if name in RL_POLICIES else [args.seed]:
+            for seed in seeds if name in SEEDED_POLICIES else [args.seed]:
                 for split in split_sizes:
                     job_spec = spec(plan, name, seed, split)
                     tools = split_tools[split]
@@ -556,17 +574,17 @@ def main(argv: list[str] | None = None) -> int:
         plan.env_id: {
             "task": plan.task,
             "episodes_per_tool": plan.episodes_per_tool,
-            **summarise_env(
-                evaluated, plan.env_id, splits, rl_seeds, args.seed, plan.task != "hold"
-            ),
+            **summarise_env(evaluated, plan.env_id, splits, seeds, args.seed, plan.task != "hold"),
         }
         for plan in envs
     }
     if with_table:
         parts[TABLE_ENV_ID]["wrist_head"] = head_summary
     for plan in envs:  # which evaluated model of each run was kept, and its eval success
-        for name, per_split in parts[plan.env_id]["rl_seeds"].items():
-            kept = [best_evaluation(runs[(plan.env_id, name, s)].out) for s in rl_seeds]
+        for name, per_split in parts[plan.env_id]["seeds"].items():
+            if name not in RL_POLICIES:
+                continue
+            kept = [best_evaluation(runs[(plan.env_id, name, s)].out) for s in seeds]
             for entry in per_split.values():
                 entry["kept_steps"] = [steps for _, steps, _ in kept]
                 entry["kept_eval_success"] = [rate for _, _, rate in kept]
@@ -576,7 +594,8 @@ def main(argv: list[str] | None = None) -> int:
     record = provenance(
         seeds={
             "seed": args.seed,
-            "rl": rl_seeds,
+            "rl": seeds,
+            "bpnn": seeds,
             "evaluation": "seed + i * k + j for presentation j of tool i, k per tool",
             "commands": "the task's evaluation_commands(tool, ordinal, k, seed)",
             "planning": "10^12 + 10 * (seed + i) + k (see TeacherConfig); the table "
@@ -594,7 +613,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
     ]
     for plan in envs:
-        md += env_markdown(plan, parts[plan.env_id], splits, rl_seeds)
+        md += env_markdown(plan, parts[plan.env_id], splits, seeds)
     text = "\n".join(md) + markdown_footer(record)
     write_text(out / "benchmark.md", text)
     json_path = args.json or out / "benchmark.json"

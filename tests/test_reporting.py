@@ -129,3 +129,20 @@ def test_a_file_of_several_envs_renders_each_envs_tables_by_its_id() -> None:
         assert "holds one env" in str(err)
     else:
         raise AssertionError("an env id was accepted for a one-env file")
+
+
+def test_the_seed_table_rows_each_learned_policy_and_only_agents_keep_a_model() -> None:
+    from policies.reporting import seed_spread
+
+    bpnn = seed_spread([0, 1, 2], [0.9, 0.8, 1.0])
+    agent = seed_spread([0, 1, 2], [0.5, 0.25, 0.75]) | {"kept_steps": [0, 500, 1000]}
+    rows = render({"seeds": {"bpnn": {"test": bpnn}, "ppo": {"test": agent}}}, "seeds")
+    lines = rows.splitlines()
+    assert lines[0].endswith("| model kept at (steps) |")
+    bpnn_row = next(line for line in lines if line.startswith("| bpnn |"))
+    assert "90.0%" in bpnn_row and "80.0-100.0" in bpnn_row and bpnn_row.endswith("| - |")
+    assert next(line for line in lines if line.startswith("| ppo |")).endswith("0, 500, 1000 |")
+    # a file written before the BPNN had seeds names the table rl_seeds: the same rows
+    assert render({"rl_seeds": {"ppo": {"test": agent}}}, "seeds") == "\n".join(
+        line for line in lines if not line.startswith("| bpnn |")
+    )

@@ -253,7 +253,8 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
         part = report["envs"][env_id]
         assert part["task"] == task and part["episodes_per_tool"] == per_tool
         for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
-            seeds = 2 if policy in ("bpnn+ppo", "ppo") else 1  # the RL agents' episodes pooled
+            # the learned policies' episodes pooled over their training seeds
+            seeds = 2 if policy in ("bpnn", "bpnn+ppo", "ppo") else 1
             for split, tools in (("test", 5), ("ood", 3), ("paper", 5)):
                 entry = part["policies"][policy][split]["all"]
                 assert set(entry) >= {"success_rate", "ci95", "episodes"}
@@ -268,9 +269,12 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
                 assert lo <= entry["mean_over_conditions"] <= hi
                 total = part["policies"][policy][split]["all"]["episodes"]
                 assert sum(g["episodes"] for g in groups.values()) == total
-        spread = part["rl_seeds"]["ppo"]["test"]
-        assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
-        assert spread["min"] <= spread["mean"] <= spread["max"]
+        assert set(part["seeds"]) == {"bpnn", "bpnn+ppo", "ppo"}
+        for policy, per_split in part["seeds"].items():
+            spread = per_split["test"]
+            assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
+            assert spread["min"] <= spread["mean"] <= spread["max"]
+            assert ("kept_steps" in spread) == (policy != "bpnn")  # agents keep a model
     head = report["envs"]["ToolGraspTable-v0"]["wrist_head"]
     assert head["plans"] >= 3 and 1 <= head["succeeded"] <= head["plans"]
     assert report["provenance"]["seeds"]["rl"] == [0, 1]
@@ -286,11 +290,17 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
                 config = json.loads((folder / agent / f"seed{seed}" / "config.json").read_text())
                 assert (config["task"], config["mode"]) == (task, mode)
                 assert (folder / agent / f"seed{seed}" / "best_model.zip").is_file()
-    names = ["benchmark.md", "bpnn.pt", "table_head.json"]
+                if agent == "bpnn_ppo":  # the residual of seed s fine-tunes the BPNN of seed s
+                    wanted = "bpnn.pt" if seed == 0 else f"bpnn_seed{seed}.pt"
+                    assert Path(config["bpnn"]).name == wanted
+    names = ["benchmark.md", "bpnn.pt", "bpnn_seed1.pt", "table_head.json"]
     plots = ("success_per_kind", "learning_curves")
     names += [f"{prefix}{plot}.png" for prefix in ("", "table_") for plot in plots]
     for name in names:
         assert (tmp_path / "results" / name).is_file(), name
+    # two initializations: two networks
+    first, second = (tmp_path / "results" / n for n in ("bpnn.pt", "bpnn_seed1.pt"))
+    assert first.read_bytes() != second.read_bytes()
     markdown = (tmp_path / "results" / "benchmark.md").read_text()
     assert "## ToolGrasp-v0" in markdown and "## ToolGraspTable-v0" in markdown
     # the saved head was built from 3 tools: a run that would build it from 4 does not reuse it
