@@ -15,10 +15,14 @@ one row per tool class and ends with the totals; ``--json`` writes them too. Exi
 when anything went wrong.
 
 ``--task table`` runs ``ToolGraspTable-v0`` (random actions move the arm too; the close-all
-episodes keep the wrist still) and also counts the steps on which a contact with the table is
-deeper than 5 mm (``deep``, a failure) and reports the deepest one. Depths are measured from
-where the table's contacts act, ``hand_env.scene.TABLE_CONTACT_MARGIN`` (2 mm) above its face:
-a part that deep is that much less deep in the face itself.
+episodes keep the wrist still) and also counts the control steps during which a contact with
+the table is deeper than 5 mm (``deep``, a failure) and reports the deepest one. Depths are
+measured at every physics step, not only at the control steps (a part moving at 2 m/s
+travels 8 mm in one 4 ms physics step, and is out again a few steps later), through MuJoCo's
+control callback (``mjcb_control``, which runs once in every physics step, after its
+collision detection), and from where the table's contacts act,
+``hand_env.scene.TABLE_CONTACT_MARGIN`` (2 mm) above its face: a part that deep is that much
+less deep in the face itself.
 """
 
 from __future__ import annotations
@@ -77,6 +81,40 @@ def _table_depth(env: ToolGraspEnv) -> tuple[float, int]:
     return deepest, which
 
 
+class _PhysicsStepDepths:
+    """The deepest table contact of ``env`` over every physics step since :meth:`take`, found
+    by MuJoCo's control callback (set while the probe is in a ``with`` block; it runs in
+    every physics step after the collision detection, for the contacts of the state that step
+    starts from) and, for the state a control step ends in, by :meth:`take` itself. Enter it
+    only around ``env.step``: the callback is MuJoCo's one for the whole process, and a data
+    made inside MuJoCo (a reset's rest-pose worlds) reaches it as an error, not a call."""
+
+    def __init__(self, env: ToolGraspEnv) -> None:
+        self.env = env
+        self._deepest: Deepest = (0.0, "")
+
+    def __enter__(self) -> _PhysicsStepDepths:
+        if self.env._world.table_geom >= 0:  # no table, no depths: no callback's cost
+            mujoco.set_mjcb_control(self._check)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        mujoco.set_mjcb_control(None)
+
+    def _check(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if data is not self.env.data:  # another world of this process (the rest poses)
+            return
+        depth, which = _table_depth(self.env)
+        if depth > self._deepest[0]:
+            self._deepest = (depth, _describe_table_contact(self.env, which))
+
+    def take(self) -> Deepest:
+        """The deepest contact since the last call (the state now included), and forget it."""
+        self._check(self.env.model, self.env.data)
+        deepest, self._deepest = self._deepest, (0.0, "")
+        return deepest
+
+
 def _describe_table_contact(env: ToolGraspEnv, i: int) -> str:
     """What made table contact ``i``: the other geom and how fast it moves into the table
     (m/s, along the contact normal; at the 4 ms physics step, 1 m/s is 4 mm a step)."""
@@ -108,20 +146,25 @@ def _episode(
     fist = np.zeros(dim, np.float32)
     fist[dim - 21 :] = closed_hand_action(env.joint_names)  # (the wrist still, on the table)
     deepest: Deepest = (0.0, "")
+    probe = _PhysicsStepDepths(env)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PhysicsWarning)  # counted from info instead
             env.reset(
                 seed=int(rng.integers(2**31)), options=None if tool is None else {"tool": tool}
             )
+        # the probe's callback only while the env steps: a reset also steps worlds of its own
+        # (the rest poses), which the callback could not tell apart
+        with warnings.catch_warnings(), probe:
+            warnings.simplefilter("ignore", PhysicsWarning)
+            probe.take()  # the state the reset left is the first step's to judge
             while True:
                 action = fist if close_all else rng.uniform(-1.0, 1.0, dim).astype(np.float32)
                 obs, reward, terminated, truncated, info = env.step(action)
                 counts["steps"] += 1
-                depth, which = _table_depth(env)
-                if depth > deepest[0]:
-                    deepest = (depth, _describe_table_contact(env, which))
-                if depth > _DEEP:
+                step_deepest = probe.take()  # over this control step's physics steps
+                deepest = max(deepest, step_deepest)
+                if step_deepest[0] > _DEEP:
                     counts["deep"] += 1
                 finite = (
                     np.all(np.isfinite(obs))
@@ -155,6 +198,8 @@ def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
             totals[key] += counts[key]
         if problem:
             problems.append(f"{env.tool!r}: {problem}")
+        if not counts["steps"]:  # a failed reset: the steps would never be reached
+            break
     return {"counts": totals, "problems": problems, **_deepest_entries(deepest)}
 
 

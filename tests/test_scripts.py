@@ -352,6 +352,44 @@ def test_table_soak_names_what_made_its_deepest_table_contact(tmp_path: Path) ->
     assert f"deepest table contact: {row['deepest_mm']:.2f} mm" in result.stdout
 
 
+def test_the_table_soak_judges_the_depth_at_every_physics_step(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("soak", ROOT / "scripts" / "soak.py")
+    assert spec is not None and spec.loader is not None
+    soak = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(soak)
+    env = soak._make_env("table", "train")
+    depths: list[float] = []
+    measure = soak._table_depth
+
+    def counted(e: object) -> tuple[float, int]:
+        depth, which = measure(e)
+        depths.append(depth)
+        return depth, which
+
+    monkeypatch.setattr(soak, "_table_depth", counted)
+    env.reset(seed=3)
+    with soak._PhysicsStepDepths(env) as probe:
+        probe.take()
+        action = -np.ones(env.action_space.shape, np.float32)  # down onto the table
+        for _ in range(15):
+            depths.clear()
+            env.step(action)
+            deepest, _ = probe.take()
+            # one judgement per physics step of the control step, and one of its end state
+            assert len(depths) == env.frame_skip + 1 and deepest == max(depths)
+    assert max(depths) > 0.0  # the hand or the tool is on the table
+    with soak._PhysicsStepDepths(env) as probe:  # the callback is gone after the block
+        pass
+    depths.clear()
+    env.step(action)
+    assert depths == []
+    env.close()
+
+
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_record_writes_an_episode_with_its_overlay(tmp_path: Path, suffix: str) -> None:
     out = tmp_path / f"episode{suffix}"
