@@ -92,6 +92,9 @@ class _PhysicsStepDepths:
     def __init__(self, env: ToolGraspEnv) -> None:
         self.env = env
         self._deepest: Deepest = (0.0, "")
+        # an error inside the callback reaches its caller only as MuJoCo's "Python exception
+        # raised": kept here, and raised by take() as itself
+        self._error: Exception | None = None
 
     def __enter__(self) -> _PhysicsStepDepths:
         if self.env._world.table_geom >= 0:  # no table, no depths: no callback's cost
@@ -102,15 +105,22 @@ class _PhysicsStepDepths:
         mujoco.set_mjcb_control(None)
 
     def _check(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        if data is not self.env.data:  # another world of this process (the rest poses)
+        if data is not self.env.data or self._error is not None:  # another world; or failed
             return
-        depth, which = _table_depth(self.env)
-        if depth > self._deepest[0]:
-            self._deepest = (depth, _describe_table_contact(self.env, which))
+        try:
+            depth, which = _table_depth(self.env)
+            if depth > self._deepest[0]:
+                self._deepest = (depth, _describe_table_contact(self.env, which))
+        except Exception as err:  # raised again by take()
+            self._error = err
 
     def take(self) -> Deepest:
-        """The deepest contact since the last call (the state now included), and forget it."""
+        """The deepest contact since the last call (the state now included), and forget it;
+        raises what failed in the callback, if anything did."""
         self._check(self.env.model, self.env.data)
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
         deepest, self._deepest = self._deepest, (0.0, "")
         return deepest
 

@@ -387,6 +387,15 @@ def test_the_table_soak_judges_the_depth_at_every_physics_step(
     depths.clear()
     env.step(action)
     assert depths == []
+
+    def broken(e: object) -> tuple[float, int]:
+        raise RuntimeError("a depth that cannot be read")
+
+    monkeypatch.setattr(soak, "_table_depth", broken)  # a failure inside the callback
+    with soak._PhysicsStepDepths(env) as probe:
+        env.step(action)  # MuJoCo itself sees nothing wrong
+        with pytest.raises(RuntimeError, match="a depth that cannot be read"):
+            probe.take()  # raised as itself, not as MuJoCo's "Python exception raised"
     env.close()
 
 
