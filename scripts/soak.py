@@ -163,34 +163,33 @@ def _episode(
             env.reset(
                 seed=int(rng.integers(2**31)), options=None if tool is None else {"tool": tool}
             )
-        # the probe's callback only while the env steps: a reset also steps worlds of its own
-        # (the rest poses), which the callback could not tell apart
-        with warnings.catch_warnings(), probe:
-            warnings.simplefilter("ignore", PhysicsWarning)
-            probe.take()  # the state the reset left is the first step's to judge
-            while True:
-                action = fist if close_all else rng.uniform(-1.0, 1.0, dim).astype(np.float32)
-                obs, reward, terminated, truncated, info = env.step(action)
-                counts["steps"] += 1
-                step_deepest = probe.take()  # over this control step's physics steps
-                deepest = max(deepest, step_deepest)
-                if step_deepest[0] > _DEEP:
-                    counts["deep"] += 1
-                finite = (
-                    np.all(np.isfinite(obs))
-                    and math.isfinite(reward)
-                    and np.all(np.isfinite(env.data.qpos))
-                    and np.all(np.isfinite(env.data.qvel))
-                )
-                if not finite:
-                    counts["non_finite"] += 1
-                    problem = f"non-finite state at step {counts['steps']}"
-                    return counts, problem, deepest
-                if info["physics_warning"]:
-                    counts["warnings"] += 1
-                    return counts, info["physics_warning"], deepest
-                if terminated or truncated:
-                    return counts, "", deepest
+            # the probe's callback only while the env steps: a reset also steps worlds of its
+            # own (the rest poses), which the callback could not tell apart
+            with probe:
+                probe.take()  # the state the reset left is the first step's to judge
+                while True:
+                    action = fist if close_all else rng.uniform(-1.0, 1.0, dim).astype(np.float32)
+                    obs, reward, terminated, truncated, info = env.step(action)
+                    counts["steps"] += 1
+                    step_deepest = probe.take()  # over this control step's physics steps
+                    deepest = max(deepest, step_deepest)
+                    if step_deepest[0] > _DEEP:
+                        counts["deep"] += 1
+                    finite = (
+                        np.all(np.isfinite(obs))
+                        and math.isfinite(reward)
+                        and np.all(np.isfinite(env.data.qpos))
+                        and np.all(np.isfinite(env.data.qvel))
+                    )
+                    if not finite:
+                        counts["non_finite"] += 1
+                        problem = f"non-finite state at step {counts['steps']}"
+                        return counts, problem, deepest
+                    if info["physics_warning"]:
+                        counts["warnings"] += 1
+                        return counts, info["physics_warning"], deepest
+                    if terminated or truncated:
+                        return counts, "", deepest
     except Exception as err:  # a crash is what this script counts
         counts["crashes"] += 1
         return counts, f"{type(err).__name__}: {err}", deepest
