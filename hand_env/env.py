@@ -33,6 +33,38 @@ from hand_env.tools.base import ToolSpec
 __all__ = ["ToolGraspEnv"]
 
 _RESET_OPTIONS = ("tool", "target_state")
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
+def advance_physics(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int) -> None:
+    """One control step of physics: ``frame_skip`` physics steps from a state whose position
+    and velocity stages are computed (``mj_step1`` has run), leaving them computed, sensors
+    included, for the state it ends in.
+
+    ``mj_step2``, then ``frame_skip - 1`` x ``mj_step``, then ``mj_step1`` does the work of
+    ``frame_skip`` ``mj_step`` calls, bit for bit. Sensors do not act on the dynamics, and
+    only their values at the step's end are read (the observation and the task's
+    judgements): the position and velocity sensors of the end state (``mj_step1``) and the
+    acceleration-stage ones (touch, contact counts) of the last physics step, as every
+    ``mj_step`` leaves them. So the sensors are switched off (``mjDSBL_SENSOR``) for every
+    physics step before the last, where MuJoCo would compute values that the next step
+    overwrites; states and sensor values stay bit for bit those of ``frame_skip``
+    ``mj_step`` calls. The model's own disable flags are restored, also after an error."""
+    if frame_skip == 1:
+        mujoco.mj_step2(model, data)
+        mujoco.mj_step1(model, data)
+        return
+    opt = model.opt
+    flags = opt.disableflags
+    opt.disableflags = flags | _NO_SENSORS
+    try:
+        mujoco.mj_step2(model, data)
+        if frame_skip > 2:
+            mujoco.mj_step(model, data, nstep=frame_skip - 2)
+    finally:
+        opt.disableflags = flags
+    mujoco.mj_step(model, data)
+    mujoco.mj_step1(model, data)
 
 
 def _index_or_slice(index: np.ndarray) -> np.ndarray | slice:
@@ -450,13 +482,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         world, read, d, t = self._world, self._read, self._world.data, self._step
         d.ctrl[self._actuators] = self.controller.command(a, commit=True)
         self.task.before_step(world, read, t)
-        # mj_step2 + (frame_skip - 1) x mj_step + mj_step1 does exactly the work of frame_skip
-        # mj_steps (bit-identical states), and leaves the position/velocity stage, sensors
-        # included, computed for the state the step ends in.
-        mujoco.mj_step2(world.model, d)
-        if self.frame_skip > 1:
-            mujoco.mj_step(world.model, d, nstep=self.frame_skip - 1)
-        mujoco.mj_step1(world.model, d)
+        advance_physics(world.model, d, self.frame_skip)
         self._step = t + 1
 
         warning = self._watch.check()

@@ -122,6 +122,37 @@ def test_the_sensed_slices_are_the_sensors_gathered_in_order() -> None:
             builder.check_sensor_runs(gap)
 
 
+def test_advance_physics_is_frame_skip_mj_steps_bit_for_bit() -> None:
+    """The control step's physics, with the sensors off on the physics steps whose values
+    the next one overwrites, ends in the state and the sensor values of plain ``mj_step``
+    calls (then ``mj_step1``), at every frame skip; the model's own flags come back, also
+    after an error inside the steps."""
+    env = ToolGraspEnv(tools="test", task="use")
+    env.reset(seed=5)
+    fist = closed_hand_action(env.joint_names)  # contacts: touch and contact-count sensors
+    for _ in range(15):
+        env.step(fist)
+    m, start = env.model, env.data
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)  # a user's own flag
+    flags = m.opt.disableflags
+    for frame_skip in (1, 2, 3, 10):
+        plain, ours = mujoco.MjData(m), mujoco.MjData(m)
+        for d in (plain, ours):
+            mujoco.mj_copyData(d, m, start)
+        for _ in range(3):
+            mujoco.mj_step(m, plain, nstep=frame_skip)
+            mujoco.mj_step1(m, plain)
+            hand_env.env.advance_physics(m, ours, frame_skip)
+            assert m.opt.disableflags == flags
+        assert ours.ncon > 0 and np.any(ours.sensordata[env._read.touch_slice] > 0)
+        for field in ("qpos", "qvel", "act", "qacc_warmstart", "sensordata"):
+            np.testing.assert_array_equal(getattr(ours, field), getattr(plain, field), field)
+        assert ours.time == plain.time
+    with pytest.raises(TypeError):
+        hand_env.env.advance_physics(m, None, 10)  # type: ignore[arg-type]
+    assert m.opt.disableflags == flags
+
+
 def test_fingertip_positions_returns_a_copy() -> None:
     env = make(tools="paper")
     env.reset(seed=0)
