@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import statistics
 import time
 from typing import Any
@@ -31,22 +30,16 @@ def time_env_against_physics(env: gym.Env, steps: int, seed: int) -> dict[str, f
     physics from memory the copy has just touched. Returns medians and rates.
 
     A ToolGrasp env's physics skips the sensors of the physics steps whose values the next
-    step overwrites (:func:`~hand_env.env.advance_physics`); raw ``mj_step`` computes them at
-    every step. For such an env a second copy is also advanced by ``advance_physics`` alone:
-    ``env_over_physics`` is the env step over the physics it runs, its Python's share (NaN
-    for other envs)."""
-    from hand_env.env import ToolGraspEnv, advance_physics
-
+    step overwrites (:func:`~hand_env.env.advance_physics`), which ``mj_step`` computes at
+    every step: the ratio counts that saving for the env."""
     base: Any = env.unwrapped
-    ours = isinstance(base, ToolGraspEnv)
     rng = np.random.default_rng(seed)
     env.action_space.seed(seed)
-    env_times, raw_times, own_times, reset_times = [], [], [], []
+    env_times, raw_times, reset_times = [], [], []
     t0 = time.perf_counter()
     env.reset(seed=seed)
     reset_times.append(time.perf_counter() - t0)
     scratch: dict[int, mujoco.MjData] = {}
-    own_scratch: dict[int, mujoco.MjData] = {}
     frame_skip = int(getattr(base, "frame_skip", 1))
     sim_time = 0.0
     for _ in range(steps):
@@ -62,19 +55,9 @@ def time_env_against_physics(env: gym.Env, steps: int, seed: int) -> dict[str, f
         t0 = time.perf_counter()
         mujoco.mj_step(model, copy, nstep=frame_skip)
         t1 = time.perf_counter()
-        raw_times.append(t1 - t0)
-        if ours:
-            own = own_scratch.get(id(model))
-            if own is None:
-                own = own_scratch[id(model)] = mujoco.MjData(model)
-            mujoco.mj_copyData(own, model, data)
-            own.ctrl[:] = copy.ctrl
-            t0 = time.perf_counter()
-            advance_physics(model, own, frame_skip)
-            own_times.append(time.perf_counter() - t0)
-        t1 = time.perf_counter()
         _, _, terminated, truncated, _ = env.step(action)
         t2 = time.perf_counter()
+        raw_times.append(t1 - t0)
         env_times.append(t2 - t1)
         sim_time += float(model.opt.timestep) * frame_skip
         if terminated or truncated:
@@ -89,9 +72,6 @@ def time_env_against_physics(env: gym.Env, steps: int, seed: int) -> dict[str, f
         "raw_steps_per_s": steps / sum(raw_times),
         "env_over_raw": statistics.median(env_times) / statistics.median(raw_times),
         "env_over_raw_mean": sum(env_times) / sum(raw_times),
-        "env_over_physics": (
-            statistics.median(env_times) / statistics.median(own_times) if own_times else math.nan
-        ),
         "step_us_median": 1e6 * statistics.median(env_times),
         "raw_us_median": 1e6 * statistics.median(raw_times),
         "reset_ms": 1e3 * statistics.median(reset_times),

@@ -10,17 +10,15 @@ the rounds are printed, with each task's step cost over the first task's in the 
 Env steps use random actions and include resets. The raw rate steps a copy of the env's state
 (same model, same contacts, same controls) with ``mujoco.mj_step(model, data, nstep)`` for
 the same substeps, timed side by side with each env step, so the ratio is measured on
-identical physics. The env's physics skips the sensors of the physics steps whose values the
-next one overwrites (``hand_env.env.advance_physics``), which raw ``mj_step`` computes at
-every step; "env/own physics" is the env step over a third copy advanced by
-``advance_physics`` alone, the share of the env's Python. With the ``compare`` extra
-installed, AdroitHandHammer-v1 is timed the same way in the same run.
+identical physics (the env's physics skips the sensors of the physics steps whose values
+the next one overwrites, ``hand_env.env.advance_physics``; ``mj_step`` computes them every
+time). With the ``compare`` extra installed, AdroitHandHammer-v1 is timed the same way in
+the same run.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import sys
 import time
@@ -53,11 +51,9 @@ def _adroit(steps: int, seed: int) -> dict[str, float] | None:
 
 
 def _print_row(name: str, r: dict[str, float]) -> None:
-    own = r["env_over_physics"]
     print(
         f"| {name} | {r['control_dt']:.3f} | {r['steps_per_s']:.0f} | {r['raw_steps_per_s']:.0f} "
-        f"| {r['env_over_raw']:.3f} ({r['env_over_raw_mean']:.3f}) "
-        f"| {'-' if math.isnan(own) else f'{own:.3f}'} | {r['reset_ms']:.3f} "
+        f"| {r['env_over_raw']:.3f} ({r['env_over_raw_mean']:.3f}) | {r['reset_ms']:.3f} "
         f"| {r['sim_speed']:.1f} |"
     )
 
@@ -108,9 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         "| env | control dt (s) | env steps/s | raw steps/s | env/raw median (mean) "
-        "| env/own physics median | reset median (ms) | sim s per wall s |"
+        "| reset median (ms) | sim s per wall s |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for (task, mode), m in medians.items():
         _print_row(f"{TABLE_ENV_ID if task == 'table' else ENV_ID} {task} {mode}", m)
     if adroit is not None:
