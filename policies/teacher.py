@@ -47,7 +47,14 @@ from hand_env.env import ToolGraspEnv
 from hand_env.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
 from hand_env.tasks import commanded_states, default_target_state
-from hand_env.tools.base import ToolFeatures, ToolSpec, ToolType, grip_section, palm_side_extent
+from hand_env.tools.base import (
+    ToolFeatures,
+    ToolSpec,
+    ToolSpecError,
+    ToolType,
+    grip_section,
+    palm_side_extent,
+)
 from hand_env.tools.clamp import Clamp
 from hand_env.tools.geometry import smallest_enclosing_circle
 from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
@@ -60,6 +67,7 @@ from policies.servo import TriggerServo
 __all__ = [
     "PARAMETERS",
     "PLANNING_SEEDS",
+    "FeatureSiblings",
     "Plan",
     "PlannerPolicy",
     "Teacher",
@@ -157,6 +165,8 @@ class Plan:
             (the tool and its feature siblings).
         episodes: simulated episodes spent.
         seconds: wall time of the plan.
+        notes: what the plan could not take into account, and why (a feature sibling
+            outside the tool space, say).
     """
 
     gesture: Gesture
@@ -168,6 +178,7 @@ class Plan:
     success: bool
     episodes: int
     seconds: float
+    notes: tuple[str, ...] = ()
 
 
 def _hull(points: np.ndarray) -> np.ndarray:
@@ -211,56 +222,83 @@ CLOSED_CLAMP_STATE = 0.2
 """Clamps opened less than this fraction count as closed: their features are a plate's."""
 
 
-def feature_siblings(tool: ToolSpec) -> list[ToolSpec]:
+@dataclass(frozen=True)
+class FeatureSiblings:
+    """The feature siblings of a tool (:func:`feature_siblings`): ``tools``, those the API
+    accepts, and ``skipped``, why each of the others is not a tool (a box whose round
+    sibling would be wider than any cylinder, say): no such tool is ever presented, so a plan
+    need not grasp it."""
+
+    tools: tuple[ToolSpec, ...]
+    skipped: tuple[str, ...] = ()
+
+
+def feature_siblings(tool: ToolSpec) -> FeatureSiblings:
     """Tools the network's three features cannot tell from ``tool``, which a plan for it must
     grasp as well: for a stick-style tool the other section of its envelope radius (a
     square bar for a round one, a round bar for a square one: a bar held face-on sits closer
     to the palm than a round one of the same envelope), for a plate one of the same envelope
-    radius at the other end of the thickness range (and, when a shut clamp of the splits'
-    sizes can have its envelope radius, that clamp), for a closed clamp (open state below
+    radius at the other end of the thickness range (the square one, if no plate of that
+    thickness is so narrow; and, when a shut clamp of the splits' sizes can have its envelope
+    radius, that clamp), for a closed clamp (open state below
     ``CLOSED_CLAMP_STATE``) a plate of its envelope radius and mid thickness. Open clamps and
     guns have none (their state and size are in the features). Length and density are the
-    tool's (a clamp's plate: its handle length)."""
+    tool's (a clamp's plate: its handle length). A sibling outside the tool space (its
+    class's bounds and rules) is skipped, with the reason."""
     radius = tool.features().envelope_radius
     length = float(getattr(tool, "length", 0.14))
     density = float(tool.density)
+    wanted: list[tuple[type[ToolSpec], dict[str, float]]] = []
+    extra: list[ToolSpec] = []
+    skipped: list[str] = []
     if isinstance(tool, Clamp):
         if tool.features().open_state >= CLOSED_CLAMP_STATE:
-            return []
+            return FeatureSiblings(())
         thickness = min(sum(PLATE_THICKNESS) / 2, radius)
         width = math.sqrt(4 * radius * radius - thickness * thickness)
-        return [Plate(width=width, thickness=thickness, length=tool.handle_length, density=density)]
-    if isinstance(tool, Plate):
+        wanted.append(
+            (Plate, {"width": width, "thickness": thickness, "length": tool.handle_length})
+        )
+    elif isinstance(tool, Plate):
         thin, thick = PLATE_THICKNESS
         other = thin if tool.thickness > (thin + thick) / 2 else thick
         width = math.sqrt(max(4 * radius * radius - other * other, other * other))
-        siblings: list[ToolSpec] = [
-            Plate(width=width, thickness=other, length=length, density=density)
-        ]
+        wanted.append((Plate, {"width": width, "thickness": other, "length": length}))
         clamp = _closed_clamp_of_radius(radius, length, density)
-        return siblings + ([clamp] if clamp is not None else [])
-    if tool.tool_type == ToolType.STICK:
+        extra = [clamp] if clamp is not None else []
+    elif tool.tool_type == ToolType.STICK:
         if isinstance(tool, Box):
-            return [Cylinder(radius=radius, length=length, density=density)]
-        return [Box(side=radius * math.sqrt(2.0), length=length, density=density)]
-    return []
+            wanted.append((Cylinder, {"radius": radius, "length": length}))
+        else:
+            wanted.append((Box, {"side": radius * math.sqrt(2.0), "length": length}))
+    tools: list[ToolSpec] = []
+    for cls, fields in wanted:
+        try:
+            tools.append(cls(**fields, density=density))
+        except ToolSpecError as err:
+            skipped.append(f"feature sibling {cls.__name__} skipped: {err}")
+    return FeatureSiblings(tuple(tools + extra), tuple(skipped))
 
 
 def _closed_clamp_of_radius(radius: float, length: float, density: float) -> Clamp | None:
     """A shut clamp (mid handle depth) whose envelope radius is ``radius``, found by bisection
-    on the handle width within the splits' clamp sizes; None when no such clamp exists."""
-    lo, hi = CLAMP_SIZE_X
+    on the handle width within the splits' clamp sizes (and at most a quarter of its handle's
+    length, the clamp's own rule); None when no such clamp exists."""
     shortest, longest = Clamp.BOUNDS["handle_length"]
+    handle_length = min(max(length, shortest), longest)
+    lo, hi = CLAMP_SIZE_X[0], min(CLAMP_SIZE_X[1], handle_length / 4)
 
     def make(size_x: float) -> Clamp:
         return Clamp(
             size_x=size_x,
             size_y=sum(CLAMP_SIZE_Y) / 2,
             open_angle=0.0,
-            handle_length=min(max(length, shortest), longest),
+            handle_length=handle_length,
             density=density,
         )
 
+    if hi < lo:
+        return None
     if not make(lo).features().envelope_radius <= radius <= make(hi).features().envelope_radius:
         return None
     for _ in range(30):  # the radius grows with the width
@@ -569,6 +607,7 @@ class Teacher:
             [n.endswith("_abd") for n in hand.joint_names], 0.0, hand.joint_range[:, 1]
         )
         self.curled_tips = self.ik.fingertips(closed)  # fingers without contact curl in
+        self.open_posture = hand.open_posture
         self.straight_tips = self.ik.fingertips(hand.open_posture)  # the open hand's
         self.use = self.env.config.task == "use"
         self._servo = TriggerServo.for_env(self.env) if self.use and self.config.servo else None
@@ -610,13 +649,17 @@ class Teacher:
         """The gesture planned for ``tool`` as presented under ``command``."""
         return gesture_for(self._features(tool, command), self.env.config.task)
 
-    def _scored_tools(self, tool: ToolSpec, gesture: Gesture) -> tuple[list[ToolSpec], ToolSpec]:
-        """The tools a plan for ``tool`` is scored on, and the one its template is laid out
-        on (the nearest the palm). A switched-on flashlight has none: no other tool has a
-        stick's features with a state of 1."""
-        alone = use_variant(gesture) == "switch_on" or not self.config.siblings
-        family = [tool] if alone else [tool, *feature_siblings(tool)]
-        return family, min(family, key=palm_side_extent)
+    def _scored_tools(
+        self, tool: ToolSpec, gesture: Gesture
+    ) -> tuple[list[ToolSpec], ToolSpec, tuple[str, ...]]:
+        """The tools a plan for ``tool`` is scored on, the one its template is laid out on
+        (the nearest the palm), and why any feature sibling was left out. A switched-on
+        flashlight has none: no other tool has a stick's features with a state of 1."""
+        if use_variant(gesture) == "switch_on" or not self.config.siblings:
+            return [tool], tool, ()
+        siblings = feature_siblings(tool)
+        family = [tool, *siblings.tools]
+        return family, min(family, key=palm_side_extent), siblings.skipped
 
     def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = self.ik.solve_command(targets).qpos
@@ -673,15 +716,43 @@ class Teacher:
         self, tool: ToolSpec, seed: int | None = None, target_state: float | None = None
     ) -> Plan:
         """Plan a grasp for ``tool`` (seconds of simulation); in a use-task env, for the
-        commanded ``target_state`` (default: the hold task's target)."""
+        commanded ``target_state`` (default: the hold task's target). A tool the planner
+        cannot plan for (one it would derive lies outside the tool space) gets a failed plan
+        that holds the hand open, the reason in its ``notes``."""
         t0 = time.perf_counter()
-        c = self.config
-        base_seed = c.seed if seed is None else seed
-        rng = np.random.default_rng(base_seed)
+        base_seed = self.config.seed if seed is None else seed
         tool, command = self._command(tool, target_state)
         gesture = self.gesture(tool, command)
+        try:
+            return self._search(tool, command, gesture, base_seed, t0)
+        except ToolSpecError as err:
+            return self._unplanned(gesture, f"no plan for {tool!r}: {err}", t0)
+
+    def _unplanned(self, gesture: Gesture, reason: str, t0: float) -> Plan:
+        """A failed plan that holds the open hand (the episode runs, and fails)."""
+        q = self.open_posture.copy()
+        return Plan(
+            gesture=gesture,
+            fingertips=self.straight_tips.copy(),
+            joint_targets=q,
+            action=self.env.codec.joints_to_action(q),
+            params=template_defaults(gesture, use_task=self.use),
+            score=float("-inf"),
+            success=False,
+            episodes=0,
+            seconds=time.perf_counter() - t0,
+            notes=(reason,),
+        )
+
+    def _search(
+        self, tool: ToolSpec, command: float | None, gesture: Gesture, base_seed: int, t0: float
+    ) -> Plan:
+        """The template laid out and refined by the cross-entropy search (the module's
+        steps 2-4)."""
+        c = self.config
+        rng = np.random.default_rng(base_seed)
         variant = use_variant(gesture)
-        scored_on, layout = self._scored_tools(tool, gesture)
+        scored_on, layout, notes = self._scored_tools(tool, gesture)
         geometry = _Geometry(layout, self.env.config.clearance, command=command)
         # presentation k: one of the scored tools (the tool first) on planning seed k
         shown = [
@@ -755,6 +826,7 @@ class Teacher:
             success=success,
             episodes=episodes,
             seconds=time.perf_counter() - t0,
+            notes=notes,
         )
 
 

@@ -64,7 +64,7 @@ def test_template_targets_press_into_the_surface() -> None:
     ids=["cylinder", "box", "hammer", "thin plate", "thick plate"],
 )
 def test_feature_siblings_share_the_features(tool: ToolSpec) -> None:
-    siblings = feature_siblings(tool)
+    siblings = feature_siblings(tool).tools
     for sibling in siblings:
         np.testing.assert_allclose(
             sibling.features().as_array(), tool.features().as_array(), atol=2e-4
@@ -82,11 +82,11 @@ def test_feature_siblings_share_the_features(tool: ToolSpec) -> None:
 
 def test_closed_clamps_have_a_plate_sibling_open_clamps_and_guns_none() -> None:
     closed = Clamp(open_angle=math.radians(2.0))
-    (plate,) = feature_siblings(closed)
+    (plate,) = feature_siblings(closed).tools
     assert isinstance(plate, Plate)
     assert plate.features().envelope_radius == pytest.approx(closed.features().envelope_radius)
-    assert feature_siblings(Clamp(open_angle=math.radians(20.0))) == []
-    assert feature_siblings(Gun()) == []
+    assert feature_siblings(Clamp(open_angle=math.radians(20.0))).tools == ()
+    assert feature_siblings(Gun()).tools == ()
 
 
 def test_round_and_square_bars_of_one_envelope_get_one_template(teacher: Teacher) -> None:

@@ -1,4 +1,4 @@
-"""Seeded, named tool sets: ``train``, ``test``, ``ood`` and ``paper``.
+"""Seeded, named tool sets: ``train``, ``test``, ``ood``, ``paper`` and ``space``.
 
 Every kind has a sampling range per size parameter taken from real tools (DOMAIN.md section 4),
 narrowed to what a 190 mm hand can hold across its palm: pistol grips 35-55 mm deep (real: 40-70
@@ -11,6 +11,10 @@ the ToolSpec bounds). Secondary sizes are drawn from their whole range in every 
 
 ``paper`` is fixed: the paper's cylinder, square box and plate, and the clamp closed at 0.9 deg
 with Table 1's sizes (X 8.3 mm, Y 14.7 mm) and open at 21 deg with Table 3's (14 mm x 14 mm).
+
+``space`` draws from the whole tool space the API accepts: each class in turn, every field
+uniform inside its ``BOUNDS`` (:func:`hand_env.tools.space.sample_tool`), far beyond what a hand
+can hold. It is for checking that everything runs on any valid tool, not for measuring skill.
 """
 
 from __future__ import annotations
@@ -29,11 +33,11 @@ from hand_env.tools.stick import STICK_VARIANTS, Stick
 
 __all__ = ["SPLITS", "SplitError", "tool_split"]
 
-SPLITS = ("train", "test", "ood", "paper")
+SPLITS = ("train", "test", "ood", "paper", "space")
 _TRAIN_BANDS = (0, 1, 3, 4, 5, 7, 8, 9)
 _TEST_BANDS = (2, 6)
 _N_BANDS = 10
-_DEFAULT_SIZES = {"train": 240, "test": 60, "ood": 60}
+_DEFAULT_SIZES = {"train": 240, "test": 60, "ood": 60, "space": 120}
 
 
 class SplitError(ValueError):
@@ -177,9 +181,10 @@ def tool_split(name: str, n: int | None = None, seed: int = 0) -> list[ToolSpec]
     """A seeded list of tools.
 
     Args:
-        name: one of ``train``, ``test``, ``ood``, ``paper``.
-        n: how many tools (default 240 train, 60 test, 60 ood; ``paper`` has 5 and takes
-            ``n`` <= 5 to truncate). Families are cycled so every kind appears evenly.
+        name: one of ``SPLITS``.
+        n: how many tools (default 240 train, 60 test, 60 ood, 120 space; ``paper`` has 5
+            and takes ``n`` <= 5 to truncate). Families (in ``space``, classes) are cycled so
+            every kind appears evenly.
         seed: the same (name, n, seed) always gives the same tools.
     """
     if name not in SPLITS:
@@ -192,6 +197,11 @@ def tool_split(name: str, n: int | None = None, seed: int = 0) -> list[ToolSpec]
     count = _DEFAULT_SIZES[name] if n is None else n
     # independent streams per split so that train and test never share a draw
     rng = np.random.default_rng([seed, SPLITS.index(name)])
+    if name == "space":
+        from hand_env.tools.space import sample_tool
+
+        classes = (Clamp, Stick, Gun, Cylinder, Box, Plate)
+        return [sample_tool(classes[i % len(classes)], rng) for i in range(count)]
     tools: list[ToolSpec] = []
     for i in range(count):
         family = _FAMILIES[i % len(_FAMILIES)]

@@ -1,0 +1,91 @@
+"""Every policy on every tool the API accepts: episodes over the tool space, and what raised.
+
+:mod:`hand_env.tools.space` lists the tool space (each class's bound corners, uniform draws);
+:func:`sweep` runs one benchmark-protocol episode of a policy per tool
+(:func:`~policies.evaluation.evaluate`, the tool's first use condition in its seeded order)
+and records each exception instead of stopping, so that one run finds every tool a policy
+cannot act on. The property tests and ``scripts/policy_sweep.py`` use it.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+from hand_env.tools import KINDS
+from hand_env.tools.base import ToolSpec
+from hand_env.tools.space import bound_corners, sample_tool
+from policies.evaluation import EpisodeResult, Policy, evaluate
+
+__all__ = ["PolicyCrash", "SweepResult", "space_tools", "sweep"]
+
+
+@dataclass(frozen=True)
+class PolicyCrash:
+    """An episode that raised: the tool, the episode's seed, the exception and where."""
+
+    tool: ToolSpec
+    seed: int
+    error: str  # the exception's type and message
+    where: str  # the innermost frames, innermost first
+
+    def __str__(self) -> str:
+        return f"{self.tool!r} (seed {self.seed}): {self.error} at {self.where}"
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What one policy did over a list of tools: the episodes that ran, the ones that raised."""
+
+    results: tuple[EpisodeResult, ...]
+    crashes: tuple[PolicyCrash, ...]
+
+    @property
+    def episodes(self) -> int:
+        return len(self.results) + len(self.crashes)
+
+
+def space_tools(
+    kinds: Iterable[str] = tuple(KINDS),
+    corners: bool = True,
+    draws: int = 0,
+    seed: int = 0,
+    corner_stride: int = 1,
+) -> list[ToolSpec]:
+    """Tools of the tool space, kind by kind (``KINDS`` names): every ``corner_stride``-th
+    corner of each class's bounds (with ``corners``), then ``draws`` uniform draws per class
+    (seeded by ``seed`` and the kind)."""
+    if corner_stride < 1 or draws < 0:
+        raise ValueError(
+            f"corner_stride = {corner_stride}, draws = {draws}: expected >= 1 and >= 0"
+        )
+    tools: list[ToolSpec] = []
+    for index, kind in enumerate(kinds):
+        if kind not in KINDS:
+            raise ValueError(f"tool kind {kind!r}: expected one of {tuple(KINDS)}")
+        cls = KINDS[kind]
+        if corners:
+            tools.extend(list(bound_corners(cls))[::corner_stride])
+        rng = np.random.default_rng([seed, index])
+        tools.extend(sample_tool(cls, rng) for _ in range(draws))
+    return tools
+
+
+def sweep(policy: Policy, env: gym.Env, tools: Sequence[ToolSpec], seed: int = 0) -> SweepResult:
+    """One episode of ``policy`` in ``env`` per tool (tool i on seed ``seed + i``), each
+    exception recorded as a :class:`PolicyCrash` and the sweep carried on."""
+    results: list[EpisodeResult] = []
+    crashes: list[PolicyCrash] = []
+    for i, tool in enumerate(tools):
+        try:
+            results.extend(evaluate(policy, env, [tool], seed=seed + i))
+        except Exception as err:  # the sweep's job: every failure, named, not the first
+            frames = traceback.extract_tb(err.__traceback__)[-3:][::-1]
+            where = " <- ".join(f"{f.name} ({Path(f.filename).name}:{f.lineno})" for f in frames)
+            crashes.append(PolicyCrash(tool, seed + i, f"{type(err).__name__}: {err}", where))
+    return SweepResult(tuple(results), tuple(crashes))
