@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from hand_env.observation import OBSERVATION_STRUCTURE
-from policies.bpnn import BPNNError, BPNNPolicy
-from policies.files import write_json
-from policies.provenance import provenance
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
+from policies.bpnn.network import BPNNError, BPNNPolicy
 
 
 def time_calls(fn: Callable[[], object], repeats: int) -> float:

@@ -31,8 +31,8 @@ import hand_env  # noqa: F401  (registers ToolGrasp-v0)
 from hand_env.registration import ENV_ID, TABLE_ENV_ID
 from hand_env.tasks import ACTION_MODES, TASK_NAMES
 from hand_env.timing import time_env_against_physics
-from policies.files import write_json
-from policies.provenance import provenance
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:

@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from hand_env.tools import SPLITS
-from policies.dataset import build_dataset
-from policies.executors import LocalExecutor, RayExecutor
-from policies.files import write_json
-from policies.provenance import provenance
+from policies.benchmark.executors import LocalExecutor, RayExecutor
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
+from policies.planner.knowledge_base import build_dataset
 
 
 def main(argv: list[str] | None = None) -> int:

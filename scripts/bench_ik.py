@@ -25,8 +25,8 @@ import numpy as np
 
 from hand_env.hand import FINGER_JOINTS, FINGERS, HandIndex, load_hand_model
 from hand_env.ik import FingertipIK
-from policies.files import write_json
-from policies.provenance import provenance
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
 
 TOL = 1e-3  # (m)
 

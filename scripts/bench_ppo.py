@@ -4,7 +4,7 @@ AdroitHandHammer-v1, side by side, with 1 and 2 envs.
     python scripts/bench_ppo.py --chunk 2048 --repeats 3 --bpnn results/bpnn.pt \\
         --json results/bench_ppo.json
 
-Each configuration gets one PPO model (the settings of ``policies.training``), warmed
+Each configuration gets one PPO model (the settings of ``policies.rl.training``), warmed
 up by one rollout; then the configurations take turns learning ``--chunk`` steps each,
 ``--repeats`` rounds, so that all of them see the same machine load. Reported: the median
 steps per second over the rounds (rollouts and updates together, no evaluation, no progress
@@ -25,9 +25,9 @@ from typing import Any
 import gymnasium as gym
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
-from policies.files import write_json
-from policies.provenance import provenance
-from policies.training import RunConfig, configure_torch, make_env, ppo_settings
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
+from policies.rl.training import RunConfig, configure_torch, make_env, ppo_settings
 
 
 def _adroit_thunk() -> gym.Env:

@@ -18,7 +18,7 @@ refused, not overwritten), then evaluates random, scripted, planner, BPNN, BPNN 
 residual and PPO from scratch. Each agent evaluated is its run's ``best_model.zip``: of the
 models its learning curve evaluated (before the first step and at 8 points, 20 presentations
 of training tools each, the same ones every time; 4 points on the table), the one with the
-highest success, then the highest return (``policies.training.best_evaluation``); the test,
+highest success, then the highest return (``policies.rl.training.best_evaluation``); the test,
 ood and paper splits never choose it. In ``ToolGrasp-v0`` the BPNN and the agents act in fingertip
 mode, ``--episodes-per-tool`` (3) presentations of each tool; on the table every policy acts
 in joint mode (the wrist's motion, then the fingers), ``scripted`` is the centre grasp and
@@ -51,33 +51,28 @@ import numpy as np
 from hand_env import tool_split  # noqa: E402
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, TABLE_ENV_ID  # noqa: E402
 from hand_env.tasks import IN_HAND_TASKS  # noqa: E402
-from policies.bpnn import BPNNPolicy, TrainConfig  # noqa: E402
-from policies.dataset import build_dataset, describe  # noqa: E402
-from policies.evaluation import (  # noqa: E402
+from policies.benchmark.evaluation import (  # noqa: E402
     EpisodeResult,
     mean_over_groups,
     mean_over_groups_interval,
     summarise,
 )
-from policies.executors import (
+from policies.benchmark.executors import (
     ExecutorError,
     LocalExecutor,
     add_executor_arguments,
     executor_from_arguments,
 )
-from policies.files import save_figure, write_json, write_text  # noqa: E402
-from policies.progress import Progress
-from policies.provenance import git_state, markdown_footer, provenance
-from policies.reporting import condition_table, seed_spread, seed_table, table
-from policies.roster import (
-    PolicySpec,
-    evaluation_part,
-    no_setup,
-    run_evaluation,
-    train_run,
-)
-from policies.table_bpnn import HeadError, WristHead, build_head, head_source
-from policies.training import (  # noqa: E402
+from policies.benchmark.files import save_figure, write_json, write_text  # noqa: E402
+from policies.benchmark.jobs import evaluation_part, no_setup, run_evaluation, train_run
+from policies.benchmark.progress import Progress
+from policies.benchmark.provenance import git_state, markdown_footer, provenance
+from policies.benchmark.reporting import condition_table, seed_spread, seed_table, table
+from policies.bpnn.network import BPNNPolicy, TrainConfig  # noqa: E402
+from policies.bpnn.table import HeadError, WristHead, build_head, head_source
+from policies.planner.knowledge_base import build_dataset, describe  # noqa: E402
+from policies.registry import PolicySpec
+from policies.rl.training import (  # noqa: E402
     RunConfig,
     TrainingError,
     best_evaluation,

@@ -8,13 +8,13 @@ With ``--task use`` the rows are the use conditions (clamp shut / half / open, t
 half / full, switch off / on, twist, strike, hold), and the headline is the mean over the
 conditions (each counts once however many episodes it has) beside the pooled rate. ``--task
 table`` evaluates on ``ToolGraspTable-v0`` (by use condition too): ``scripted`` is then the
-centre grasp (:mod:`policies.table_scripted`) and ``planner`` the table planner with its
-motion executor (:mod:`policies.table_planner`), ``bpnn`` the network with its wrist head
-(``--head``, :mod:`policies.table_bpnn`), ``bpnn+ppo`` and ``ppo`` a table run's agent
+centre grasp (:mod:`policies.baselines.centre_grasp`) and ``planner`` the table planner with its
+motion executor (:mod:`policies.planner.table_planner`), ``bpnn`` the network with its wrist head
+(``--head``, :mod:`policies.bpnn.table`), ``bpnn+ppo`` and ``ppo`` a table run's agent
 (``--agent``, the residual's scale read from its run's ``config.json``).
 
 In ``ToolGrasp-v0`` the planner and the BPNN run with the trigger servo, as the benchmark runs
-them (:mod:`policies.servo`); ``--no-servo`` runs their grasps open-loop.
+them (:mod:`policies.planner.servo`); ``--no-servo`` runs their grasps open-loop.
 """
 
 from __future__ import annotations
@@ -31,21 +31,21 @@ import gymnasium as gym
 from hand_env import ToolGraspEnv, ToolGraspTableEnv, tool_split
 from hand_env.tasks import TASK_NAMES, TaskConfig
 from hand_env.tools import SPLITS
-from policies.bpnn import BPNNError, BPNNPolicy
-from policies.cli import add_config_arguments, config_from_arguments
-from policies.evaluation import (
+from policies.baselines.fist import ScriptedClosePolicy
+from policies.baselines.random_actions import RandomPolicy
+from policies.benchmark.cli import add_config_arguments, config_from_arguments
+from policies.benchmark.evaluation import (
     Policy,
     evaluate,
     mean_over_groups,
     mean_over_groups_interval,
     summarise,
 )
-from policies.files import write_json
-from policies.provenance import provenance
-from policies.random_policy import RandomPolicy
-from policies.roster import PolicyError, PolicySpec, build_table_policy
-from policies.scripted import ScriptedClosePolicy
-from policies.teacher import PlannerPolicy, Teacher
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
+from policies.bpnn.network import BPNNError, BPNNPolicy
+from policies.planner.grasp_planner import PlannerPolicy, Teacher
+from policies.registry import PolicyError, PolicySpec, build_table_policy
 
 ENV_SET_HERE = ("tools", "action_mode")
 """TaskConfig fields this script sets itself: the tools (each split's), the action mode (the
@@ -85,7 +85,7 @@ def _servoed(policy: Any, env: gym.Env, args: argparse.Namespace) -> Any:
     """``policy`` with the trigger servo of ``env``'s action mode (unless ``--no-servo``)."""
     if args.no_servo:
         return policy
-    from policies.servo import ServoedPolicy
+    from policies.planner.servo import ServoedPolicy
 
     return ServoedPolicy.for_env(policy, env)
 
@@ -106,7 +106,7 @@ def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
                 "--task table writes one)"
             )
         if name == "bpnn+ppo":
-            from policies.training import saved_run_config
+            from policies.rl.training import saved_run_config
 
             saved = saved_run_config(args.agent.parent)
             if saved is None or saved.get("mode") != "residual":

@@ -4,8 +4,8 @@
         --out runs/ppo_residual
     python scripts/finetune_sb3.py --mode fingertip --steps 200000 --out runs/ppo_fingertip
 
-The command line of :func:`policies.training.train` (see that module for what a run writes
-in --out): every field of :class:`~policies.training.RunConfig` is a flag, with its default
+The command line of :func:`policies.rl.training.train` (see that module for what a run writes
+in --out): every field of :class:`~policies.rl.training.RunConfig` is a flag, with its default
 and its documentation (``--help``). Running the same command again resumes from the last
 checkpoint, and a larger --steps extends a finished run, keeping its logs and evaluations; a
 command with other settings for the same --out is refused with the difference named.
@@ -18,8 +18,8 @@ import json
 import sys
 
 from hand_env.tools import SPLITS
-from policies.cli import add_config_arguments, config_from_arguments
-from policies.training import ALGOS, MODES, RunConfig, TrainingError, train
+from policies.benchmark.cli import add_config_arguments, config_from_arguments
+from policies.rl.training import ALGOS, MODES, RunConfig, TrainingError, train
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from policies.evaluation import mean_rate_interval
+from policies.benchmark.evaluation import mean_rate_interval
 
 
 def coverage(

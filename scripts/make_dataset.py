@@ -16,9 +16,13 @@ from pathlib import Path
 
 from hand_env.tasks import IN_HAND_TASKS
 from hand_env.tools import SPLITS
-from policies.dataset import DatasetError, build_dataset, describe
-from policies.executors import ExecutorError, add_executor_arguments, executor_from_arguments
-from policies.progress import Progress
+from policies.benchmark.executors import (
+    ExecutorError,
+    add_executor_arguments,
+    executor_from_arguments,
+)
+from policies.benchmark.progress import Progress
+from policies.planner.knowledge_base import DatasetError, build_dataset, describe
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -3,8 +3,8 @@
     python scripts/make_table_head.py --split train --n 40 --workers 2 --out results/table_head.json
 
 Plans every tool of the split's first ``--n`` (each under each of its use-task commands, as
-the knowledge base does) with :class:`~policies.table_planner.TablePlanner`, and tabulates
-the successful plans by gesture (:class:`~policies.table_bpnn.WristHead`). Prints the plans'
+the knowledge base does) with :class:`~policies.planner.table_planner.TablePlanner`, and tabulates
+the successful plans by gesture (:class:`~policies.bpnn.table.WristHead`). Prints the plans'
 success per gesture; the head is written atomically.
 """
 
@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from hand_env.tools import SPLITS
-from policies.executors import LocalExecutor
-from policies.progress import Progress
-from policies.table_bpnn import build_head
+from policies.benchmark.executors import LocalExecutor
+from policies.benchmark.progress import Progress
+from policies.bpnn.table import build_head
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,6 +1,6 @@
 """Run the benchmark's policies over the tool space and count what raised.
 
-Each policy is built as the benchmark builds it (:func:`policies.roster.build_policy`) and
+Each policy is built as the benchmark builds it (:func:`policies.registry.build_policy`) and
 runs one episode per tool: every corner of each class's bounds and ``--draws`` uniform draws
 per class, in each task named. ``--search short`` scores fewer planner candidates (the same
 code, a smaller search) so that a sweep of every corner fits in minutes.
@@ -20,10 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from hand_env.tools import KINDS
-from policies.roster import PolicyError, PolicySpec, build_policy
-from policies.table_planner import TablePlannerConfig
-from policies.teacher import TeacherConfig
-from policies.tool_space import space_tools, sweep
+from policies.benchmark.tool_space import space_tools, sweep
+from policies.planner.grasp_planner import TeacherConfig
+from policies.planner.table_planner import TablePlannerConfig
+from policies.registry import PolicyError, PolicySpec, build_policy
 
 SHORT_TEACHER = TeacherConfig(
     population=2,
@@ -104,13 +104,16 @@ def main(argv: list[str] | None = None) -> int:
             total_crashes += len(outcome.crashes)
             print(
                 f"{task:5} {name:9} {outcome.episodes} episodes, {len(outcome.crashes)} raised, "
-                f"{sum(r.success for r in outcome.results)} succeeded ({seconds:.0f} s)",
+                f"{sum(r.success for r in outcome.results)} succeeded, "
+                f"{len(outcome.physics_warnings)} physics warnings ({seconds:.0f} s)",
                 flush=True,
             )
             for kind, (n, raised, won) in sorted(by_kind.items()):
                 print(f"      {kind:20} {n:5} episodes {raised:4} raised {won:5} succeeded")
             for crash in outcome.crashes:
                 print(f"      raised: {crash}")
+            for warning in outcome.physics_warnings:
+                print(f"      physics warning: {warning}")
             report["runs"].append(
                 {
                     "task": task,
@@ -124,10 +127,11 @@ def main(argv: list[str] | None = None) -> int:
                         for k, v in sorted(by_kind.items())
                     },
                     "crashes": [str(c) for c in outcome.crashes],
+                    "physics_warnings": list(outcome.physics_warnings),
                 }
             )
     if args.json is not None:
-        from policies.files import write_json
+        from policies.benchmark.files import write_json
 
         write_json(args.json, report)
     return 1 if total_crashes else 0

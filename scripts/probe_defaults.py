@@ -7,9 +7,10 @@ chosen.
     python scripts/probe_defaults.py --gesture clamp_distal --noise 0.004
 
 Every training tool is taken under each of its knowledge-base commands
-(:func:`policies.dataset.knowledge_base_commands`) whose gesture is one of ``--gesture``; each
-candidate is held on two presentations (planning seeds, never evaluation ones): one with the
-template's targets, one with ``--noise`` metres of Gaussian noise on every target coordinate
+(:func:`policies.planner.knowledge_base.knowledge_base_commands`) whose gesture is one of
+``--gesture``; each candidate is held on two presentations (planning seeds, never evaluation ones):
+one with the template's targets, one with ``--noise`` metres of Gaussian noise on every target
+coordinate
 (seeded by the tool's index in the split). A candidate is ``default`` (the use task's default
 for the plan), ``hold`` (the hold task's) or five numbers in ``PARAMETERS`` order. The
 table gives episodes held per gesture, tool kind and command, and why the others failed:
@@ -31,12 +32,12 @@ import numpy as np
 
 from hand_env import ToolGraspEnv, tool_split
 from hand_env.tools import from_dict
-from policies.dataset import knowledge_base_commands
-from policies.executors import LocalExecutor
-from policies.files import write_json
-from policies.gestures import GESTURES
-from policies.provenance import provenance
-from policies.teacher import PARAMETERS, PLANNING_SEEDS, Teacher, template_defaults
+from policies.benchmark.executors import LocalExecutor
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
+from policies.planner.gestures import GESTURES
+from policies.planner.grasp_planner import PARAMETERS, PLANNING_SEEDS, Teacher, template_defaults
+from policies.planner.knowledge_base import knowledge_base_commands
 
 PROBE_SEED = PLANNING_SEEDS + 7
 """The first presentation seed of a probe (planning seeds: never an evaluation's)."""

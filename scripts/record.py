@@ -53,22 +53,22 @@ def tool_from_text(text: str) -> ToolSpec:
 def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
     """The policy and its env; the planner and the BPNN with the trigger servo, as the
     benchmark runs them."""
-    from policies.servo import ServoedPolicy
+    from policies.planner.servo import ServoedPolicy
 
     size = {"width": args.width, "height": args.height, "render_mode": "rgb_array"}
     if args.policy in ("scripted", "planner"):
         env = ToolGraspEnv(tools="paper", task=args.task, **size)
         if args.policy == "scripted":
-            from policies.scripted import ScriptedClosePolicy
+            from policies.baselines.fist import ScriptedClosePolicy
 
             return ScriptedClosePolicy(env.joint_names), env
-        from policies.teacher import PlannerPolicy, Teacher
+        from policies.planner.grasp_planner import PlannerPolicy, Teacher
 
         planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=args.task)), env)
         return ServoedPolicy.for_env(planner, env), env
     if args.bpnn is None:
         raise ValueError(f"--policy {args.policy} needs --bpnn CHECKPOINT")
-    from policies.bpnn import BPNNPolicy
+    from policies.bpnn.network import BPNNPolicy
 
     env = ToolGraspEnv(tools="paper", task=args.task, action_mode="fingertip", **size)
     bpnn = ServoedPolicy.for_env(BPNNPolicy.load(args.bpnn), env)
@@ -78,8 +78,8 @@ def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
         raise ValueError("--policy residual needs --agent RUN_FOLDER (its model.zip and config)")
     from stable_baselines3 import PPO
 
-    from policies.residual import BPNNResidualWrapper
-    from policies.training import saved_run_config
+    from policies.rl.residual import BPNNResidualWrapper
+    from policies.rl.training import saved_run_config
 
     saved = saved_run_config(args.agent)
     if saved is None:

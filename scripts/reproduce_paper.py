@@ -34,9 +34,9 @@ import numpy as np
 from hand_env import ToolGraspEnv, tool_split
 from hand_env.hand import FINGERS
 from hand_env.tasks import IN_HAND_TASKS, commanded_states
-from policies.bpnn import BPNNError, BPNNPolicy
-from policies.files import write_text
-from policies.provenance import markdown_footer, provenance
+from policies.benchmark.files import write_text
+from policies.benchmark.provenance import markdown_footer, provenance
+from policies.bpnn.network import BPNNError, BPNNPolicy
 
 SCENARIOS = ("cylinder", "square box", "plate", "clamp closed 0.9 deg", "clamp open 21 deg")
 PAPER_TABLES = {  # degrees, joints 1-3 of fingers 1-5 (Table 2: closed, Table 4: open)

@@ -43,9 +43,9 @@ from hand_env import PhysicsWarning, ToolGraspEnv, ToolGraspTableEnv
 from hand_env.tasks import TASK_NAMES
 from hand_env.tools import KINDS, SPLITS, ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
-from policies.files import write_json
-from policies.provenance import provenance
-from policies.scripted import closed_hand_action
+from policies.baselines.fist import closed_hand_action
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
 
 _COUNTS = ("episodes", "steps", "crashes", "non_finite", "warnings", "deep")
 _DEEP = 0.005  # (m) a table contact deeper than this counts as a failure

@@ -18,11 +18,11 @@ import numpy as np
 
 from hand_env.tasks import TASKS, TaskConfig
 from hand_env.tools import tool_split
-from policies.bpnn import BPNNError, BPNNPolicy, TrainConfig, TrainResult
-from policies.cli import add_config_arguments, config_from_arguments
-from policies.dataset import DatasetError, GraspDataset, knowledge_base_commands
-from policies.files import save_figure
-from policies.gestures import GESTURES, gesture_for
+from policies.benchmark.cli import add_config_arguments, config_from_arguments
+from policies.benchmark.files import save_figure
+from policies.bpnn.network import BPNNError, BPNNPolicy, TrainConfig, TrainResult
+from policies.planner.gestures import GESTURES, gesture_for
+from policies.planner.knowledge_base import DatasetError, GraspDataset, knowledge_base_commands
 
 
 def errors(policy: BPNNPolicy, data: GraspDataset) -> dict[str, float]:

@@ -12,8 +12,8 @@ import torch
 
 from hand_env import ToolGraspEnv
 from hand_env.observation import OBSERVATION_STRUCTURE
-from policies.bpnn import BPNN, BPNNError, BPNNPolicy, TrainConfig, train_network
-from policies.dataset import FORMAT_VERSION, GraspDataset
+from policies.bpnn.network import BPNN, BPNNError, BPNNPolicy, TrainConfig, train_network
+from policies.planner.knowledge_base import FORMAT_VERSION, GraspDataset
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from hand_env.tasks import TaskConfig
-from policies.bpnn import TrainConfig
-from policies.cli import add_config_arguments, config_from_arguments, field_docs, flag_of
-from policies.training import RunConfig
+from policies.benchmark.cli import add_config_arguments, config_from_arguments, field_docs, flag_of
+from policies.bpnn.network import TrainConfig
+from policies.rl.training import RunConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,7 +8,7 @@ import pytest
 from hand_env import Cylinder, ToolGraspEnv
 from hand_env.controllers import ActionCodec, FingertipController, JointController
 from hand_env.hand import HandIndex, load_hand_model
-from policies.teacher import Teacher
+from policies.planner.grasp_planner import Teacher
 
 
 def test_joint_actions_span_each_actuators_control_range() -> None:

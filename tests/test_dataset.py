@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from hand_env.tools import tool_split
-from policies.dataset import (
+from policies.planner.grasp_planner import TeacherConfig
+from policies.planner.knowledge_base import (
     CLAMP_COMMANDS,
     FORMAT_VERSION,
     DatasetError,
@@ -19,7 +20,6 @@ from policies.dataset import (
     build_dataset,
     knowledge_base_commands,
 )
-from policies.teacher import TeacherConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 

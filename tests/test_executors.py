@@ -11,15 +11,16 @@ import numpy as np
 import pytest
 
 from hand_env.tools import tool_split
-from policies.dataset import GraspDataset, build_dataset
-from policies.evaluation import EpisodeResult
-from policies.executors import ExecutorError, LocalExecutor, make
-from policies.roster import EvaluationJob, PolicySpec, no_setup, run_evaluation
+from policies.benchmark.evaluation import EpisodeResult
+from policies.benchmark.executors import ExecutorError, LocalExecutor, make
+from policies.benchmark.jobs import EvaluationJob, no_setup, run_evaluation
+from policies.planner.knowledge_base import GraspDataset, build_dataset
+from policies.registry import PolicySpec
 
 ray = pytest.importorskip("ray")
 from ray.cluster_utils import Cluster  # noqa: E402
 
-from policies.executors import RayExecutor  # noqa: E402
+from policies.benchmark.executors import RayExecutor  # noqa: E402
 
 N_TOOLS = 3
 

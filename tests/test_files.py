@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from policies.files import save_figure, write_json, write_text
+from policies.benchmark.files import save_figure, write_json, write_text
 
 
 def test_text_and_json_are_written_through_a_replaced_temporary(tmp_path: Path) -> None:

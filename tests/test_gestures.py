@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from hand_env.tools import ToolFeatures, ToolType, tool_split
-from policies.gestures import GESTURES, OPEN_THRESHOLD, HumanMode, gesture_for
+from policies.planner.gestures import GESTURES, OPEN_THRESHOLD, HumanMode, gesture_for
 
 
 def features(style: ToolType, state: float, r_mm: float) -> ToolFeatures:

@@ -1,7 +1,7 @@
 """Every benchmark policy acts on every tool the API accepts: property tests over the policies.
 
 As ``tests/test_tool_space.py`` does for the env, each policy, built as the benchmark builds
-it (:func:`policies.roster.build_policy`), runs episodes on tools drawn from each class's
+it (:func:`policies.registry.build_policy`), runs episodes on tools drawn from each class's
 ``BOUNDS`` in each task, and none may raise. The BPNN is fitted to the planner's templates
 (no search) over the training tools, and the agents are untrained SB3 models: what is checked
 is that every policy acts, not how well. The planners search with a short budget (the same
@@ -21,13 +21,13 @@ from hypothesis import given
 from hand_env import Box, Clamp, Cylinder, Plate, ToolGraspEnv, ToolSpec, ToolSpecError
 from hand_env.tools import KINDS, from_dict, tool_split
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX
-from policies.bpnn import BPNNPolicy
-from policies.dataset import knowledge_base_commands
-from policies.evaluation import evaluate
-from policies.roster import PolicySpec, build_policy
-from policies.table_bpnn import WristHead
-from policies.teacher import Teacher, feature_siblings
-from policies.tool_space import space_tools, sweep
+from policies.benchmark.evaluation import evaluate
+from policies.benchmark.tool_space import space_tools, sweep
+from policies.bpnn.network import BPNNPolicy
+from policies.bpnn.table import WristHead
+from policies.planner.grasp_planner import Teacher, feature_siblings
+from policies.planner.knowledge_base import knowledge_base_commands
+from policies.registry import PolicySpec, build_policy
 from tests.test_tool_space import _FAST, tools
 
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
@@ -75,7 +75,7 @@ def _spec(name: str, task: str, folder: Path) -> PolicySpec:
 
     scale = 0.2 if name == "bpnn+ppo" else 0.0
     if name == "bpnn+ppo":  # the residual agent acts on the wrapped env
-        from policies.residual import BPNNResidualWrapper
+        from policies.rl.residual import BPNNResidualWrapper
 
         base, env = build_policy(spec)
         env = BPNNResidualWrapper(env, base, scale)
@@ -94,8 +94,8 @@ def crashes_over(name: str, task: str, tool_list: list[ToolSpec], folder: Path) 
     """What raised when policy ``name`` ran one episode per tool in ``task``."""
     policy, env = build_policy(_spec(name, task, folder))
     if name == "planner":  # the short search
-        from policies.table_planner import TablePlannerConfig
-        from policies.teacher import TeacherConfig
+        from policies.planner.grasp_planner import TeacherConfig
+        from policies.planner.table_planner import TablePlannerConfig
 
         planner = getattr(policy, "planner", None)
         if planner is not None:
@@ -180,12 +180,12 @@ def test_the_planner_plans_a_60_mm_box_and_says_which_sibling_it_left_out() -> N
 def test_a_tool_the_planner_cannot_derive_gets_a_failed_plan(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import policies.teacher
+    import policies.planner.grasp_planner
 
     def refuse(tool: ToolSpec) -> object:
         raise ToolSpecError("Box.side = 0.5 is outside the allowed range [0.004, 0.08]")
 
-    monkeypatch.setattr(policies.teacher, "feature_siblings", refuse)
+    monkeypatch.setattr(policies.planner.grasp_planner, "feature_siblings", refuse)
     policy, env = build_policy(PolicySpec("planner", task="use"))
     (result,) = evaluate(policy, env, [Cylinder(radius=0.015)])
     plan = policy.last_plan
@@ -197,3 +197,13 @@ def test_the_space_split_draws_every_class_inside_its_bounds() -> None:
     split = tool_split("space", 12, seed=3)
     assert [t.kind for t in split] == list(KINDS) * 2
     assert split == tool_split("space", 12, seed=3) != tool_split("space", 12, seed=4)
+
+
+@pytest.mark.slow
+def test_a_knowledge_base_over_the_whole_tool_space_is_built(tmp_path: Path) -> None:
+    from policies.planner.knowledge_base import build_dataset
+
+    data = build_dataset("space", 12, tmp_path / "space.npz", task="use")
+    tools = tool_split("space", 12)
+    assert len(data["success"]) == sum(len(knowledge_base_commands(t, "use")) for t in tools)
+    assert np.all(np.isfinite(data["fingertips"])) and np.all(np.isfinite(data["joint_targets"]))

@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from policies.progress import Progress
+from policies.benchmark.progress import Progress
 
 
 class Terminal(io.StringIO):
@@ -28,7 +28,7 @@ def test_a_log_gets_a_line_every_tenth_and_at_the_end() -> None:
 
 def test_a_log_gets_a_line_when_time_passes(monkeypatch: pytest.MonkeyPatch) -> None:
     clock = iter([0.0, 0.0, 1.0, 31.0, 32.0])
-    monkeypatch.setattr("policies.progress.time.monotonic", lambda: next(clock))
+    monkeypatch.setattr("policies.benchmark.progress.time.monotonic", lambda: next(clock))
     log = io.StringIO()
     progress = Progress("x", stream=log, every_fraction=1.0, every_seconds=30.0)
     for done in (0, 1, 2, 3):  # at 0, 1, 31 and 32 s

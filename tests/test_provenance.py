@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from policies.provenance import git_state, markdown_footer, provenance
+from policies.benchmark.provenance import git_state, markdown_footer, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 

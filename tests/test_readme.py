@@ -80,7 +80,7 @@ def test_the_readme_names_the_run_its_tables_come_from() -> None:
 
 @pytest.mark.parametrize("index", range(len(python_blocks())))
 def test_readme_example_runs(index: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from policies.bpnn import BPNNPolicy
+    from policies.bpnn.network import BPNNPolicy
 
     code = python_blocks()[index]
     if "results/bpnn.pt" in code:
@@ -92,10 +92,11 @@ def test_readme_example_runs(index: int, tmp_path: Path, monkeypatch: pytest.Mon
 
 def test_the_readmes_result_tables_are_what_their_json_renders() -> None:
     """Every marked table (``<!-- table: docs/benchmark.json test -->``) equals the table that
-    policies.reporting renders from that committed run, so a table cannot drift from it."""
+    policies.benchmark.reporting renders from that committed run, so a table cannot drift
+    from it."""
     import json
 
-    from policies.reporting import readme_tables, render
+    from policies.benchmark.reporting import readme_tables, render
 
     tables = readme_tables(README.read_text())
     assert {which for _, which, _ in tables} >= {"test", "seeds"}

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from policies.evaluation import (
+from policies.benchmark.evaluation import (
     EpisodeResult,
     mean_over_groups,
     mean_over_groups_interval,
@@ -13,7 +13,7 @@ from policies.evaluation import (
     summarise,
     wilson_interval,
 )
-from policies.reporting import render
+from policies.benchmark.reporting import render
 
 
 def episode(condition: str, success: bool) -> EpisodeResult:
@@ -132,7 +132,7 @@ def test_a_file_of_several_envs_renders_each_envs_tables_by_its_id() -> None:
 
 
 def test_the_seed_table_rows_each_learned_policy_and_only_agents_keep_a_model() -> None:
-    from policies.reporting import seed_spread
+    from policies.benchmark.reporting import seed_spread
 
     bpnn = seed_spread([0, 1, 2], [0.9, 0.8, 1.0])
     agent = seed_spread([0, 1, 2], [0.5, 0.25, 0.75]) | {"kept_steps": [0, 500, 1000]}

@@ -8,8 +8,8 @@ import pytest
 
 from hand_env import Cylinder, ToolGraspEnv
 from hand_env.controllers import FingertipController
-from policies.bpnn import BPNNPolicy
-from policies.residual import BPNNResidualWrapper
+from policies.bpnn.network import BPNNPolicy
+from policies.rl.residual import BPNNResidualWrapper
 from tests.test_bpnn import synthetic
 
 

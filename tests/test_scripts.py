@@ -20,7 +20,7 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_finetune_sb3_trains_evaluates_checkpoints_and_resumes(tmp_path: Path) -> None:
-    from policies.bpnn import BPNNPolicy
+    from policies.bpnn.network import BPNNPolicy
 
     features, gestures, tips = synthetic()
     BPNNPolicy.fit(features, gestures, tips)[0].save(tmp_path / "bpnn.pt")
@@ -94,7 +94,7 @@ def test_finetune_sb3_trains_evaluates_checkpoints_and_resumes(tmp_path: Path) -
 
 
 def test_finetune_sb3_sac_resumes_with_its_replay_buffer(tmp_path: Path) -> None:
-    from policies.bpnn import BPNNPolicy
+    from policies.bpnn.network import BPNNPolicy
 
     features, gestures, tips = synthetic()
     BPNNPolicy.fit(features, gestures, tips)[0].save(tmp_path / "bpnn.pt")
@@ -204,7 +204,7 @@ def test_evaluate_script_runs_the_table_task_and_refuses_what_it_lacks(tmp_path:
 
 @pytest.mark.slow
 def test_make_table_head_plans_and_writes_a_head(tmp_path: Path) -> None:
-    from policies.table_bpnn import WristHead
+    from policies.bpnn.table import WristHead
 
     out = tmp_path / "head.json"
     result = run(

@@ -9,10 +9,10 @@ import pytest
 from hand_env import Cylinder, Gun, ToolGraspEnv, ToolGraspTableEnv, tool_split
 from hand_env.hand import HandIndex, load_hand_model
 from hand_env.observation import OBSERVATION_STRUCTURE as S
-from policies.bpnn import BPNNPolicy
-from policies.residual import BPNNResidualWrapper
-from policies.servo import ServoConfig, ServoedPolicy, TriggerServo
-from policies.teacher import Teacher
+from policies.bpnn.network import BPNNPolicy
+from policies.planner.grasp_planner import Teacher
+from policies.planner.servo import ServoConfig, ServoedPolicy, TriggerServo
+from policies.rl.residual import BPNNResidualWrapper
 from tests.test_bpnn import synthetic
 
 

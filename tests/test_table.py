@@ -18,7 +18,7 @@ from hand_env.rest import rest_pose
 from hand_env.scene import TABLE_CENTRE, TABLE_TOP
 from hand_env.tasks import TableTask, TaskConfig, TaskConfigError
 from hand_env.tools import tool_split
-from policies.table_scripted import CentreGraspPolicy
+from policies.baselines.centre_grasp import CentreGraspPolicy
 from tests.conftest import count_steps
 
 HAMMER = Stick(variant="hammer", radius=0.014, length=0.3)
@@ -303,7 +303,7 @@ def test_the_docstring_names_every_table_keyword() -> None:
 
 
 def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
-    from policies.table_planner import MotionExecutor, TableGrasp
+    from policies.planner.table_planner import MotionExecutor, TableGrasp
 
     env = table_env(HAMMER)
     executor = MotionExecutor(env)
@@ -337,13 +337,13 @@ def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
 
 
 def closed_hand_action_for(env: ToolGraspTableEnv) -> np.ndarray:
-    from policies.scripted import closed_hand_action
+    from policies.baselines.fist import closed_hand_action
 
     return closed_hand_action(env.joint_names)
 
 
 def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command() -> None:
-    from policies.table_planner import (
+    from policies.planner.table_planner import (
         TABLE_PLANNING_SEEDS,
         TablePlanner,
         TablePlannerConfig,
@@ -380,8 +380,8 @@ def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command(
 
 def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_yaw() -> None:
     from hand_env.readouts import quat_to_matrix
-    from policies.table_planner import TablePlanner, TablePlannerConfig
-    from policies.teacher import Plan
+    from policies.planner.grasp_planner import Plan
+    from policies.planner.table_planner import TablePlanner, TablePlannerConfig
 
     planner = TablePlanner(TablePlannerConfig(population=2, elites=1, iterations=1))
     hand_plan = Plan(
@@ -417,7 +417,7 @@ def test_the_dm_env_door_opens_on_the_table() -> None:
 def test_the_table_planner_ends_a_scoring_episode_once_it_cannot_succeed() -> None:
     import dataclasses
 
-    from policies.table_planner import TABLE_PLANNING_SEEDS, TablePlanner
+    from policies.planner.table_planner import TABLE_PLANNING_SEEDS, TablePlanner
 
     planner = TablePlanner()
     env = planner.env

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from hand_env import Stick, ToolGraspTableEnv
-from policies.bpnn import BPNNPolicy
-from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead, head_source
+from policies.bpnn.network import BPNNPolicy
+from policies.bpnn.table import BPNNTablePolicy, HeadError, WristHead, head_source
 from tests.test_bpnn import synthetic
 
 HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
@@ -99,7 +99,7 @@ def _policy_and_head(tmp_path: Path) -> tuple[BPNNPolicy, Path, Path]:
 
 def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: Path) -> None:
     from hand_env import Gun
-    from policies.residual import BPNNResidualWrapper
+    from policies.rl.residual import BPNNResidualWrapper
 
     bpnn, _, head_path = _policy_and_head(tmp_path)
     head = WristHead.load(head_path)
@@ -120,7 +120,7 @@ def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: P
 
 
 def test_the_table_residual_trains_and_needs_its_head(tmp_path: Path) -> None:
-    from policies.training import RunConfig, TrainingError, train
+    from policies.rl.training import RunConfig, TrainingError, train
 
     _, bpnn_path, head_path = _policy_and_head(tmp_path)
     settings = dict(

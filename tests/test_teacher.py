@@ -10,9 +10,9 @@ import pytest
 from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolGraspEnv, ToolSpec
 from hand_env.ik import FingertipIK
 from hand_env.tools import tool_split
-from policies.evaluation import evaluate
-from policies.gestures import GESTURES
-from policies.teacher import (
+from policies.benchmark.evaluation import evaluate
+from policies.planner.gestures import GESTURES
+from policies.planner.grasp_planner import (
     _HIGH,
     _LOW,
     PARAMETERS,
@@ -20,8 +20,6 @@ from policies.teacher import (
     PlannerPolicy,
     Teacher,
     TeacherConfig,
-    _hull,
-    _ray_distance,
     feature_siblings,
     template_defaults,
 )
@@ -31,13 +29,6 @@ from tests.conftest import count_steps
 @pytest.fixture(scope="module")
 def teacher() -> Teacher:
     return Teacher(env=ToolGraspEnv(tools="paper", task="hold"))  # the hold task's planner
-
-
-def test_ray_distance_to_a_square_hull() -> None:
-    square = _hull(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [0, 0.5]], dtype=float))
-    assert len(square) == 4
-    assert _ray_distance(square, 0.0) == pytest.approx(1.0)
-    assert _ray_distance(square, math.pi / 4) == pytest.approx(math.sqrt(2))
 
 
 def test_template_targets_press_into_the_surface() -> None:
@@ -252,7 +243,7 @@ def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> No
 
 
 def test_the_use_task_commands_choose_the_gesture_and_its_variant() -> None:
-    from policies.teacher import use_variant
+    from policies.planner.grasp_planner import use_variant
 
     use = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
     hold = Teacher(env=ToolGraspEnv(tools="paper", task="hold"))
@@ -270,7 +261,7 @@ def test_the_use_task_commands_choose_the_gesture_and_its_variant() -> None:
 
 
 def test_a_scoring_episode_ends_once_it_cannot_succeed() -> None:
-    from policies.scripted import closed_hand_action
+    from policies.baselines.fist import closed_hand_action
 
     env = ToolGraspEnv(tools="paper", task="use")
     steps = count_steps(env)

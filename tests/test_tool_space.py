@@ -23,7 +23,7 @@ from hand_env import PhysicsWarning, ToolGraspEnv
 from hand_env.tools import KINDS, Gun, ToolSpec, ToolSpecError, ToolType, tool_split
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX, PHYSICS_TIMESTEP, compiled_tool
 from hand_env.tools.space import bound_corners, sample_tool
-from policies.scripted import closed_hand_action
+from policies.baselines.fist import closed_hand_action
 
 CLASSES = list(KINDS.values())
 _FAST = settings(

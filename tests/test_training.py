@@ -1,4 +1,4 @@
-"""policies.training: run settings are checked up front, and resuming is refused with the
+"""policies.rl.training: run settings are checked up front, and resuming is refused with the
 difference named when the settings do not match the saved run."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from policies.training import RunConfig, TrainingError, best_evaluation, check_resumable, train
+from policies.rl.training import RunConfig, TrainingError, best_evaluation, check_resumable, train
 
 
 @pytest.mark.parametrize(

@@ -14,9 +14,9 @@ from hand_env import Clamp, Cylinder, Gun, Stick, ToolGraspEnv
 from hand_env.registration import ENV_ID
 from hand_env.tasks import TASKS, TRIGGER_TARGETS, TaskConfig, UseTask, use_condition
 from hand_env.tools import CLAMP_MAX_OPEN, tool_split
-from policies.evaluation import evaluate
-from policies.scripted import ScriptedClosePolicy, closed_hand_action
-from policies.teacher import Teacher
+from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
+from policies.benchmark.evaluation import evaluate
+from policies.planner.grasp_planner import Teacher
 from tests.test_env import run_episode
 
 FLASHLIGHT = Stick(variant="flashlight")

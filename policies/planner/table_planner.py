@@ -14,14 +14,14 @@ A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' clos
 The wrist is driven by feedback on the observed wrist pose (``wrist_pos``, ``wrist_quat``):
 each step's wrist action is the pose error in units of the arm's largest step, clipped.
 
-The :class:`TablePlanner` plans a grasp for a tool and a command by search in simulation,
-in the manner of the in-hand planner (:class:`~policies.teacher.Teacher`). Its grasps bring
-the palm down onto the tool lying at rest (:mod:`hand_env.rest`): the hand turned by a yaw
-relative to the tool's heading, the palm's grasp site above the tool's centre of mass and at
-its top (both offset), the fingers closing to a blend of the in-hand planner's action for the
-same tool and command (its contacts: an index on a trigger, a thumb on a switch) and the
-closed fist. The search runs a coarse pass over eight yaws and the two ends of the blend, then
-a cross-entropy search about the best of them (:data:`PARAMETERS`), scoring each candidate on
+The :class:`TablePlanner` plans a grasp for a tool and a command by search in simulation, in the
+manner of the in-hand planner (:class:`~policies.planner.grasp_planner.Teacher`). Its grasps bring
+the palm down onto the tool lying at rest (:mod:`hand_env.rest`): the hand turned by a yaw relative
+to the tool's heading, the palm's grasp site above the tool's centre of mass and at its top (both
+offset), the fingers closing to a blend of the in-hand planner's action for the same tool and
+command (its contacts: an index on a trigger, a thumb on a switch) and the closed fist. The search
+runs a coarse pass over eight yaws and the two ends of the blend, then a cross-entropy search about
+the best of them (:data:`PARAMETERS`), scoring each candidate on
 table episodes of its own seeds (never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand
 turned about 45 deg from a stick's axis lifts most sticks; square to it, the closing fingers
 push a stick off.
@@ -44,8 +44,8 @@ from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tasks import commanded_states
 from hand_env.tasks.schedule import TablePhase
 from hand_env.tools.base import ToolSpec, palm_side_extent
-from policies.scripted import closed_hand_action
-from policies.teacher import Plan, Teacher, can_still_succeed
+from policies.baselines.fist import closed_hand_action
+from policies.planner.grasp_planner import Plan, Teacher, can_still_succeed
 
 __all__ = [
     "TABLE_PLANNING_SEEDS",
@@ -387,10 +387,10 @@ class TablePlanner:
 
 
 class TablePlannerPolicy:
-    """The table planner and the executor as one policy (SB3-like ``predict``): when the
-    env's tool or command changes it plans for them (privileged access to the ToolSpec, as
-    :class:`~policies.teacher.PlannerPolicy` has), then executes the plan's grasp from the
-    observations. ``plans`` lists the plans made; ``episode_plan_seconds`` each episode's."""
+    """The table planner and the executor as one policy (SB3-like ``predict``): when the env's tool
+    or command changes it plans for them (privileged access to the ToolSpec, as
+    :class:`~policies.planner.grasp_planner.PlannerPolicy` has), then executes the plan's grasp from
+    the observations. ``plans`` lists the plans made; ``episode_plan_seconds`` each episode's."""
 
     def __init__(self, planner: TablePlanner, env: ToolGraspTableEnv) -> None:
         self.planner = planner

@@ -50,7 +50,7 @@ import torch
 from hand_env.controllers import ActionCodec
 from hand_env.hand import FINGERS
 from hand_env.observation import features_from_observation
-from policies.gestures import GESTURES, OPEN_THRESHOLD
+from policies.planner.gestures import GESTURES, OPEN_THRESHOLD
 
 __all__ = [
     "BPNN",

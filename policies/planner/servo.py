@@ -40,7 +40,7 @@ from hand_env.ik import FingertipIK
 from hand_env.observation import OBSERVATION_STRUCTURE
 from hand_env.tasks import CARRY_BELOW
 from hand_env.tools.base import ToolType
-from policies.scripted import closed_hand_action
+from policies.baselines.fist import closed_hand_action
 
 __all__ = ["ServoConfig", "ServoedPolicy", "TriggerServo"]
 

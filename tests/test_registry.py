@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from hand_env import Stick, ToolGraspTableEnv
-from policies.roster import PolicyError, PolicySpec, build_policy, build_table_policy
-from policies.table_bpnn import BPNNTablePolicy
-from policies.table_scripted import CentreGraspPolicy
+from policies.baselines.centre_grasp import CentreGraspPolicy
+from policies.bpnn.table import BPNNTablePolicy
+from policies.registry import PolicyError, PolicySpec, build_policy, build_table_policy
 
 HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
 
@@ -61,7 +61,7 @@ def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> N
 
 def test_a_split_evaluated_in_parts_gets_the_episodes_it_gets_whole() -> None:
     from hand_env.tools import tool_split
-    from policies.roster import EvaluationJob, evaluation_part, run_evaluation
+    from policies.benchmark.jobs import EvaluationJob, evaluation_part, run_evaluation
 
     split = tool_split("paper", 5)  # its two clamps fourth and fifth: commands to balance
     tools = tuple(t.to_dict() for t in split)

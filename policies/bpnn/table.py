@@ -11,7 +11,7 @@ origin along the hand's x and y axes, the site's height above the origin less th
 envelope radius, how hard the fingers squeeze (a blend toward the fist) and when they close.
 A gesture without plans takes the median over all plans. The grasp then comes from the
 observed tool pose alone, with no access to the tool's specification, and the
-:class:`~policies.table_planner.MotionExecutor` runs it.
+:class:`~policies.planner.table_planner.MotionExecutor` runs it.
 """
 
 from __future__ import annotations
@@ -35,19 +35,19 @@ from hand_env.readouts import quat_to_matrix
 from hand_env.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import from_dict, tool_split
-from policies.bpnn import BPNNPolicy
-from policies.dataset import FORMAT_VERSION, knowledge_base_commands
-from policies.executors import Executor
-from policies.files import write_json
-from policies.scripted import closed_hand_action
-from policies.table_planner import (
+from policies.baselines.fist import closed_hand_action
+from policies.benchmark.executors import Executor
+from policies.benchmark.files import write_json
+from policies.bpnn.network import BPNNPolicy
+from policies.planner.grasp_planner import TeacherConfig
+from policies.planner.knowledge_base import FORMAT_VERSION, knowledge_base_commands
+from policies.planner.table_planner import (
     MotionExecutor,
     TableGrasp,
     TablePlan,
     TablePlanner,
     TablePlannerConfig,
 )
-from policies.teacher import TeacherConfig
 
 __all__ = [
     "HEAD_FORMAT",
@@ -216,7 +216,7 @@ def head_source(split: str, n: int) -> dict[str, Any]:
     """What a head built by :func:`build_head` from the first ``n`` tools of ``split`` is
     made of: the split, the number of tools, the table planner's settings and those of the
     in-hand planner it starts from, and the knowledge-base format that marks what that
-    planner plans (:data:`policies.dataset.FORMAT_VERSION`)."""
+    planner plans (:data:`policies.planner.knowledge_base.FORMAT_VERSION`)."""
     return {
         "split": split,
         "tools": n,
@@ -233,7 +233,7 @@ def build_head(
     progress: Callable[[int, int], None] | None = None,
 ) -> HeadBuild:
     """Plan the first ``n`` tools of ``split``, each under each of its use-task
-    knowledge-base commands, with the :class:`~policies.table_planner.TablePlanner` (jobs on
+    knowledge-base commands, with the :class:`~policies.planner.table_planner.TablePlanner` (jobs on
     ``executor``) and tabulate the successful plans by gesture. ``progress(done, total)`` is
     called after each plan."""
     tools = tool_split(split, n=n)

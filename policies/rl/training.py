@@ -39,8 +39,8 @@ from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from hand_env.tasks import TASK_NAMES
 from hand_env.tools.splits import SPLITS
-from policies.files import write_json
-from policies.provenance import provenance
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
 
 __all__ = [
     "ALGOS",
@@ -227,8 +227,8 @@ def make_env(
         from stable_baselines3.common.monitor import Monitor
 
         import hand_env  # noqa: F401  (a fresh subprocess registers the env here)
-        from policies.bpnn import BPNNPolicy
-        from policies.residual import BPNNResidualWrapper
+        from policies.bpnn.network import BPNNPolicy
+        from policies.rl.residual import BPNNResidualWrapper
 
         table = config.task == "table"
         # the table residual acts on the BPNN's table policy, which commands joint targets
@@ -244,7 +244,7 @@ def make_env(
             assert config.bpnn is not None
             bpnn = BPNNPolicy.load(config.bpnn)
             if table:
-                from policies.table_bpnn import BPNNTablePolicy, WristHead
+                from policies.bpnn.table import BPNNTablePolicy, WristHead
 
                 assert config.head is not None
                 from hand_env.table_env import ToolGraspTableEnv
@@ -254,7 +254,7 @@ def make_env(
                 base = BPNNTablePolicy(bpnn, WristHead.load(config.head), table_env)
                 env = BPNNResidualWrapper(env, base, config.residual_scale)
             else:  # with its trigger servo, as the benchmark evaluates it
-                from policies.servo import ServoedPolicy
+                from policies.planner.servo import ServoedPolicy
 
                 servoed = ServoedPolicy.for_env(bpnn, env)
                 env = BPNNResidualWrapper(env, servoed, config.residual_scale)
@@ -411,7 +411,7 @@ def train(config: RunConfig) -> dict[str, Any]:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if config.mode == "residual":
-        from policies.bpnn import BPNNError, BPNNPolicy
+        from policies.bpnn.network import BPNNError, BPNNPolicy
 
         if not config.bpnn:
             raise TrainingError(
@@ -423,7 +423,7 @@ def train(config: RunConfig) -> dict[str, Any]:
         except BPNNError as err:
             raise TrainingError(f"bpnn (--bpnn): {err}") from None
         if config.task == "table":
-            from policies.table_bpnn import HeadError, WristHead
+            from policies.bpnn.table import HeadError, WristHead
 
             if not config.head:
                 raise TrainingError(

@@ -9,12 +9,12 @@ BPNN plans the tool from the observation's features; every step the agent's acti
 in the env's fingertip units (each coordinate normalized to its finger's workspace box, so
 ``scale = 0.2`` lets the agent move a fingertip target by up to a tenth of its box). With
 ``r = 0`` the wrapped env behaves exactly as the BPNN alone. The BPNN may come with its
-trigger servo (a :class:`~policies.servo.ServoedPolicy`, as the benchmark runs it): its
+trigger servo (a :class:`~policies.planner.servo.ServoedPolicy`, as the benchmark runs it): its
 action then changes from step to step, so it is asked again after each step. With
 ``include_base_action`` (the default) the BPNN's action is appended to the observation.
 
 In ``ToolGraspTable-v0`` (joint mode) the policy is a
-:class:`~policies.table_bpnn.BPNNTablePolicy`: its action (the wrist's motion, then the
+:class:`~policies.bpnn.table.BPNNTablePolicy`: its action (the wrist's motion, then the
 fingers' joint targets) changes every step, so it is asked again after each step, and the
 residual, of the same 27 values, is added to it in the same way.
 """
@@ -27,9 +27,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from policies.bpnn import BPNNPolicy
-from policies.servo import ServoedPolicy
-from policies.table_bpnn import BPNNTablePolicy
+from policies.bpnn.network import BPNNPolicy
+from policies.bpnn.table import BPNNTablePolicy
+from policies.planner.servo import ServoedPolicy
 
 __all__ = ["BPNNResidualWrapper"]
 

@@ -2,14 +2,15 @@
 
 :mod:`hand_env.tools.space` lists the tool space (each class's bound corners, uniform draws);
 :func:`sweep` runs one benchmark-protocol episode of a policy per tool
-(:func:`~policies.evaluation.evaluate`, the tool's first use condition in its seeded order)
-and records each exception instead of stopping, so that one run finds every tool a policy
+(:func:`~policies.benchmark.evaluation.evaluate`, the tool's first use condition in its seeded
+order) and records each exception instead of stopping, so that one run finds every tool a policy
 cannot act on. The property tests and ``scripts/policy_sweep.py`` use it.
 """
 
 from __future__ import annotations
 
 import traceback
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,10 +18,12 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from hand_env import PhysicsWarning
 from hand_env.tools import KINDS
 from hand_env.tools.base import ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
-from policies.evaluation import EpisodeResult, Policy, evaluate
+from policies.base import Policy
+from policies.benchmark.evaluation import EpisodeResult, evaluate
 
 __all__ = ["PolicyCrash", "SweepResult", "space_tools", "sweep"]
 
@@ -40,10 +43,12 @@ class PolicyCrash:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """What one policy did over a list of tools: the episodes that ran, the ones that raised."""
+    """What one policy did over a list of tools: the episodes that ran, the ones that raised,
+    and the physics warnings (each truncated its episode, which still counts as run)."""
 
     results: tuple[EpisodeResult, ...]
     crashes: tuple[PolicyCrash, ...]
+    physics_warnings: tuple[str, ...] = ()
 
     @property
     def episodes(self) -> int:
@@ -78,14 +83,21 @@ def space_tools(
 
 def sweep(policy: Policy, env: gym.Env, tools: Sequence[ToolSpec], seed: int = 0) -> SweepResult:
     """One episode of ``policy`` in ``env`` per tool (tool i on seed ``seed + i``), each
-    exception recorded as a :class:`PolicyCrash` and the sweep carried on."""
+    exception recorded as a :class:`PolicyCrash` and each :class:`~hand_env.PhysicsWarning`
+    kept, and the sweep carried on."""
     results: list[EpisodeResult] = []
     crashes: list[PolicyCrash] = []
+    physics: list[str] = []
     for i, tool in enumerate(tools):
-        try:
-            results.extend(evaluate(policy, env, [tool], seed=seed + i))
-        except Exception as err:  # the sweep's job: every failure, named, not the first
-            frames = traceback.extract_tb(err.__traceback__)[-3:][::-1]
-            where = " <- ".join(f"{f.name} ({Path(f.filename).name}:{f.lineno})" for f in frames)
-            crashes.append(PolicyCrash(tool, seed + i, f"{type(err).__name__}: {err}", where))
-    return SweepResult(tuple(results), tuple(crashes))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", PhysicsWarning)
+            try:
+                results.extend(evaluate(policy, env, [tool], seed=seed + i))
+            except Exception as err:  # the sweep's job: every failure, named, not the first
+                frames = traceback.extract_tb(err.__traceback__)[-3:][::-1]
+                where = " <- ".join(
+                    f"{f.name} ({Path(f.filename).name}:{f.lineno})" for f in frames
+                )
+                crashes.append(PolicyCrash(tool, seed + i, f"{type(err).__name__}: {err}", where))
+        physics.extend(str(w.message) for w in caught if issubclass(w.category, PhysicsWarning))
+    return SweepResult(tuple(results), tuple(crashes), tuple(physics))

@@ -41,13 +41,14 @@ import numpy as np
 
 from hand_env.tasks import IN_HAND_TASKS, SWITCH_TARGETS, TRIGGER_TARGETS, commanded_states
 from hand_env.tools import ToolSpec, from_dict, tool_split
-from policies.executors import Executor, LocalExecutor
+from policies.benchmark.executors import Executor, LocalExecutor
 
 __all__ = [
     "CLAMP_COMMANDS",
     "FORMAT_VERSION",
     "DatasetError",
     "GraspDataset",
+    "StoredPlans",
     "build_dataset",
     "knowledge_base_commands",
 ]
@@ -199,7 +200,7 @@ def _plan_one(job: tuple[int, dict[str, Any], int, str, float | None]) -> dict[s
     teacher = _TEACHERS.get(task)
     if teacher is None:
         from hand_env import ToolGraspEnv
-        from policies.teacher import Teacher
+        from policies.planner.grasp_planner import Teacher
 
         teacher = _TEACHERS[task] = Teacher(env=ToolGraspEnv(tools="paper", task=task))
     tool = from_dict(tool_dict)
@@ -252,7 +253,7 @@ def build_dataset(
     executor = executor or LocalExecutor(workers)
     tools = tool_split(split, n=n, seed=seed)
     commands = [knowledge_base_commands(t, task) for t in tools]
-    from policies.teacher import TeacherConfig
+    from policies.planner.grasp_planner import TeacherConfig
 
     meta = {
         "format_version": FORMAT_VERSION,
@@ -323,3 +324,23 @@ def describe(data: GraspDataset) -> str:
     rate = float(np.mean(data["success"])) if n else 0.0
     secs = float(np.mean(data["seconds"])) if n else 0.0
     return f"{n} samples, planner success {rate:.1%}, {secs:.2f} s per plan"
+
+
+class StoredPlans:
+    """The planner's plans from the knowledge base, replayed ``episodes_per_tool`` episodes per
+    tool in order (the plans were made by the same planner: replaying them spares planning
+    them again)."""
+
+    def __init__(self, actions: np.ndarray, episodes_per_tool: int = 1) -> None:
+        self.actions, self.episodes_per_tool, self.episode = actions, episodes_per_tool, -1
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
+            self.episode += 1
+        return self.actions[self.episode // self.episodes_per_tool], None

@@ -2,7 +2,7 @@
 
 For a tool the planner
 
-1. picks the gesture from the tool's features (:func:`policies.gestures.gesture_for`);
+1. picks the gesture from the tool's features (:func:`policies.planner.gestures.gesture_for`);
 2. lays out fingertip targets by the gesture's template: each contact finger touches the
    grasped part's envelope circle (the smallest circle around its cross-section, computed
    from the generated geometry at the state the operation aims for: clamps shut, triggers
@@ -61,8 +61,8 @@ from hand_env.tools.gun import TRIGGER_BLADE_HALF_DEPTH, Gun
 from hand_env.tools.shapes import Box, Cylinder, Plate
 from hand_env.tools.splits import CLAMP_SIZE_X, CLAMP_SIZE_Y, PLATE_THICKNESS
 from hand_env.tools.stick import SWITCH_ANGLE, Stick
-from policies.gestures import Gesture, gesture_for
-from policies.servo import TriggerServo
+from policies.planner.gestures import Gesture, gesture_for
+from policies.planner.servo import TriggerServo
 
 __all__ = [
     "PARAMETERS",
@@ -109,9 +109,9 @@ class TeacherConfig:
         lay the template out on the one nearest the palm, so that the knowledge base is a
         function of the features (what the network can learn).
     servo: score the use task's candidates as the benchmark executes them, through the
-        trigger servo (:class:`~policies.servo.TriggerServo`, which acts on guns commanded to
-        a pull only). On every third training gun, plans validated at half travel: 9 of 9
-        against 4 of 9 without it; at full travel 7 of 9 either way.
+        trigger servo (:class:`~policies.planner.servo.TriggerServo`, which acts on guns commanded
+        to a pull only). On every third training gun, plans validated at half travel: 9 of 9 against
+        4 of 9 without it; at full travel 7 of 9 either way.
     stop_at_failure: end a scoring episode at the first step after which it cannot succeed
         (the pose left its tolerance, the tool dropped, or, in the use task, the state or a
         gate failed after the close phase) and grade it on the steps run. Three in four
@@ -179,43 +179,6 @@ class Plan:
     episodes: int
     seconds: float
     notes: tuple[str, ...] = ()
-
-
-def _hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (monotone chain) of (k, 2) points."""
-    pts = sorted(set(map(tuple, np.round(points, 12))))
-    if len(pts) < 3:
-        return np.array(pts)
-
-    def half(seq: list[tuple[float, float]]) -> list[tuple[float, float]]:
-        out: list[tuple[float, float]] = []
-        for p in seq:
-            while len(out) >= 2:
-                (ax, ay), (bx, by) = out[-2], out[-1]
-                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
-                    break
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(pts[::-1])
-    return np.array(lower[:-1] + upper[:-1])
-
-
-def _ray_distance(hull: np.ndarray, phi: float) -> float:
-    """Distance from the origin to the hull boundary along direction (cos phi, sin phi)."""
-    d = np.array([math.cos(phi), math.sin(phi)])
-    best = 0.0
-    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
-        e = b - a
-        denom = d[0] * e[1] - d[1] * e[0]
-        if abs(denom) < 1e-15:
-            continue
-        t = (a[0] * e[1] - a[1] * e[0]) / denom  # along the ray
-        s = (a[0] * d[1] - a[1] * d[0]) / denom  # along the edge
-        if t > 0 and -1e-9 <= s <= 1 + 1e-9:
-            best = max(best, t)
-    return best
 
 
 CLOSED_CLAMP_STATE = 0.2
@@ -319,23 +282,13 @@ def _target_state_tool(tool: ToolSpec) -> ToolSpec:
 class _Geometry:
     """What the template needs to know about one tool, in the tool frame (m)."""
 
-    def __init__(
-        self,
-        tool: ToolSpec,
-        clearance: float,
-        surface: str = "envelope",
-        command: float | None = None,
-    ) -> None:
-        if surface not in ("envelope", "hull"):
-            raise ValueError(f"surface = {surface!r}: expected 'envelope' or 'hull'")
+    def __init__(self, tool: ToolSpec, clearance: float, command: float | None = None) -> None:
         # the hold task lays the template out where the operation leaves the tool (clamps
         # shut); a commanded state (the use task) is where the tool must stay
         self.command = command
         laid_out = _target_state_tool(tool) if command is None else tool
         section = grip_section(laid_out)
         self.centre, self.radius = smallest_enclosing_circle(section)
-        self.hull = _hull(section) if surface == "hull" else None
-        self.kind = surface
         # the tool frame sits palm_side_extent + clearance above the grasp site (palm normal)
         self.lift = palm_side_extent(tool) + clearance
         self.tool = tool
@@ -344,16 +297,11 @@ class _Geometry:
         self.handle_slope = math.tan(laid_out.open_angle) if isinstance(laid_out, Clamp) else 0.0
 
     def surface(self, phi: float, x: float, press: float, moving: bool = False) -> np.ndarray:
-        """A fingertip site target at angle phi, pressed by ``press``: on the envelope circle
-        (the default: what the network's envelope-radius input describes) or on the hull;
-        ``moving``: on a clamp's moving handle, shifted with its slope to the target's x."""
-        if self.kind == "envelope":
-            rho = self.radius + PAD_OFFSET - press
-            y, z = self.centre
-        else:
-            assert self.hull is not None
-            rho = _ray_distance(self.hull, phi) + PAD_OFFSET - press
-            y, z = 0.0, 0.0
+        """A fingertip site target at angle phi on the envelope circle (what the network's
+        envelope-radius input describes), pressed by ``press``; ``moving``: on a clamp's
+        moving handle, shifted with its slope to the target's x."""
+        rho = self.radius + PAD_OFFSET - press
+        y, z = self.centre
         if moving:
             z -= x * self.handle_slope
         return np.array([x, y + rho * math.cos(phi), z + rho * math.sin(phi)])
@@ -525,7 +473,7 @@ _VARIANTS = {"gun_carry": "carry", "stick_switch_wrap": "switch_on"}
 
 def use_variant(gesture: Gesture) -> str:
     """The template variant of a gesture (``""`` for none): the use task's carried gun and
-    switched-on flashlight (:mod:`policies.gestures`, gestures 16 and 17)."""
+    switched-on flashlight (:mod:`policies.planner.gestures`, gestures 16 and 17)."""
     return _VARIANTS.get(gesture.name, "")
 
 

@@ -1,17 +1,12 @@
-"""The benchmark's policies, rebuilt in any process from a small picklable spec.
+"""The one place that builds a named policy: :func:`build_policy` from a small picklable spec.
 
-An evaluation job names a policy by a :class:`PolicySpec` (its kind and the files it is
-loaded from), a tool list and seeds; :func:`run_evaluation` rebuilds the policy and its env
-where the job runs (this process, a local worker, a Ray worker) and evaluates it exactly as
-:func:`policies.evaluation.evaluate` would here: a job is one policy on one whole split, so a
-policy that carries state across episodes (the random policy's generator) sees the same
-episodes in the same order wherever it runs.
+A :class:`PolicySpec` names a policy by its kind, the task it acts in and the files it is
+loaded from; :func:`build_policy` builds it and the env it acts in, in any process (the
+benchmark's jobs, :mod:`policies.benchmark.jobs`, rebuild their policies where they run).
 """
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,24 +14,14 @@ import gymnasium as gym
 import numpy as np
 
 from hand_env import ToolGraspEnv, ToolGraspTableEnv
-from hand_env.tools import from_dict
-from hand_env.tools.base import ToolSpec
-from policies.evaluation import EpisodeResult, Policy, command_offsets, evaluate
-from policies.training import RunConfig, train
+from policies.base import Policy
 
 __all__ = [
     "POLICY_KINDS",
-    "EvaluationJob",
     "PolicyError",
     "PolicySpec",
-    "StoredPlans",
     "build_policy",
     "build_table_policy",
-    "evaluation_part",
-    "no_setup",
-    "run_evaluation",
-    "train_run",
-    "with_plan_times",
 ]
 
 POLICY_KINDS = ("random", "scripted", "planner", "stored_plans", "bpnn", "bpnn+ppo", "ppo")
@@ -88,35 +73,6 @@ class PolicySpec:
             )
 
 
-class StoredPlans:
-    """The planner's plans from the knowledge base, replayed ``episodes_per_tool`` episodes per
-    tool in order (the plans were made by the same planner: replaying them spares planning
-    them again)."""
-
-    def __init__(self, actions: np.ndarray, episodes_per_tool: int = 1) -> None:
-        self.actions, self.episodes_per_tool, self.episode = actions, episodes_per_tool, -1
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
-            self.episode += 1
-        return self.actions[self.episode // self.episodes_per_tool], None
-
-
-def with_plan_times(results: list[EpisodeResult], seconds: np.ndarray) -> list[EpisodeResult]:
-    """Each episode's plan time set to its tool's planning time (episodes in tool order)."""
-    per_tool = len(results) // len(seconds)
-    return [
-        dataclasses.replace(r, seconds_per_plan=float(seconds[i // per_tool]))
-        for i, r in enumerate(results)
-    ]
-
-
 def _load_agent(spec: PolicySpec, env: gym.Env) -> Any:
     """The SB3 agent of ``spec.agent``, refused when it acts on other spaces than ``env``."""
     from pathlib import Path
@@ -146,15 +102,15 @@ def build_table_policy(spec: PolicySpec, env: ToolGraspTableEnv) -> tuple[Policy
     if env.config.action_mode != "joint":
         raise PolicyError(f"{env!r}: the table policies act in joint mode")
     if spec.kind == "random":
-        from policies.random_policy import RandomPolicy
+        from policies.baselines.random_actions import RandomPolicy
 
         return RandomPolicy(int(np.prod(env.action_space.shape or (1,))), spec.seed), env
     if spec.kind == "scripted":
-        from policies.table_scripted import CentreGraspPolicy
+        from policies.baselines.centre_grasp import CentreGraspPolicy
 
         return CentreGraspPolicy.for_env(env), env
     if spec.kind == "planner":
-        from policies.table_planner import TablePlanner, TablePlannerPolicy
+        from policies.planner.table_planner import TablePlanner, TablePlannerPolicy
 
         return TablePlannerPolicy(TablePlanner(), env), env
     if spec.kind == "ppo":
@@ -164,8 +120,8 @@ def build_table_policy(spec: PolicySpec, env: ToolGraspTableEnv) -> tuple[Policy
             f"{spec.kind} on the table needs a BPNN checkpoint and its wrist head (got bpnn "
             f"{spec.bpnn!r}, head {spec.head!r}; scripts/make_table_head.py builds a head)"
         )
-    from policies.bpnn import BPNNError, BPNNPolicy
-    from policies.table_bpnn import BPNNTablePolicy, HeadError, WristHead
+    from policies.bpnn.network import BPNNError, BPNNPolicy
+    from policies.bpnn.table import BPNNTablePolicy, HeadError, WristHead
 
     try:
         base = BPNNTablePolicy(BPNNPolicy.load(spec.bpnn), WristHead.load(spec.head), env)
@@ -173,7 +129,7 @@ def build_table_policy(spec: PolicySpec, env: ToolGraspTableEnv) -> tuple[Policy
         raise PolicyError(str(err)) from None
     if spec.kind == "bpnn":
         return base, env
-    from policies.residual import BPNNResidualWrapper
+    from policies.rl.residual import BPNNResidualWrapper
 
     if not spec.residual_scale > 0:
         raise PolicyError(
@@ -193,27 +149,27 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
     if spec.kind in ("random", "scripted", "planner", "stored_plans"):
         env = ToolGraspEnv(tools="paper", task=spec.task)
         if spec.kind == "random":
-            from policies.random_policy import RandomPolicy
+            from policies.baselines.random_actions import RandomPolicy
 
             return RandomPolicy(21, spec.seed), env
         if spec.kind == "scripted":
-            from policies.scripted import ScriptedClosePolicy
+            from policies.baselines.fist import ScriptedClosePolicy
 
             return ScriptedClosePolicy(env.joint_names), env
         if spec.kind == "planner":  # its plans executed with the trigger servo
-            from policies.servo import ServoedPolicy
-            from policies.teacher import PlannerPolicy, Teacher
+            from policies.planner.grasp_planner import PlannerPolicy, Teacher
+            from policies.planner.servo import ServoedPolicy
 
             planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env)
             return ServoedPolicy.for_env(planner, env), env
-        from policies.dataset import GraspDataset
+        from policies.planner.knowledge_base import GraspDataset, StoredPlans
 
         data = GraspDataset.load(spec.dataset)
         return StoredPlans(
             env.codec.joints_to_action(data["joint_targets"]), episodes_per_tool
         ), env
-    from policies.bpnn import BPNNPolicy
-    from policies.servo import ServoedPolicy
+    from policies.bpnn.network import BPNNPolicy
+    from policies.planner.servo import ServoedPolicy
 
     tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=spec.task)
     # the BPNN's fingertips executed with the trigger servo (alone and under the residual)
@@ -221,95 +177,8 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
     if spec.kind == "bpnn":
         return bpnn, tip_env
     if spec.kind == "bpnn+ppo":
-        from policies.residual import BPNNResidualWrapper
+        from policies.rl.residual import BPNNResidualWrapper
 
         wrapped = BPNNResidualWrapper(tip_env, bpnn, spec.residual_scale)
         return _load_agent(spec, wrapped), wrapped
     return _load_agent(spec, tip_env), tip_env
-
-
-@dataclass(frozen=True)
-class EvaluationJob:
-    """One policy on one list of tools. ``key`` names the job for the caller; ``first_tool``
-    is the index of the first tool in its split and ``offsets`` what the split's tools before
-    it command (see :func:`~policies.evaluation.evaluate`: a split evaluated in several jobs
-    gets the episodes it gets in one; :func:`evaluation_part` makes such a job)."""
-
-    key: tuple[str, ...]
-    spec: PolicySpec
-    tools: tuple[dict[str, Any], ...]  # ToolSpec.to_dict() of each tool
-    seed: int
-    episodes_per_tool: int
-    first_tool: int = 0
-    offsets: tuple[tuple[str, int], ...] | None = None
-    """``command_offsets`` of the split's tools before ``tools`` (as sorted pairs; needed
-    with a ``first_tool`` above 0)."""
-
-    def __post_init__(self) -> None:
-        if self.first_tool < 0:
-            raise ValueError(f"EvaluationJob.first_tool = {self.first_tool}: expected >= 0")
-        if self.first_tool and self.spec.kind == "stored_plans":
-            raise ValueError(
-                "EvaluationJob(first_tool > 0) with stored plans: they replay a whole split's "
-                "knowledge base from its first tool"
-            )
-
-
-def evaluation_part(
-    key: tuple[str, ...],
-    spec: PolicySpec,
-    split_tools: Sequence[ToolSpec],
-    first: int,
-    stop: int,
-    seed: int,
-    episodes_per_tool: int,
-) -> EvaluationJob:
-    """The job of ``split_tools[first:stop]``, with the seeds and commands of that part of
-    the whole split's evaluation."""
-    offsets = tuple(sorted(command_offsets(split_tools[:first]).items()))
-    return EvaluationJob(
-        key,
-        spec,
-        tuple(t.to_dict() for t in split_tools[first:stop]),
-        seed,
-        episodes_per_tool,
-        first_tool=first,
-        offsets=offsets,
-    )
-
-
-def run_evaluation(job: EvaluationJob) -> tuple[tuple[str, ...], list[EpisodeResult]]:
-    """Rebuild the job's policy and evaluate it on the job's tools; plan times are the
-    planner's per tool (the knowledge base's for stored plans)."""
-    policy, env = build_policy(job.spec, job.episodes_per_tool)
-    tools = [from_dict(t) for t in job.tools]
-    results = evaluate(
-        policy,
-        env,
-        tools,
-        seed=job.seed,
-        episodes_per_tool=job.episodes_per_tool,
-        first_tool=job.first_tool,
-        offsets=None if job.offsets is None else dict(job.offsets),
-    )
-    per_episode = getattr(policy, "episode_plan_seconds", None)
-    if per_episode is not None:  # the live planner; later episodes may reuse a plan
-        results = [
-            dataclasses.replace(r, seconds_per_plan=float(t))
-            for r, t in zip(results, per_episode, strict=True)
-        ]
-    elif job.spec.kind == "stored_plans":
-        from policies.dataset import GraspDataset
-
-        results = with_plan_times(results, GraspDataset.load(job.spec.dataset)["seconds"])
-    return job.key, results
-
-
-def no_setup() -> None:
-    """The workers' initializer for evaluation and training jobs: each job builds what it
-    needs."""
-
-
-def train_run(config: RunConfig) -> tuple[str, dict[str, Any]]:
-    """One training run as a job: (its folder, its summary)."""
-    return config.out, train(config)

@@ -3,7 +3,7 @@
 It knows where the tool is (the observation's ``tool_table_pos``) and nothing else about it:
 it keeps the palm facing down as the episode starts it, brings the palm's grasp site above
 the tool frame's origin, lowers it onto the tool (to the tool's envelope radius above the
-origin), closes every finger as :class:`~policies.scripted.ScriptedClosePolicy` does, and
+origin), closes every finger as :class:`~policies.baselines.fist.ScriptedClosePolicy` does, and
 lifts. The wrist's motion follows from the observation alone, so the policy carries no state
 between steps.
 """
@@ -16,7 +16,7 @@ from hand_env.arm import WristController
 from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
 from hand_env.readouts import quat_to_matrix
 from hand_env.tasks.schedule import TablePhase
-from policies.scripted import closed_hand_action
+from policies.baselines.fist import closed_hand_action
 
 __all__ = ["CentreGraspPolicy"]
 

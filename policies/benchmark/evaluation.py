@@ -13,19 +13,19 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from hand_env.tasks.use import commanded_states
 from hand_env.tools.base import ToolSpec
+from policies.base import Policy
 
 __all__ = [
     "EpisodeResult",
     "command_offsets",
     "KindSummary",
-    "Policy",
     "evaluate",
     "mean_over_groups",
     "mean_over_groups_interval",
@@ -33,16 +33,6 @@ __all__ = [
     "summarise",
     "wilson_interval",
 ]
-
-
-class Policy(Protocol):
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]: ...
 
 
 @dataclass(frozen=True)

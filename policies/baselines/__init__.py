@@ -1,0 +1,1 @@
+"""Floor baselines: random actions, the closed fist, the table's centre grasp."""

@@ -1,0 +1,1 @@
+"""Reinforcement learning with Stable-Baselines3: training runs and the residual on the BPNN."""
