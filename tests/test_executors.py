@@ -58,6 +58,7 @@ def evaluation_jobs() -> list[EvaluationJob]:
     ]
 
 
+@pytest.mark.integration
 def test_ray_builds_and_evaluations_equal_local_ones(
     cluster: Cluster, local_build: GraspDataset, tmp_path: Path
 ) -> None:
@@ -76,6 +77,7 @@ def test_ray_builds_and_evaluations_equal_local_ones(
         assert len(results) == 10 and strip(on_ray[key]) == strip(results)
 
 
+@pytest.mark.integration
 def test_a_build_survives_losing_a_node(
     cluster: Cluster, local_build: GraspDataset, tmp_path: Path
 ) -> None:

@@ -36,6 +36,7 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
+@pytest.mark.integration
 def test_wheel_lists_the_assets(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
     for asset in ("hand.xml", "scene.xml", "README.md"):
@@ -44,6 +45,7 @@ def test_wheel_lists_the_assets(wheel: Path) -> None:
     assert any(n.startswith("policies/") for n in names)
 
 
+@pytest.mark.integration
 def test_unpacked_wheel_loads_the_hand_elsewhere(wheel: Path, tmp_path: Path) -> None:
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)

@@ -19,7 +19,7 @@ def python_blocks() -> list[str]:
 
 def test_ci_installs_and_tests_as_the_readme_says() -> None:
     """.ci/run must install the project exactly as the README's test command does, and run
-    that command's pytest (CI would otherwise pass where a user's fresh machine fails)."""
+    that command's pytest runs (CI would otherwise pass where a user's fresh machine fails)."""
     blocks = re.findall(r"```bash\n(.*?)```", README.read_text(), flags=re.DOTALL)
     test_command = next(b for b in blocks if "pytest" in b and "benchmark.py" not in b)
     steps = [step.strip() for step in test_command.strip().split("&&")]
@@ -31,7 +31,8 @@ def test_ci_installs_and_tests_as_the_readme_says() -> None:
     ci = (README.parent / ".ci" / "run").read_text().splitlines()
     ci_installs = [line.replace(" -q", "") for line in ci if line.startswith("pip install")]
     assert ci_installs == installs
-    assert steps[-1] in ci
+    tests = [step for step in steps if step.startswith("pytest")]
+    assert tests and all(step in ci for step in tests)
 
 
 def constraint_pins() -> dict[str, str]:

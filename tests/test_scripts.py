@@ -19,6 +19,7 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT)
 
 
+@pytest.mark.integration
 def test_finetune_sb3_trains_evaluates_checkpoints_and_resumes(tmp_path: Path) -> None:
     from policies.bpnn.network import BPNNPolicy
 
@@ -93,6 +94,7 @@ def test_finetune_sb3_trains_evaluates_checkpoints_and_resumes(tmp_path: Path) -
     assert len(monitor.read_text().splitlines()) > len(first_episodes)
 
 
+@pytest.mark.integration
 def test_finetune_sb3_sac_resumes_with_its_replay_buffer(tmp_path: Path) -> None:
     from policies.bpnn.network import BPNNPolicy
 

@@ -119,6 +119,7 @@ def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: P
         BPNNResidualWrapper(ToolGraspTableEnv(tools=[Gun()]), bpnn, 0.2)
 
 
+@pytest.mark.integration
 def test_the_table_residual_trains_and_needs_its_head(tmp_path: Path) -> None:
     from policies.rl.training import RunConfig, TrainingError, train
 
