@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from hand_env.diagnostics import PhysicsWarning
 from hand_env.env import ToolGraspEnv
 from hand_env.registration import register_envs
+from hand_env.sim.diagnostics import PhysicsWarning
 from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import (
     Box,

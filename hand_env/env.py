@@ -11,24 +11,24 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from hand_env.arm import WristController
-from hand_env.controllers import (
+from hand_env.control.controllers import (
     ActionCodec,
     ArmController,
     Controller,
     FingertipController,
     JointController,
 )
-from hand_env.diagnostics import WarningWatch, install_mujoco_warning_handler
-from hand_env.hand import load_hand_model
-from hand_env.ik import FingertipIK
-from hand_env.observation import ObservationBuilder
-from hand_env.pool import ToolPool
-from hand_env.readouts import Readouts
-from hand_env.rendering import WorldRenderer
-from hand_env.scene import ToolWorld, WorldCache
+from hand_env.control.ik import FingertipIK
+from hand_env.sim.arm import WristController
+from hand_env.sim.diagnostics import WarningWatch, install_mujoco_warning_handler
+from hand_env.sim.hand import load_hand_model
+from hand_env.sim.observation import ObservationBuilder
+from hand_env.sim.readouts import Readouts
+from hand_env.sim.rendering import WorldRenderer
+from hand_env.sim.scene import ToolWorld, WorldCache
 from hand_env.tasks import TASKS, StepOutcome, TaskConfig, TaskConfigError
 from hand_env.tools.base import ToolSpec
+from hand_env.tools.pool import ToolPool
 
 __all__ = ["ToolGraspEnv"]
 
@@ -130,21 +130,21 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``action_mode="fingertip"``: ``Box(-1, 1, (15,), float32)``, the five fingertip targets
     (thumb first, x y z, wrist frame), each normalized to its finger's workspace box
-    ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the fingertip
-    over every joint-range corner and 4096 random in-limit configurations, widened by 5 mm).
-    Every control step the differential-IK controller (:mod:`hand_env.ik`) turns the targets
-    into joint angles, and they become the actuator targets
-    (:class:`~hand_env.controllers.FingertipController`): on an episode's first step a full
-    solve from the relaxed posture (:meth:`~hand_env.ik.FingertipIK.solve_command`: to 1 mm, 60
-    iterations per start, restarts), held while the targets stay unchanged; when they change,
+    ``env.unwrapped.fingertip_workspace`` ((5, 2, 3): low, high in m; the box of the fingertip over
+    every joint-range corner and 4096 random in-limit configurations, widened by 5 mm). Every
+    control step the differential-IK controller (:mod:`hand_env.control.ik`) turns the targets into
+    joint angles, and they become the actuator targets
+    (:class:`~hand_env.control.controllers.FingertipController`): on an episode's first step a full
+    solve from the relaxed posture (:meth:`~hand_env.control.ik.FingertipIK.solve_command`: to 1 mm,
+    60 iterations per start, restarts), held while the targets stay unchanged; when they change,
     ``ik_iterations`` warm-started iterations from the previous command per step
-    (:meth:`~hand_env.ik.FingertipIK.track`: kept only when they bring the fingertips closer, so
-    noise of a fraction of a millimetre or out-of-reach targets leave the command alone). The
-    servos then move the fingers along joint-space paths, so held fingertip targets behave
+    (:meth:`~hand_env.control.ik.FingertipIK.track`: kept only when they bring the fingertips
+    closer, so noise of a fraction of a millimetre or out-of-reach targets leave the command alone).
+    The servos then move the fingers along joint-space paths, so held fingertip targets behave
     exactly like the planner's joint targets in joint mode. There is no separate grip channel: a
-    target placed a few millimetres inside a tool's surface makes the position servos squeeze
-    (up to their force limits), which is how clamps are squeezed and triggers pulled.
-    ``targets_to_action`` / ``action_to_targets`` convert between metres and actions (in joint
+    target placed a few millimetres inside a tool's surface makes the position servos squeeze (up to
+    their force limits), which is how clamps are squeezed and triggers pulled. ``targets_to_action``
+    / ``action_to_targets`` convert between metres and actions (in joint
     mode they go through the IK and the forward kinematics).
 
     In both modes the wrist mount is not actuated by the policy. Values outside [-1, 1] are
@@ -208,7 +208,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``trigger_tolerance``).
 
     ## Starting state
-    The hand in its open posture (:data:`hand_env.hand.OPEN_POSTURE_DEG`) at rest, the
+    The hand in its open posture (:data:`hand_env.sim.hand.OPEN_POSTURE_DEG`) at rest, the
     actuators holding it; the tool at the grasp site with its seeded random offset, its
     internal joint at the tool's state, welded to the support.
 
@@ -217,9 +217,10 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
       site).
     - ``truncated``: the phase schedule ended (90 steps by default; registration also sets
       ``max_episode_steps`` to it), or a MuJoCo warning or a non-finite state occurred
-      (``info["physics_warning"]`` then names it, a :class:`~hand_env.diagnostics.PhysicsWarning`
-      is raised once, naming the tool; the next ``reset`` starts cleanly). MuJoCo's own
-      messages go to the ``hand_env.mujoco`` logger, not to ``MUJOCO_LOG.TXT``.
+      (``info["physics_warning"]`` then names it, a
+      :class:`~hand_env.sim.diagnostics.PhysicsWarning` is raised once, naming the tool; the next
+      ``reset`` starts cleanly). MuJoCo's own messages go to the ``hand_env.mujoco`` logger, not to
+      ``MUJOCO_LOG.TXT``.
 
     ## Info
     ``phase`` (str), ``is_success`` (bool), ``tool_features`` (float32 [type, open state,

@@ -18,14 +18,14 @@ class ToolGraspTableEnv(ToolGraspEnv):
     (:class:`~hand_env.env.ToolGraspEnv`, whose docstring gives what is not repeated here).
 
     ## Scene
-    A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.scene.TABLE_TOP` = 10 cm above
-    the floor, its centre :data:`~hand_env.scene.TABLE_CENTRE` under the palm when the arm is at
+    A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.sim.scene.TABLE_TOP` = 10 cm above
+    the floor, its centre :data:`~hand_env.sim.scene.TABLE_CENTRE` under the palm when the arm is at
     home; friction 0.8 sliding, 10 mm torsional, 2 mm rolling (condim 6: round tools come to
     rest); its contacts take these and its stiffness alone (a higher geom priority than the
-    hand's and the tools'), and act from :data:`~hand_env.scene.TABLE_CONTACT_MARGIN` = 2 mm
+    hand's and the tools'), and act from :data:`~hand_env.sim.scene.TABLE_CONTACT_MARGIN` = 2 mm
     above its face, so that a finger driven fast onto it stops within a physics step, and a tool
     at rest lies that far above the face. The tool lies on it in a stable rest pose of its own
-    (:mod:`hand_env.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
+    (:mod:`hand_env.sim.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
     flashlight along the table, its switch on top; every other tool along the table, its z axis
     down), found by letting it settle once per tool. Each episode turns it by a yaw drawn
     uniformly over the full circle and places its centre of mass uniformly within
@@ -33,9 +33,9 @@ class ToolGraspTableEnv(ToolGraspEnv):
 
     ## The arm
     The wrist is not a mocap body here: it sits on six joints (slides along world x, y, z;
-    hinges about the wrist's palmar, radial and distal axes: :data:`~hand_env.arm.ARM_JOINTS`)
+    hinges about the wrist's palmar, radial and distal axes: :data:`~hand_env.sim.arm.ARM_JOINTS`)
     driven by position servos with finite force, 50 N per slide and 5 N m per hinge
-    (:class:`~hand_env.arm.ArmServo`), damped and with the arm's mass as armature, the
+    (:class:`~hand_env.sim.arm.ArmServo`), damped and with the arm's mass as armature, the
     hand's weight carried by gravity compensation. The hand can push on the table and the
     tool only as hard as an arm would. Travel from home: x, y +-25 cm, z -25..+15 cm, yaw
     +-180 deg, pitch +-60 deg, roll +-90 deg. The episode starts with the hand open, the arm

@@ -32,7 +32,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from hand_env import ToolGraspEnv, tool_split
-from hand_env.hand import FINGERS
+from hand_env.sim.hand import FINGERS
 from hand_env.tasks import IN_HAND_TASKS, commanded_states
 from policies.benchmark.files import write_text
 from policies.benchmark.provenance import markdown_footer, provenance

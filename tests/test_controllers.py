@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hand_env import Cylinder, ToolGraspEnv
-from hand_env.controllers import ActionCodec, FingertipController, JointController
-from hand_env.hand import HandIndex, load_hand_model
+from hand_env.control.controllers import ActionCodec, FingertipController, JointController
+from hand_env.sim.hand import HandIndex, load_hand_model
 from policies.planner.grasp_planner import Teacher
 
 

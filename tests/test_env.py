@@ -13,8 +13,8 @@ import pytest
 
 import hand_env
 from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv, ToolGraspTableEnv
-from hand_env.diagnostics import install_mujoco_warning_handler
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, MAX_EPISODE_STEPS
+from hand_env.sim.diagnostics import install_mujoco_warning_handler
 from hand_env.tasks import HoldTask, TaskConfig, TaskConfigError
 from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
 

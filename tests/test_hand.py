@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hand_env.hand import FINGERS, HandError, HandIndex, assets_dir, load_hand_model
+from hand_env.sim.hand import FINGERS, HandError, HandIndex, assets_dir, load_hand_model
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from hand_env import Cylinder, ToolGraspEnv
-from hand_env.hand import FINGERS, load_hand_model
-from hand_env.ik import FingertipIK, IKConfig, IKError
-from hand_env.scene import build_world
+from hand_env.control.ik import FingertipIK, IKConfig, IKError
+from hand_env.sim.hand import FINGERS, load_hand_model
+from hand_env.sim.scene import build_world
 
 
 @pytest.fixture(scope="module")

@@ -52,7 +52,7 @@ def test_unpacked_wheel_loads_the_hand_elsewhere(wheel: Path, tmp_path: Path) ->
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     code = (
-        "import hand_env, hand_env.hand as h; "
+        "import hand_env, hand_env.sim.hand as h; "
         f"assert str(h.assets_dir()).startswith({str(site)!r}), h.assets_dir(); "
         "m = h.load_hand_model(scene=True); print(m.nu)"
     )

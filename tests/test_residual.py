@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hand_env import Cylinder, ToolGraspEnv
-from hand_env.controllers import FingertipController
+from hand_env.control.controllers import FingertipController
 from policies.bpnn.network import BPNNPolicy
 from policies.rl.residual import BPNNResidualWrapper
 from tests.test_bpnn import synthetic

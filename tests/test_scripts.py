@@ -323,7 +323,13 @@ def test_benchmark_refuses_the_table_with_the_hold_task() -> None:
 def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
     out = tmp_path / "soak.json"
     result = run(
-        str(ROOT / "scripts" / "soak.py"), "--steps", "300", "--workers", "1", "--json", str(out)
+        str(ROOT / "scripts" / "dev" / "soak.py"),
+        "--steps",
+        "300",
+        "--workers",
+        "1",
+        "--json",
+        str(out),
     )
     assert result.returncode == 0, result.stderr[-2000:]
     report = json.loads(out.read_text())
@@ -336,7 +342,7 @@ def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
 def test_table_soak_names_what_made_its_deepest_table_contact(tmp_path: Path) -> None:
     out = tmp_path / "soak.json"
     result = run(
-        str(ROOT / "scripts" / "soak.py"),
+        str(ROOT / "scripts" / "dev" / "soak.py"),
         "--task",
         "table",
         "--steps",
@@ -359,7 +365,7 @@ def test_the_table_soak_judges_the_depth_at_every_physics_step(
 ) -> None:
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("soak", ROOT / "scripts" / "soak.py")
+    spec = importlib.util.spec_from_file_location("soak", ROOT / "scripts" / "dev" / "soak.py")
     assert spec is not None and spec.loader is not None
     soak = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(soak)
@@ -507,7 +513,7 @@ def test_probe_defaults_tells_a_commanded_clamps_default_from_the_hold_tasks(
     tmp_path: Path,
 ) -> None:
     out = tmp_path / "probe.json"
-    script = str(ROOT / "scripts" / "probe_defaults.py")
+    script = str(ROOT / "scripts" / "dev" / "probe_defaults.py")
     result = run(
         script, "--gesture", "clamp_wrap", "--params", "default", "hold", "--tools", "40",
         "--workers", "1", "--json", str(out),
@@ -528,7 +534,7 @@ def test_probe_defaults_tells_a_commanded_clamps_default_from_the_hold_tasks(
 def test_headline_coverage_reads_a_run_and_refuses_a_file_without_conditions(
     tmp_path: Path,
 ) -> None:
-    script = str(ROOT / "scripts" / "headline_coverage.py")
+    script = str(ROOT / "scripts" / "dev" / "headline_coverage.py")
     report = str(ROOT / "docs" / "benchmark.json")
     result = run(
         script, "--report", report, "--policies", "planner", "--rates", "1", "--runs", "50"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from hand_env import Cylinder, Gun, ToolGraspEnv, ToolGraspTableEnv, tool_split
-from hand_env.hand import HandIndex, load_hand_model
-from hand_env.observation import OBSERVATION_STRUCTURE as S
+from hand_env.sim.hand import HandIndex, load_hand_model
+from hand_env.sim.observation import OBSERVATION_STRUCTURE as S
 from policies.bpnn.network import BPNNPolicy
 from policies.planner.grasp_planner import Teacher
 from policies.planner.servo import ServoConfig, ServoedPolicy, TriggerServo

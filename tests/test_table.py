@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from hand_env import Clamp, Gun, Stick, ToolGraspEnv, ToolGraspTableEnv
-from hand_env.arm import ARM_SERVO, WristController, home_wrist_rotation
-from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
 from hand_env.registration import TABLE_ENV_ID, TABLE_MAX_EPISODE_STEPS
-from hand_env.rest import rest_pose
-from hand_env.scene import TABLE_CENTRE, TABLE_TOP
+from hand_env.sim.arm import ARM_SERVO, WristController, home_wrist_rotation
+from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.sim.rest import rest_pose
+from hand_env.sim.scene import TABLE_CENTRE, TABLE_TOP
 from hand_env.tasks import TableTask, TaskConfig, TaskConfigError
 from hand_env.tools import tool_split
 from policies.baselines.centre_grasp import CentreGraspPolicy
@@ -379,7 +379,7 @@ def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command(
 
 
 def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_yaw() -> None:
-    from hand_env.readouts import quat_to_matrix
+    from hand_env.sim.readouts import quat_to_matrix
     from policies.planner.grasp_planner import Plan
     from policies.planner.table_planner import TablePlanner, TablePlannerConfig
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hand_env import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolGraspEnv, ToolSpec
-from hand_env.ik import FingertipIK
+from hand_env.control.ik import FingertipIK
 from hand_env.tools import tool_split
 from policies.benchmark.evaluation import evaluate
 from policies.planner.gestures import GESTURES

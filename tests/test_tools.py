@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import hand_env
-from hand_env.scene import WorldCache, build_world
+from hand_env.sim.scene import WorldCache, build_world
 from hand_env.tools import (
     KINDS,
     STICK_VARIANTS,

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from hand_env.hand import HandIndex
-from hand_env.readouts import Readouts
-from hand_env.scene import ToolWorld
+from hand_env.sim.hand import HandIndex
+from hand_env.sim.readouts import Readouts
+from hand_env.sim.scene import ToolWorld
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.schedule import Phase, PhaseSchedule, Schedule, TablePhase
 from hand_env.tools.base import ToolFeatures, ToolSpec

@@ -18,8 +18,8 @@ import math
 import mujoco
 import numpy as np
 
-from hand_env.readouts import Readouts, quat_angle_between
-from hand_env.scene import SUPPORT_TIMECONST, ToolWorld
+from hand_env.sim.readouts import Readouts, quat_angle_between
+from hand_env.sim.scene import SUPPORT_TIMECONST, ToolWorld
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, TablePhase, control_steps

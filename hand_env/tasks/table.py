@@ -1,7 +1,7 @@
 """The table task (``task="table"``, ``ToolGraspTable-v0``): reach the tool lying on a table,
 pick it up, hold it lifted through the pulses, and use it.
 
-The episode starts with the tool at rest on the table (:mod:`hand_env.rest`: its own rest
+The episode starts with the tool at rest on the table (:mod:`hand_env.sim.rest`: its own rest
 pose, turned by a random yaw over the full circle about the vertical, its centre of mass
 placed uniformly within ``table_position_range`` of the table's centre per horizontal axis; a
 clamp lies open, at its widest, as its return spring holds it) and the hand open above it, at
@@ -37,10 +37,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hand_env.hand import HandIndex
-from hand_env.readouts import Readouts, quat_angle_between
-from hand_env.rest import rest_pose
-from hand_env.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
+from hand_env.sim.hand import HandIndex
+from hand_env.sim.readouts import Readouts, quat_angle_between
+from hand_env.sim.rest import rest_pose
+from hand_env.sim.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
 from hand_env.tasks.base import RewardTerms, StepOutcome
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.schedule import PhaseSchedule, TablePhase, TableSchedule

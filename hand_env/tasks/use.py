@@ -47,8 +47,8 @@ import dataclasses
 
 import numpy as np
 
-from hand_env.readouts import N_CONTACT_GROUPS, Readouts
-from hand_env.scene import ToolWorld
+from hand_env.sim.readouts import N_CONTACT_GROUPS, Readouts
+from hand_env.sim.scene import ToolWorld
 from hand_env.tasks.base import RewardTerms, StepOutcome
 from hand_env.tasks.config import TaskConfig
 from hand_env.tasks.hold import HoldTask

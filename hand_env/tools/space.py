@@ -4,7 +4,7 @@ Each tool class declares the range of its numeric fields (``BOUNDS``, narrowed f
 by ``CHOICE_BOUNDS``), the values of its other fields (``CHOICES``) and cross-field rules
 (``_check``). :func:`bound_corners` lists every
 corner of that box that the rules accept; :func:`sample_tool` draws uniformly inside it, drawing
-again where a rule refuses. The stability tests and ``scripts/soak.py`` run episodes on both.
+again where a rule refuses. The stability tests and ``scripts/dev/soak.py`` run episodes on both.
 """
 
 from __future__ import annotations

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from hand_env.arm import WristController
-from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
-from hand_env.readouts import quat_to_matrix
+from hand_env.sim.arm import WristController
+from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE
+from hand_env.sim.readouts import quat_to_matrix
 from hand_env.tasks.schedule import TablePhase
 from policies.baselines.fist import closed_hand_action
 

@@ -4,7 +4,7 @@
 :func:`sweep` runs one benchmark-protocol episode of a policy per tool
 (:func:`~policies.benchmark.evaluation.evaluate`, the tool's first use condition in its seeded
 order) and records each exception instead of stopping, so that one run finds every tool a policy
-cannot act on. The property tests and ``scripts/policy_sweep.py`` use it.
+cannot act on. The property tests and ``scripts/dev/policy_sweep.py`` use it.
 """
 
 from __future__ import annotations

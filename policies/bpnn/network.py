@@ -47,9 +47,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from hand_env.controllers import ActionCodec
-from hand_env.hand import FINGERS
-from hand_env.observation import features_from_observation
+from hand_env.control.controllers import ActionCodec
+from hand_env.sim.hand import FINGERS
+from hand_env.sim.observation import features_from_observation
 from policies.planner.gestures import GESTURES, OPEN_THRESHOLD
 
 __all__ = [
@@ -272,7 +272,7 @@ class BPNNPolicy:
     ) -> None:
         """``style_ranges``: (3, 2, 3) per style (type 1-3), the low and high training
         features (:meth:`style_ranges_of`). Fingertip outputs are in the units of the hand's
-        :class:`~hand_env.controllers.ActionCodec` (the env's fingertip action)."""
+        :class:`~hand_env.control.controllers.ActionCodec` (the env's fingertip action)."""
         self.membership = membership.double().eval()
         self.fingertip = fingertip.double().eval()
         self.input_low = np.asarray(input_low, dtype=np.float64)

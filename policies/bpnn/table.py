@@ -27,12 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from hand_env.arm import home_wrist_rotation
-from hand_env.hand import load_hand_model
-from hand_env.ik import FingertipIK
-from hand_env.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
-from hand_env.readouts import quat_to_matrix
-from hand_env.rest import RestPose, rest_pose
+from hand_env.control.ik import FingertipIK
+from hand_env.sim.arm import home_wrist_rotation
+from hand_env.sim.hand import load_hand_model
+from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.sim.readouts import quat_to_matrix
+from hand_env.sim.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import from_dict, tool_split
 from policies.baselines.fist import closed_hand_action

@@ -34,7 +34,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from hand_env.hand import FINGERS
+from hand_env.sim.hand import FINGERS
 from hand_env.tasks import CARRY_BELOW, TASK_NAMES
 from hand_env.tools.base import ToolFeatures, ToolType
 

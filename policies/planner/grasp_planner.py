@@ -43,9 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hand_env.control.ik import FingertipIK
 from hand_env.env import ToolGraspEnv
-from hand_env.hand import FINGERS, HandIndex, load_hand_model
-from hand_env.ik import FingertipIK
+from hand_env.sim.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.tasks import commanded_states, default_target_state
 from hand_env.tools.base import (
     ToolFeatures,
@@ -399,7 +399,7 @@ away from the default). The thumb at 25-35 mm, 0.3-0.9 rad around the tube, held
 320 (315 with 4 mm of noise), but in the README's benchmark run the network trained on those
 plans fell from 63.6 % to 39.2 % over the ood conditions (65.4 % against 64.4 % on test): its
 deeper squeeze, extrapolated beyond the training radii, no longer held the ood tools.
-``scripts/probe_defaults.py --gesture stick_medium_wrap stick_large_wrap --params default
+``scripts/dev/probe_defaults.py --gesture stick_medium_wrap stick_large_wrap --params default
 hold`` repeats the measurement with noise drawn otherwise: 283 and 265 held (flashlights 54
 and 14, boxes 25 and 49 of 52)."""
 
@@ -426,7 +426,7 @@ Gaussian noise on every target coordinate:
   4 mm of noise), the pinch's default 2; 13 or 16 mm in 15, 7 mm 14, the thumb 25 mm along at
   most 4. Nearly all of them at opening 0: at 0.2 at most 2 of 10 with any default.
 
-``scripts/probe_defaults.py --gesture clamp_wrap clamp_tripod --params default hold``
+``scripts/dev/probe_defaults.py --gesture clamp_wrap clamp_tripod --params default hold``
 repeats the measurement with noise drawn otherwise: the wrap 50 and 0 of 72 clamp
 presentations held, the tripod 17 and 0 of 32."""
 
@@ -438,7 +438,7 @@ were, on the 104 training tool-commands of ``clamp_distal`` (openings 0.4-1), th
 or 28 mm, pressed 6, 9 or 12 mm in: pressed 9 mm in, the best thumb position grew with the
 opening (0.4: 15 mm, 35 of 46 held; 0.6: 15 mm, 33 of 54; 0.8: 22 mm, 39 of 54; 1: 28 mm,
 26 of 54); the previous default, 28 mm at every opening, held 91 of the 208.
-``scripts/probe_defaults.py --gesture clamp_distal --params default
+``scripts/dev/probe_defaults.py --gesture clamp_distal --params default
 1.609,0.537,0.009,0.028,1.253`` repeats it with noise drawn otherwise: 125 and 87."""
 
 

@@ -16,15 +16,14 @@ each step's wrist action is the pose error in units of the arm's largest step, c
 
 The :class:`TablePlanner` plans a grasp for a tool and a command by search in simulation, in the
 manner of the in-hand planner (:class:`~policies.planner.grasp_planner.Teacher`). Its grasps bring
-the palm down onto the tool lying at rest (:mod:`hand_env.rest`): the hand turned by a yaw relative
-to the tool's heading, the palm's grasp site above the tool's centre of mass and at its top (both
-offset), the fingers closing to a blend of the in-hand planner's action for the same tool and
+the palm down onto the tool lying at rest (:mod:`hand_env.sim.rest`): the hand turned by a yaw
+relative to the tool's heading, the palm's grasp site above the tool's centre of mass and at its top
+(both offset), the fingers closing to a blend of the in-hand planner's action for the same tool and
 command (its contacts: an index on a trigger, a thumb on a switch) and the closed fist. The search
 runs a coarse pass over eight yaws and the two ends of the blend, then a cross-entropy search about
-the best of them (:data:`PARAMETERS`), scoring each candidate on
-table episodes of its own seeds (never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand
-turned about 45 deg from a stick's axis lifts most sticks; square to it, the closing fingers
-push a stick off.
+the best of them (:data:`PARAMETERS`), scoring each candidate on table episodes of its own seeds
+(never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand turned about 45 deg from a stick's
+axis lifts most sticks; square to it, the closing fingers push a stick off.
 """
 
 from __future__ import annotations
@@ -36,10 +35,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hand_env.arm import home_wrist_rotation
-from hand_env.observation import TABLE_OBSERVATION_STRUCTURE
-from hand_env.readouts import quat_to_matrix
-from hand_env.rest import RestPose, rest_pose
+from hand_env.sim.arm import home_wrist_rotation
+from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE
+from hand_env.sim.readouts import quat_to_matrix
+from hand_env.sim.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tasks import commanded_states
 from hand_env.tasks.schedule import TablePhase

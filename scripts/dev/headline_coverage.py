@@ -1,7 +1,7 @@
 """How often the headline's interval covers the true mean over conditions, by simulation.
 
-    python scripts/headline_coverage.py --report docs/benchmark.json --split test
-    python scripts/headline_coverage.py --report docs/benchmark.json --policies planner bpnn \
+    python scripts/dev/headline_coverage.py --report docs/benchmark.json --split test
+    python scripts/dev/headline_coverage.py --report docs/benchmark.json --policies planner bpnn \
         --rates 0.5 0.9 --runs 4000
 
 For each policy of a benchmark run, its measured rate of each use condition is taken as the

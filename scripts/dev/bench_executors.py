@@ -1,6 +1,6 @@
 """Knowledge-base throughput: the local process pool against Ray, same tools, same workers.
 
-    python scripts/bench_executors.py --n 24 --workers 2 --rounds 2
+    python scripts/dev/bench_executors.py --n 24 --workers 2 --rounds 2
 
 Each round builds the same knowledge base (``--split``, ``--n`` tools) once with the local pool
 of ``--workers`` processes and once on a local Ray instance of ``--workers`` CPUs, in turn, and

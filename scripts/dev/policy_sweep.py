@@ -5,8 +5,8 @@ runs one episode per tool: every corner of each class's bounds and ``--draws`` u
 per class, in each task named. ``--search short`` scores fewer planner candidates (the same
 code, a smaller search) so that a sweep of every corner fits in minutes.
 
-    python scripts/policy_sweep.py --tasks use hold --policies random scripted planner
-    python scripts/policy_sweep.py --tasks table --policies planner --bpnn results/bpnn.pt \
+    python scripts/dev/policy_sweep.py --tasks use hold --policies random scripted planner
+    python scripts/dev/policy_sweep.py --tasks table --policies planner --bpnn results/bpnn.pt \
         --head results/table_head.json --corner-stride 3 --draws 20 --search short
 """
 

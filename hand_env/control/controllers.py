@@ -19,9 +19,9 @@ from functools import cache
 
 import numpy as np
 
-from hand_env.arm import WristController
-from hand_env.hand import FINGERS, HandIndex, load_hand_model
-from hand_env.ik import FingertipIK
+from hand_env.control.ik import FingertipIK
+from hand_env.sim.arm import WristController
+from hand_env.sim.hand import FINGERS, HandIndex, load_hand_model
 
 __all__ = [
     "ActionCodec",
@@ -194,9 +194,9 @@ class FingertipController(Controller):
 class ArmController(Controller):
     """The table task's action: the wrist's motion, then the fingers in either mode.
 
-    The first six action values move the wrist's target (:class:`~hand_env.arm.WristController`);
-    the rest go to ``fingers``. :meth:`command` returns the fingers' 21 targets followed by
-    the arm's six (the env's actuators in that order).
+    The first six action values move the wrist's target
+    (:class:`~hand_env.sim.arm.WristController`); the rest go to ``fingers``. :meth:`command`
+    returns the fingers' 21 targets followed by the arm's six (the env's actuators in that order).
     """
 
     def __init__(self, fingers: Controller, wrist: WristController) -> None:

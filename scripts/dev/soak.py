@@ -1,10 +1,10 @@
 """Soak ToolGrasp-v0 or ToolGraspTable-v0: many random-action steps, or episodes over the whole
 tool space, counting crashes, non-finite states and MuJoCo warnings.
 
-    python scripts/soak.py --steps 1000000 --workers 2          # random actions, train split
-    python scripts/soak.py --corners                            # every corner of every class
-    python scripts/soak.py --space 1000                         # 1000 random tools per class
-    python scripts/soak.py --task table --steps 100000          # ToolGraspTable-v0
+    python scripts/dev/soak.py --steps 1000000 --workers 2          # random actions, train split
+    python scripts/dev/soak.py --corners                            # every corner of every class
+    python scripts/dev/soak.py --space 1000                         # 1000 random tools per class
+    python scripts/dev/soak.py --task table --steps 100000          # ToolGraspTable-v0
 
 ``--steps``: each worker steps its own env with uniform random actions (joint mode), resetting
 at each episode end, until the workers together have taken the steps. ``--corners`` and
@@ -21,7 +21,7 @@ measured at every physics step, not only at the control steps (a part moving at 
 travels 8 mm in one 4 ms physics step, and is out again a few steps later), through MuJoCo's
 control callback (``mjcb_control``, which runs once in every physics step, after its
 collision detection), and from where the table's contacts act,
-``hand_env.scene.TABLE_CONTACT_MARGIN`` (2 mm) above its face: a part that deep is that much
+``hand_env.sim.scene.TABLE_CONTACT_MARGIN`` (2 mm) above its face: a part that deep is that much
 less deep in the face itself.
 """
 

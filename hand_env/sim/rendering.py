@@ -7,7 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hand_env.scene import CAMERA, ToolWorld
+from hand_env.sim.scene import CAMERA, ToolWorld
 
 __all__ = ["WorldRenderer"]
 

@@ -12,7 +12,7 @@ while the weld is active the tool hangs where the support is; deactivating it
 
 A *table world* (``build_world(tool, table=True)``, the table task's) adds a table under the
 hand, its top :data:`TABLE_TOP` above the floor and centred on :data:`TABLE_CENTRE`, and puts
-the wrist on the six-joint servoed arm of :mod:`hand_env.arm` instead of the fixed mount.
+the wrist on the six-joint servoed arm of :mod:`hand_env.sim.arm` instead of the fixed mount.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from hand_env.arm import ARM_JOINTS, add_arm
-from hand_env.hand import (
+from hand_env.sim.arm import ARM_JOINTS, add_arm
+from hand_env.sim.hand import (
     FINGER_JOINTS,
     FINGERS,
     GRASP_SITE,
@@ -316,7 +316,7 @@ class ToolWorld:
     topology: str
     tool: ToolSpec
     table: bool = False
-    """A table world: the table, and the wrist on the servoed arm (:mod:`hand_env.arm`)."""
+    """A table world: the table, and the wrist on the servoed arm (:mod:`hand_env.sim.arm`)."""
     hand: HandIndex = field(init=False)
     tool_body: int = field(init=False)
     tool_qpos: int = field(init=False)  # qpos address of the tool's free joint (7 values)

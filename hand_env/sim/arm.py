@@ -21,7 +21,7 @@ from functools import cache
 import mujoco
 import numpy as np
 
-from hand_env.hand import WRIST_BODY, load_hand_model
+from hand_env.sim.hand import WRIST_BODY, load_hand_model
 
 __all__ = [
     "ARM_JOINTS",

@@ -1,6 +1,6 @@
 """Benchmark FingertipIK on random reachable targets, beside mink and dm_control.
 
-    python scripts/bench_ik.py --targets 500 --json results/bench_ik.json
+    python scripts/dev/bench_ik.py --targets 500 --json results/bench_ik.json
 
 Targets are the fingertip positions of seeded random in-limit joint configurations (reachable
 by construction); every solver starts from the hand's relaxed posture and must bring all five
@@ -23,8 +23,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hand_env.hand import FINGER_JOINTS, FINGERS, HandIndex, load_hand_model
-from hand_env.ik import FingertipIK
+from hand_env.control.ik import FingertipIK
+from hand_env.sim.hand import FINGER_JOINTS, FINGERS, HandIndex, load_hand_model
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 
@@ -130,7 +130,7 @@ def bench_dm_control(targets: np.ndarray, max_iters: int) -> dict | None:
     except ImportError as missing:
         print(f"(dm_control skipped: {missing})", file=sys.stderr)
         return None
-    from hand_env.hand import HAND_XML, assets_dir
+    from hand_env.sim.hand import HAND_XML, assets_dir
 
     physics = dm_mujoco.Physics.from_xml_path(str(assets_dir() / HAND_XML))
     model = physics.model.ptr
@@ -169,7 +169,7 @@ def bench_env_step(steps: int) -> dict[str, float] | None:
     import gymnasium as gym
 
     import hand_env  # noqa: F401
-    from hand_env.timing import time_env_against_physics
+    from policies.benchmark.timing import time_env_against_physics
 
     env = gym.make("ToolGrasp-v0", action_mode="fingertip", tools="train")
     try:

@@ -1,6 +1,6 @@
 """Time the BPNN's plans: one tool at a time and batches, from features to fingertip targets.
 
-python scripts/bench_bpnn.py --checkpoint results/bpnn.pt --json results/bench_bpnn.json
+python scripts/dev/bench_bpnn.py --checkpoint results/bpnn.pt --json results/bench_bpnn.json
 
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_env.observation import OBSERVATION_STRUCTURE
+from hand_env.sim.observation import OBSERVATION_STRUCTURE
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.bpnn.network import BPNNError, BPNNPolicy

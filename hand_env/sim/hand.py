@@ -6,7 +6,7 @@ Its wrist body ``rh_wrist`` is a mocap body: the 6-DoF mount is kinematic, moved
 frame" are expressed in that body's frame: x radial (toward the thumb), y distal (toward the
 fingertips), z palmar (out of the palm).
 
-Only this module and :mod:`hand_env.scene` know where files are; everything else takes a
+Only this module and :mod:`hand_env.sim.scene` know where files are; everything else takes a
 compiled ``mujoco.MjModel``.
 """
 
@@ -106,7 +106,7 @@ def assets_dir() -> Path:
         spec = None
     if spec is not None and spec.submodule_search_locations is not None:
         candidates += [Path(p) for p in spec.submodule_search_locations]
-    candidates.append(Path(__file__).resolve().parents[1] / "assets")
+    candidates.append(Path(__file__).resolve().parents[2] / "assets")
     for path in candidates:
         if (path / "hand" / "hand.xml").is_file():
             return path

@@ -2,9 +2,10 @@
 with Gaussian noise on the targets (the network's error), as the use task's defaults were
 chosen.
 
-    python scripts/probe_defaults.py --gesture stick_medium_wrap stick_large_wrap
-    python scripts/probe_defaults.py --gesture clamp_wrap --params default 1.75,0.2,0.009,0.015,1.0
-    python scripts/probe_defaults.py --gesture clamp_distal --noise 0.004
+    python scripts/dev/probe_defaults.py --gesture stick_medium_wrap stick_large_wrap
+    python scripts/dev/probe_defaults.py --gesture clamp_wrap \
+        --params default 1.75,0.2,0.009,0.015,1.0
+    python scripts/dev/probe_defaults.py --gesture clamp_distal --noise 0.004
 
 Every training tool is taken under each of its knowledge-base commands
 (:func:`policies.planner.knowledge_base.knowledge_base_commands`) whose gesture is one of

@@ -1,8 +1,8 @@
 """Time ToolGrasp-v0 against raw MuJoCo stepping of the same model (and Adroit hammer).
 
-    python scripts/bench_env.py --steps 5000 --json results/bench_env.json
-    python scripts/bench_env.py --tasks hold use --modes joint fingertip --rounds 3 --no-compare
-    python scripts/bench_env.py --tasks use table --rounds 5 --no-compare   # ToolGraspTable-v0
+    python scripts/dev/bench_env.py --steps 5000 --json results/bench_env.json
+    python scripts/dev/bench_env.py --tasks hold use --modes joint fingertip --rounds 3 --no-compare
+    python scripts/dev/bench_env.py --tasks use table --rounds 5 --no-compare   # ToolGraspTable-v0
 
 Each (task, action mode) is timed in every round, the rounds interleaved, and the medians over
 the rounds are printed, with each task's step cost over the first task's in the same mode.
@@ -30,9 +30,9 @@ import gymnasium as gym
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
 from hand_env.registration import ENV_ID, TABLE_ENV_ID
 from hand_env.tasks import ACTION_MODES, TASK_NAMES
-from hand_env.timing import time_env_against_physics
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
+from policies.benchmark.timing import time_env_against_physics
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:

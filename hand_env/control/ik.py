@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hand_env.hand import FINGERS, HandIndex
+from hand_env.sim.hand import FINGERS, HandIndex
 
 __all__ = ["COMMAND_ITERATIONS", "COMMAND_TOL", "FingertipIK", "IKConfig", "IKError", "IKResult"]
 
@@ -130,7 +130,7 @@ class FingertipIK:
         if not isinstance(model, mujoco.MjModel):
             raise IKError(
                 f"FingertipIK takes a compiled mujoco.MjModel, got {type(model).__name__}; "
-                "load one with hand_env.hand.load_hand_model() or mujoco.MjModel.from_xml_path"
+                "load one with hand_env.sim.hand.load_hand_model() or mujoco.MjModel.from_xml_path"
             )
         self.model = model
         self.config = config or IKConfig()

@@ -1,6 +1,6 @@
 """Named physics readouts of a ToolGrasp world (the dm_control ``Physics`` role).
 
-Every readout is a MuJoCo sensor of the world (see :func:`hand_env.scene._add_sensors`),
+Every readout is a MuJoCo sensor of the world (see :func:`hand_env.sim.scene._add_sensors`),
 computed by the simulator itself in its position and velocity stages; the env keeps them
 current after each control step. All positions are in metres. "Wrist frame": the frame of the
 hand's mocap body ``rh_wrist`` (x radial, y distal, z palmar). "Palm frame": the frame of the
@@ -15,8 +15,8 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from hand_env.hand import FINGERS
-from hand_env.scene import ToolWorld
+from hand_env.sim.hand import FINGERS
+from hand_env.sim.scene import ToolWorld
 from hand_env.tools.base import ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 from hand_env.tools.gun import Gun

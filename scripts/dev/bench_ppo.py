@@ -1,7 +1,7 @@
 """Time SB3 PPO training on ToolGrasp-v0 (joint, fingertip and BPNN-residual modes) and on
 AdroitHandHammer-v1, side by side, with 1 and 2 envs.
 
-    python scripts/bench_ppo.py --chunk 2048 --repeats 3 --bpnn results/bpnn.pt \\
+    python scripts/dev/bench_ppo.py --chunk 2048 --repeats 3 --bpnn results/bpnn.pt \\
         --json results/bench_ppo.json
 
 Each configuration gets one PPO model (the settings of ``policies.rl.training``), warmed

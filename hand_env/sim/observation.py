@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hand_env.hand import FINGERS
+from hand_env.sim.hand import FINGERS
 from hand_env.tasks.schedule import Phase, TablePhase
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX, ToolFeatures
 
