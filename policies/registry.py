@@ -157,7 +157,8 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
 
             return ScriptedClosePolicy(env.joint_names), env
         if spec.kind == "planner":  # its plans executed with the trigger servo
-            from policies.planner.grasp_planner import PlannerPolicy, Teacher
+            from policies.planner.grasp_planner import Teacher
+            from policies.planner.policy import PlannerPolicy
             from policies.planner.servo import ServoedPolicy
 
             planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env)

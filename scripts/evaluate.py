@@ -44,7 +44,8 @@ from policies.benchmark.evaluation import (
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.bpnn.network import BPNNError, BPNNPolicy
-from policies.planner.grasp_planner import PlannerPolicy, Teacher
+from policies.planner.grasp_planner import Teacher
+from policies.planner.policy import PlannerPolicy
 from policies.registry import PolicyError, PolicySpec, build_table_policy
 
 ENV_SET_HERE = ("tools", "action_mode")

@@ -62,7 +62,8 @@ def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
             from policies.baselines.fist import ScriptedClosePolicy
 
             return ScriptedClosePolicy(env.joint_names), env
-        from policies.planner.grasp_planner import PlannerPolicy, Teacher
+        from policies.planner.grasp_planner import Teacher
+        from policies.planner.policy import PlannerPolicy
 
         planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=args.task)), env)
         return ServoedPolicy.for_env(planner, env), env

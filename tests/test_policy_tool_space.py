@@ -25,8 +25,9 @@ from policies.benchmark.evaluation import evaluate
 from policies.benchmark.tool_space import space_tools, sweep
 from policies.bpnn.network import BPNNPolicy
 from policies.bpnn.table import WristHead
-from policies.planner.grasp_planner import Teacher, feature_siblings
+from policies.planner.grasp_planner import Teacher
 from policies.planner.knowledge_base import knowledge_base_commands
+from policies.planner.siblings import feature_siblings
 from policies.registry import PolicySpec, build_policy
 from tests.test_tool_space import _FAST, tools
 

@@ -12,17 +12,10 @@ from hand_env.control.ik import FingertipIK
 from hand_env.tools import tool_split
 from policies.benchmark.evaluation import evaluate
 from policies.planner.gestures import GESTURES
-from policies.planner.grasp_planner import (
-    _HIGH,
-    _LOW,
-    PARAMETERS,
-    PLANNING_SEEDS,
-    PlannerPolicy,
-    Teacher,
-    TeacherConfig,
-    feature_siblings,
-    template_defaults,
-)
+from policies.planner.grasp_planner import PLANNING_SEEDS, Teacher, TeacherConfig
+from policies.planner.policy import PlannerPolicy
+from policies.planner.siblings import feature_siblings
+from policies.planner.templates import PARAMETER_HIGH, PARAMETER_LOW, PARAMETERS, template_defaults
 from tests.conftest import count_steps
 
 
@@ -99,7 +92,9 @@ def test_every_gesture_has_a_template_default_inside_the_search_bounds() -> None
         ):
             default = template_defaults(gesture, command, use_task)
             assert default.shape == (len(PARAMETERS),)
-            assert np.all(default >= _LOW) and np.all(default <= _HIGH), gesture.name
+            assert np.all(default >= PARAMETER_LOW) and np.all(default <= PARAMETER_HIGH), (
+                gesture.name
+            )
     by_name = {g.name: template_defaults(g) for g in GESTURES}
     assert not np.allclose(by_name["clamp_distal"], by_name["clamp_wrap"])  # own family
     assert np.allclose(by_name["gun_trigger_released"], by_name["gun_two_finger_trigger"])
@@ -243,7 +238,7 @@ def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> No
 
 
 def test_the_use_task_commands_choose_the_gesture_and_its_variant() -> None:
-    from policies.planner.grasp_planner import use_variant
+    from policies.planner.templates import use_variant
 
     use = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
     hold = Teacher(env=ToolGraspEnv(tools="paper", task="hold"))

@@ -388,7 +388,7 @@ class TablePlanner:
 class TablePlannerPolicy:
     """The table planner and the executor as one policy (SB3-like ``predict``): when the env's tool
     or command changes it plans for them (privileged access to the ToolSpec, as
-    :class:`~policies.planner.grasp_planner.PlannerPolicy` has), then executes the plan's grasp from
+    :class:`~policies.planner.policy.PlannerPolicy` has), then executes the plan's grasp from
     the observations. ``plans`` lists the plans made; ``episode_plan_seconds`` each episode's."""
 
     def __init__(self, planner: TablePlanner, env: ToolGraspTableEnv) -> None:

@@ -37,8 +37,9 @@ from policies.benchmark.executors import LocalExecutor
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.planner.gestures import GESTURES
-from policies.planner.grasp_planner import PARAMETERS, PLANNING_SEEDS, Teacher, template_defaults
+from policies.planner.grasp_planner import PLANNING_SEEDS, Teacher
 from policies.planner.knowledge_base import knowledge_base_commands
+from policies.planner.templates import PARAMETERS, template_defaults
 
 PROBE_SEED = PLANNING_SEEDS + 7
 """The first presentation seed of a probe (planning seeds: never an evaluation's)."""
