@@ -269,9 +269,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         unknown = sorted(set(kwargs) - set(TaskConfig.field_names()))
         if unknown:
+            # Python's own wording first: clients such as TorchRL retry without a keyword
+            # when the error says "unexpected keyword argument"
             raise TypeError(
-                f"ToolGraspEnv got unknown keyword(s) {unknown}; expected render_mode or one "
-                f"of {sorted(TaskConfig.field_names())}"
+                f"{type(self).__name__}.__init__() got an unexpected keyword argument "
+                f"{unknown[0]!r} (unknown: {unknown}); expected render_mode or one of "
+                f"{sorted(TaskConfig.field_names())}"
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise TaskConfigError(

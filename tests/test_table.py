@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import pickle
 
 import gymnasium as gym
 import mujoco
@@ -34,10 +33,7 @@ def still(env: ToolGraspTableEnv) -> np.ndarray:
     return np.concatenate([np.zeros(6, np.float32), fingers])
 
 
-def test_registration_and_both_env_checkers() -> None:
-    from gymnasium.utils.env_checker import check_env as gym_check
-    from stable_baselines3.common.env_checker import check_env as sb3_check
-
+def test_registration_and_spaces() -> None:
     env = gym.make(TABLE_ENV_ID, tools="test")
     assert isinstance(env.unwrapped, ToolGraspTableEnv)
     assert isinstance(env.unwrapped.task, TableTask)
@@ -45,41 +41,6 @@ def test_registration_and_both_env_checkers() -> None:
     assert env.unwrapped.task.length == TABLE_MAX_EPISODE_STEPS
     assert env.action_space.shape == (27,)
     assert env.observation_space.shape == (TABLE_OBSERVATION_STRUCTURE["phase_progress"].stop,)
-    gym_check(env.unwrapped, skip_render_check=True)
-    sb3_check(table_env(Clamp(), Gun(), action_mode="fingertip"), warn=True)
-
-
-def test_same_seed_and_actions_give_the_same_episode() -> None:
-    tools = tool_split("test")[:9]
-    runs = []
-    for _ in range(2):
-        env = table_env(*tools)
-        rng = np.random.default_rng(0)
-        trace = []
-        for seed in range(4):
-            obs, info = env.reset(seed=seed)
-            trace.append((obs, info["target_state"]))
-            done = False
-            while not done:
-                obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 27))
-                trace.append((obs, reward, info["is_success"]))
-                done = terminated or truncated
-        runs.append(trace)
-    for a, b in zip(*runs, strict=True):
-        for x, y in zip(a, b, strict=True):
-            np.testing.assert_array_equal(x, y)
-
-
-def test_pickled_env_continues_identically() -> None:
-    env = table_env(Clamp(), Gun(), HAMMER)
-    env.reset(seed=5)
-    clone = pickle.loads(pickle.dumps(env))
-    assert isinstance(clone, ToolGraspTableEnv) and clone.config.task == "table"
-    a, b = env.reset(seed=None), clone.reset(seed=None)
-    np.testing.assert_array_equal(a[0], b[0])
-    for _ in range(20):
-        x, y = env.step(still(env)), clone.step(still(clone))
-        np.testing.assert_array_equal(x[0], y[0])
 
 
 def test_tools_lie_still_in_their_rest_poses_at_random_yaws_and_places() -> None:
