@@ -34,9 +34,7 @@ FLASHLIGHT_HEAD_X = 0.08
 a hand holds a short light by its body, the head beyond the thumb, whose proximal phalanx
 lies 15-20 mm radial of a thumb tip on the switch (x 45 mm). A shorter light's tube reaches
 further to the ulnar side instead. With the head at half the length, as on the other sticks,
-the thumb of the planner's default switch-on grasp touched the head of every light up to
-138 mm long (14 of 54 presentations of the 27 training flashlights held, 6 of 14 of the 7 test
-ones); with it at 70 mm 1 and 4, at 80 mm none."""
+the thumb of a switch-on grasp touches the head of short lights."""
 SWITCH_BOSS = 0.006
 """(m) how far the switch's housing stands proud of the tube (side switches of hand-held lights
 sit on a raised boss or boot, a few millimetres high): the wrapped thumb's tip reaches it

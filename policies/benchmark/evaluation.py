@@ -203,14 +203,9 @@ def mean_rate_interval(successes: Sequence[int], episodes: Sequence[int]) -> tup
         upper = (sum p_i + sqrt(sum (u_i - p_i)^2)) / K
 
     Unlike a bootstrap of the episodes, it stays wide where a group's episodes all agree (a
-    condition held 7 of 7 times is not known to be held always). Simulated with the episode
-    counts of ``ToolGrasp-v0``'s test split (7 to 75 per condition, 11 conditions), 4000
-    draws each (``scripts/dev/headline_coverage.py --runs 4000`` on the ``docs/benchmark.json`` of
-    ``4ef1f93``), it covered the true mean in 93.2 % of the draws at the planner's measured
-    rates, 98.0 % at the BPNN's, 100 % at the fist's, 92.0 % with every rate at 0.5 and
-    89.6 % with every rate at 0.9 (on ``84ad8c0``'s rates: the planner's 92.5 %, the BPNN's
-    96.1 %).
-    ``(0, 0)`` when there is no group."""
+    condition held 7 of 7 times is not known to be held always). Its coverage on a run's
+    episode counts is simulated by ``scripts/dev/headline_coverage.py``
+    (``docs/notes/measurements.md``). ``(0, 0)`` when there is no group."""
     if len(successes) != len(episodes):
         raise ValueError(
             f"{len(successes)} success counts for {len(episodes)} episode counts: expected one "

@@ -29,9 +29,7 @@ below 0.6 means the tool belongs to no style (``verdict="no style"``); several e
 (within 0.01) mean the judgement is wrong (``verdict="ambiguous"``). Beside them, and not
 from the paper, the plan says whether the features lie inside the ranges of the training
 tools of the same style (``in_training_range``): outside, the log-sigmoid memberships
-saturate with confidence and the 0.6 rule flags few of the wrong judgements (on the ood split
-it flagged 5 of 60 tools while 38 judgements were wrong; the range check flags 39, and 7 wrong
-judgements then go unflagged by either).
+saturate with confidence and the 0.6 rule flags few of the wrong judgements.
 """
 
 from __future__ import annotations
@@ -101,10 +99,8 @@ class TrainConfig:
         fingertip_goal: the same threshold for the fingertip network (0.002). The paper does
             not say in what units its E is; in ours (each output in its finger's workspace
             box, [-1, 1], boxes 60-150 mm wide) E < 0.01 stops the fingertip network at
-            about 6 mm RMS on the knowledge base, where grasps miss: on the test split, 5
-            unseen presentations per tool, E < 0.004 (3.3 mm RMS) held 86.7 % of episodes,
-            E < 0.002 (2.5 mm, about 420 iterations) 98.7 % and E < 0.0012 (2.1 mm) 97.7 %.
-            ``fingertip_goal=0.01`` is the paper's threshold for both.
+            about 6 mm RMS on the knowledge base, where grasps miss; E < 0.002 is about
+            2.5 mm. ``fingertip_goal=0.01`` is the paper's threshold for both.
         goal_streak: consecutive iterations below the goal that count as converged (the
             paper's 5).
         lr: initial learning rate.

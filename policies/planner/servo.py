@@ -19,12 +19,8 @@ mode (joint targets, or fingertip targets) and ``index`` the index finger's flex
 action unchanged. The planner scores its candidates through it (``TeacherConfig.servo``),
 so the knowledge base's plans are searched and validated as the benchmark executes them.
 
-Measured on the test split with the main job's checkpoint (three presentations per tool,
-the benchmark's seeds): the BPNN held 14 % of half-pulled triggers without it and 86 % with
-it, 80 and 90 % of full ones; the planner 57 and 86 % of half-pulled ones. Acting on the
-fingers of a clamp's moving handle in the same way (the opening against its command) lost
-more clamps than it saved (BPNN: clamp shut 86 -> 29 %, open 100 -> 22 %), so clamps are
-left alone.
+Clamps are left alone: acting on the fingers of a clamp's moving handle in the same way (the
+opening against its command) lost more clamps than it saved (``docs/notes/measurements.md``).
 """
 
 from __future__ import annotations

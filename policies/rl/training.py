@@ -89,10 +89,9 @@ class RunConfig:
     """residual scale in fingertip units."""
     log_std_init: float | None = None
     """initial log standard deviation of PPO's Gaussian actions; None: -2.5 in residual mode,
-    SB3's 0 otherwise. The residual's exploration noise is drawn anew every step, and at
-    log std -1 it jittered the BPNN's grasps enough that training episodes succeeded in 11 %
-    while the deterministic policy held 95-100 %; the agent then learned to grasp through
-    its own noise and its deterministic policy decayed (100 % at 50k steps, 55 % at 200k)."""
+    SB3's 0 otherwise: the residual's exploration noise is drawn anew every step, and a wider
+    one jitters the BPNN's grasps so much that the agent learns to grasp through its own
+    noise while its deterministic policy decays (``docs/notes/measurements.md``)."""
     learning_rate: float | None = None
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
