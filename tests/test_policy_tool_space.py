@@ -208,3 +208,27 @@ def test_a_knowledge_base_over_the_whole_tool_space_is_built(tmp_path: Path) -> 
     tools = tool_split("space", 12)
     assert len(data["success"]) == sum(len(knowledge_base_commands(t, "use")) for t in tools)
     assert np.all(np.isfinite(data["fingertips"])) and np.all(np.isfinite(data["joint_targets"]))
+
+
+def test_the_evaluator_resets_each_policy_and_marks_each_episodes_first_step() -> None:
+    from policies.base import PolicyBase
+
+    class Recorder(PolicyBase):
+        def __init__(self) -> None:
+            self.resets, self.starts = 0, []
+
+        def reset(self) -> None:
+            self.resets += 1
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+            self.starts.append(self.episode_begins(observation, episode_start))
+            return np.zeros(21, np.float32), None
+
+    policy = Recorder()
+    env = ToolGraspEnv(tools="paper", task="hold")
+    results = evaluate(policy, env, tool_split("paper", 2), episodes_per_tool=2)
+    assert policy.resets == len(results) == 4
+    assert sum(policy.starts) == 4 and len(policy.starts) == sum(r.steps for r in results)
+    assert PolicyBase.episode_begins(np.ones(82), episode_start=np.array([True]))
+    assert not PolicyBase.episode_begins(np.zeros(82), episode_start=np.array([False]))
+    assert PolicyBase.episode_begins(np.zeros(82))  # no episode_start: the phase progress

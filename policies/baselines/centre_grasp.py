@@ -16,6 +16,7 @@ from hand_env.sim.arm import WristController
 from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE
 from hand_env.sim.readouts import quat_to_matrix
 from hand_env.tasks.schedule import TablePhase
+from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 
 __all__ = ["CentreGraspPolicy"]
@@ -26,7 +27,7 @@ _CLOSE_AT = 0.6  # fraction of the grasp phase after which the fingers close
 _LIFT_ACTION = 0.6  # wrist z action through the lift phase: 15 cm in 1 s at the defaults
 
 
-class CentreGraspPolicy:
+class CentreGraspPolicy(PolicyBase):
     """Onto the tool's centre, close, lift (see the module docstring); SB3-like ``predict``.
 
     Args:

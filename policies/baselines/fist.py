@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from policies.base import PolicyBase
+
 __all__ = ["ScriptedClosePolicy", "closed_hand_action"]
 
 
@@ -20,7 +22,7 @@ def closed_hand_action(joint_names: tuple[str, ...]) -> np.ndarray:
     return np.where(spread, 0.0, 1.0).astype(np.float32)
 
 
-class ScriptedClosePolicy:
+class ScriptedClosePolicy(PolicyBase):
     """Close all fingers and hold, with an SB3-like ``predict``."""
 
     def __init__(self, joint_names: tuple[str, ...]) -> None:

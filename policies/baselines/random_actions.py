@@ -6,11 +6,15 @@ from typing import Any
 
 import numpy as np
 
+from policies.base import PolicyBase
+
 __all__ = ["RandomPolicy"]
 
 
-class RandomPolicy:
-    """Uniform actions in [-1, 1]^n from a seeded generator, with an SB3-like ``predict``."""
+class RandomPolicy(PolicyBase):
+    """Uniform actions in [-1, 1]^n from a seeded generator, with an SB3-like ``predict``; the
+    generator runs on across episodes (``reset`` keeps it), so a run of episodes is seeded
+    once."""
 
     def __init__(self, action_dim: int, seed: int = 0) -> None:
         if action_dim < 1:

@@ -1,10 +1,11 @@
 """Run a policy on ToolGrasp episodes and summarise success per tool kind.
 
-A policy is anything with an SB3-style ``predict(observation, deterministic=True) ->
-(action, state)``. Success is the env's ``info["is_success"]`` at the episode's last step.
-Confidence intervals are Wilson score intervals (95 %), which stay inside [0, 1] and behave
-at 0 % and 100 %. The use task's headline, the mean of the conditions' rates, gets the MOVER
-interval built from the conditions' Wilson intervals (:func:`mean_over_groups_interval`).
+A policy is anything with an SB3-style ``predict(observation, state, episode_start, deterministic)
+-> (action, state)`` (:class:`policies.base.Policy`; its ``reset``, where it has one, is called
+before each episode). Success is the env's ``info["is_success"]`` at the episode's last step.
+Confidence intervals are Wilson score intervals (95 %), which stay inside [0, 1] and behave at 0 %
+and 100 %. The use task's headline, the mean of the conditions' rates, gets the MOVER interval built
+from the conditions' Wilson intervals (:func:`mean_over_groups_interval`).
 """
 
 from __future__ import annotations
@@ -97,7 +98,8 @@ def evaluate(
     first_tool: int = 0,
     offsets: Mapping[str, int] | None = None,
 ) -> list[EpisodeResult]:
-    """One (or more) seeded episode per tool; episode k of tool i uses seed
+    """One (or more) seeded episode per tool, the policy reset before each and told on its
+    first step (``episode_start``, SB3's convention); episode k of tool i uses seed
     ``seed + (first_tool + i) * episodes_per_tool + k`` (``first_tool``: the index of
     ``tools[0]`` in its split, and ``offsets`` the :func:`command_offsets` of the split's
     tools before it, so that a split evaluated in parts gets the episodes it gets whole).
@@ -114,6 +116,8 @@ def evaluate(
             "split's tools before the part"
         )
     task = getattr(env.unwrapped, "task", None)
+    reset = getattr(policy, "reset", None)  # an SB3 model has none: it keeps no episode state
+    reset = reset if callable(reset) else None
     counts = dict(offsets or {})
     results = []
     for i, tool in enumerate(tools, start=first_tool):
@@ -130,10 +134,13 @@ def evaluate(
             if commands[k] is not None:
                 options["target_state"] = commands[k]
             obs, _ = env.reset(seed=seed + i * episodes_per_tool + k, options=options)
+            if reset is not None:
+                reset()
             total, steps, plan_time = 0.0, 0, 0.0
             while True:
                 t0 = time.perf_counter()
-                action, _ = policy.predict(obs, deterministic=True)
+                start = np.array([steps == 0])
+                action, _ = policy.predict(obs, episode_start=start, deterministic=True)
                 if steps == 0:  # the first decision of the episode: the plan
                     plan_time = time.perf_counter() - t0
                 obs, reward, terminated, truncated, info = env.step(action)

@@ -48,6 +48,7 @@ import torch
 from hand_env.control.controllers import ActionCodec
 from hand_env.sim.hand import FINGERS
 from hand_env.sim.observation import features_from_observation
+from policies.base import PolicyBase
 from policies.planner.gestures import GESTURES, OPEN_THRESHOLD
 
 __all__ = [
@@ -249,7 +250,7 @@ class _Weights:
     hidden: int
 
 
-class BPNNPolicy:
+class BPNNPolicy(PolicyBase):
     """The two networks with their input scaling and output layout.
 
     Build with :meth:`fit` or :meth:`load`. ``plan`` maps tool features to a

@@ -35,6 +35,7 @@ from hand_env.sim.readouts import quat_to_matrix
 from hand_env.sim.rest import RestPose, rest_pose
 from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import from_dict, tool_split
+from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 from policies.benchmark.executors import Executor
 from policies.benchmark.files import write_json
@@ -268,7 +269,7 @@ def _median_row(rows: np.ndarray) -> np.ndarray:
     return out
 
 
-class BPNNTablePolicy:
+class BPNNTablePolicy(PolicyBase):
     """The BPNN, the wrist head and the motion executor as one policy (SB3-like
     ``predict``) on a ``ToolGraspTable-v0`` env in joint mode. The grasp is worked out on an
     episode's first observation and kept through the episode."""
@@ -311,6 +312,9 @@ class BPNNTablePolicy:
             close_at,
         )
 
+    def reset(self) -> None:
+        self._grasp = None
+
     def predict(
         self,
         observation: np.ndarray,
@@ -319,6 +323,6 @@ class BPNNTablePolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
         obs = np.asarray(observation)
-        if self._grasp is None or float(obs[S["phase_progress"]][0]) == 0.0:
+        if self._grasp is None or self.episode_begins(obs, episode_start):
             self._grasp = self.grasp_for(obs)
         return self.executor.act(obs, self._grasp), None

@@ -41,6 +41,7 @@ import numpy as np
 
 from hand_env.tasks import IN_HAND_TASKS, SWITCH_TARGETS, TRIGGER_TARGETS, commanded_states
 from hand_env.tools import ToolSpec, from_dict, tool_split
+from policies.base import PolicyBase
 from policies.benchmark.executors import Executor, LocalExecutor
 
 __all__ = [
@@ -326,7 +327,7 @@ def describe(data: GraspDataset) -> str:
     return f"{n} samples, planner success {rate:.1%}, {secs:.2f} s per plan"
 
 
-class StoredPlans:
+class StoredPlans(PolicyBase):
     """The planner's plans from the knowledge base, replayed ``episodes_per_tool`` episodes per
     tool in order (the plans were made by the same planner: replaying them spares planning
     them again)."""
@@ -341,6 +342,6 @@ class StoredPlans:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        if float(observation[-1]) == 0.0:  # phase progress 0: an episode's first step
+        if self.episode_begins(observation, episode_start):
             self.episode += 1
         return self.actions[self.episode // self.episodes_per_tool], None

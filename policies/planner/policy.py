@@ -7,12 +7,13 @@ import numpy as np
 from hand_env.env import ToolGraspEnv
 from hand_env.tasks import commanded_states
 from hand_env.tools.base import ToolSpec
+from policies.base import PolicyBase
 from policies.planner.grasp_planner import Plan, Teacher
 
 __all__ = ["PlannerPolicy"]
 
 
-class PlannerPolicy:
+class PlannerPolicy(PolicyBase):
     """The planner as a policy for evaluation: when the env's tool changes it plans for it
     (privileged access to the ToolSpec, which only the knowledge-base builder has; the plan
     depends on the tool alone, so further episodes of the same tool reuse it) and holds the
@@ -48,6 +49,6 @@ class PlannerPolicy:
             plan = self.teacher.plan(tool, target_state=command)
             self.plans.append(plan)
             self._action = plan.action
-        if float(np.asarray(observation).reshape(-1)[-1]) == 0.0:  # an episode's first step
+        if self.episode_begins(observation, episode_start):
             self.episode_plan_seconds.append(self.plans[-1].seconds)
         return self._action.copy(), None

@@ -36,6 +36,7 @@ from hand_env.sim.hand import FINGERS, HandIndex, load_hand_model
 from hand_env.sim.observation import OBSERVATION_STRUCTURE
 from hand_env.tasks import CARRY_BELOW
 from hand_env.tools.base import ToolType
+from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 
 __all__ = ["ServoConfig", "ServoedPolicy", "TriggerServo"]
@@ -154,7 +155,7 @@ class TriggerServo:
         return np.clip(a + self._u * self._direction, -1.0, 1.0).astype(np.float32)
 
 
-class ServoedPolicy:
+class ServoedPolicy(PolicyBase):
     """A policy whose every action goes through a :class:`TriggerServo`, with the same
     SB3-like ``predict``; the servo is reset at each episode's first observation (its phase
     progress 0). Other attributes are the wrapped policy's."""
@@ -167,6 +168,12 @@ class ServoedPolicy:
     def for_env(cls, policy: Any, env: Any, config: ServoConfig | None = None) -> ServoedPolicy:
         """``policy`` acting in ``env`` through the servo of ``env``'s action mode."""
         return cls(policy, TriggerServo.for_env(env, config))
+
+    def reset(self) -> None:
+        self.servo.reset()
+        reset = getattr(self.policy, "reset", None)
+        if callable(reset):
+            reset()
 
     def predict(
         self,
@@ -181,8 +188,10 @@ class ServoedPolicy:
                 f"observation of shape {obs.shape}: a servoed policy acts in one env (the "
                 "servo keeps state per episode), one observation at a time"
             )
-        action, _ = self.policy.predict(observation, deterministic=deterministic)
-        if float(obs[_S["phase_progress"].start]) == 0.0:  # an episode's first step
+        action, _ = self.policy.predict(
+            observation, episode_start=episode_start, deterministic=deterministic
+        )
+        if self.episode_begins(obs, episode_start):
             self.servo.reset()
         return self.servo.correct(obs, action), None
 

@@ -43,6 +43,7 @@ from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tasks import commanded_states
 from hand_env.tasks.schedule import TablePhase
 from hand_env.tools.base import ToolSpec, palm_side_extent
+from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 from policies.planner.grasp_planner import Plan, Teacher, can_still_succeed
 
@@ -385,7 +386,7 @@ class TablePlanner:
         )
 
 
-class TablePlannerPolicy:
+class TablePlannerPolicy(PolicyBase):
     """The table planner and the executor as one policy (SB3-like ``predict``): when the env's tool
     or command changes it plans for them (privileged access to the ToolSpec, as
     :class:`~policies.planner.policy.PlannerPolicy` has), then executes the plan's grasp from
@@ -412,6 +413,6 @@ class TablePlannerPolicy:
             self._planned_for = (tool, command)
             self.plans.append(self.planner.plan(tool, target_state=command))
         obs = np.asarray(observation)
-        if float(obs[S["phase_progress"]][0]) == 0.0:  # an episode's first step
+        if self.episode_begins(obs, episode_start):
             self.episode_plan_seconds.append(self.plans[-1].seconds)
         return self.executor.act(obs, self.plans[-1].grasp), None
