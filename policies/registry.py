@@ -169,12 +169,18 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
         return StoredPlans(
             env.codec.joints_to_action(data["joint_targets"]), episodes_per_tool
         ), env
-    from policies.bpnn.network import BPNNPolicy
+    from policies.bpnn.network import BPNNError, BPNNPolicy
     from policies.planner.servo import ServoedPolicy
 
     tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=spec.task)
+    if spec.kind == "ppo":  # from scratch: no network under it
+        return _load_agent(spec, tip_env), tip_env
+    try:
+        network = BPNNPolicy.load(spec.bpnn)
+    except BPNNError as err:
+        raise PolicyError(f"{spec.kind}: {err}") from None
     # the BPNN's fingertips executed with the trigger servo (alone and under the residual)
-    bpnn = ServoedPolicy.for_env(BPNNPolicy.load(spec.bpnn), tip_env)
+    bpnn = ServoedPolicy.for_env(network, tip_env)
     if spec.kind == "bpnn":
         return bpnn, tip_env
     if spec.kind == "bpnn+ppo":
@@ -182,4 +188,4 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
 
         wrapped = BPNNResidualWrapper(tip_env, bpnn, spec.residual_scale)
         return _load_agent(spec, wrapped), wrapped
-    return _load_agent(spec, tip_env), tip_env
+    raise AssertionError(f"PolicySpec.kind {spec.kind!r} not built")  # __post_init__ checks it

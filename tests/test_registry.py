@@ -59,6 +59,23 @@ def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> N
         PolicySpec("random", task="desk")
 
 
+def test_an_in_hand_ppo_agent_needs_no_bpnn_and_a_missing_checkpoint_is_named(
+    tmp_path: Path,
+) -> None:
+    from stable_baselines3 import PPO
+
+    from hand_env import ToolGraspEnv
+
+    agent = tmp_path / "ppo.zip"
+    env = ToolGraspEnv(tools="paper", action_mode="fingertip")
+    PPO("MlpPolicy", env, n_steps=64, batch_size=64, device="cpu").save(agent)
+    policy, built = build_policy(PolicySpec("ppo", agent=str(agent)))
+    obs, _ = built.reset(seed=0)
+    assert policy.predict(obs, deterministic=True)[0].shape == (15,)
+    with pytest.raises(PolicyError, match=r"bpnn: no BPNN checkpoint at .*none\.pt"):
+        build_policy(PolicySpec("bpnn", bpnn=str(tmp_path / "none.pt")))
+
+
 def test_a_split_evaluated_in_parts_gets_the_episodes_it_gets_whole() -> None:
     from hand_env.tools import tool_split
     from policies.benchmark.jobs import EvaluationJob, evaluation_part, run_evaluation
