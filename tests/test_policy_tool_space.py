@@ -22,7 +22,7 @@ from hand_env import Box, Clamp, Cylinder, Plate, ToolGraspEnv, ToolSpec, ToolSp
 from hand_env.tools import KINDS, from_dict, tool_split
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX
 from policies.benchmark.evaluation import evaluate
-from policies.benchmark.tool_space import space_tools, sweep
+from policies.benchmark.tool_space import shorten_search, space_tools, sweep
 from policies.bpnn.network import BPNNPolicy
 from policies.bpnn.table import WristHead
 from policies.planner.grasp_planner import Teacher
@@ -33,15 +33,6 @@ from tests.test_tool_space import _FAST, tools
 
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 TASKS = ("hold", "use", "table")
-SHORT_TEACHER = dict(
-    population=2,
-    elites=1,
-    iterations=1,
-    command_population=2,
-    command_iterations=1,
-    search_seeds=1,
-    validation_seeds=0,
-)
 
 
 @cache
@@ -94,18 +85,8 @@ def _spec(name: str, task: str, folder: Path) -> PolicySpec:
 def crashes_over(name: str, task: str, tool_list: list[ToolSpec], folder: Path) -> list[str]:
     """What raised when policy ``name`` ran one episode per tool in ``task``."""
     policy, env = build_policy(_spec(name, task, folder))
-    if name == "planner":  # the short search
-        from policies.planner.grasp_planner import TeacherConfig
-        from policies.planner.table_planner import TablePlannerConfig
-
-        planner = getattr(policy, "planner", None)
-        if planner is not None:
-            planner.config = TablePlannerConfig(
-                population=1, elites=1, iterations=1, search_seeds=1, validation_seeds=0
-            )
-            planner.teacher.config = TeacherConfig(**SHORT_TEACHER)  # type: ignore[arg-type]
-        else:
-            policy.teacher.config = TeacherConfig(**SHORT_TEACHER)  # type: ignore[arg-type]
+    if name == "planner":
+        shorten_search(policy)
     outcome = sweep(policy, env, tool_list)
     assert outcome.episodes == len(tool_list)
     return [str(c) for c in outcome.crashes]

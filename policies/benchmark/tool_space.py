@@ -14,6 +14,7 @@ import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -24,8 +25,33 @@ from hand_env.tools.base import ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
 from policies.base import Policy
 from policies.benchmark.evaluation import EpisodeResult, evaluate
+from policies.planner.grasp_planner import TeacherConfig
+from policies.planner.table_planner import TablePlannerConfig
 
-__all__ = ["PolicyCrash", "SweepResult", "space_tools", "sweep"]
+__all__ = [
+    "SHORT_TABLE_SEARCH",
+    "SHORT_SEARCH",
+    "PolicyCrash",
+    "SweepResult",
+    "shorten_search",
+    "space_tools",
+    "sweep",
+]
+
+SHORT_SEARCH = TeacherConfig(
+    population=2,
+    elites=1,
+    iterations=1,
+    command_population=2,
+    command_iterations=1,
+    search_seeds=1,
+    validation_seeds=0,
+)
+"""The in-hand planner's code with the smallest search: two candidates, one presentation."""
+SHORT_TABLE_SEARCH = TablePlannerConfig(
+    population=1, elites=1, iterations=1, search_seeds=1, validation_seeds=0
+)
+"""The table planner's smallest search (its coarse pass over yaws still runs)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +79,17 @@ class SweepResult:
     @property
     def episodes(self) -> int:
         return len(self.results) + len(self.crashes)
+
+
+def shorten_search(policy: Any) -> None:
+    """Give a planner policy built by the registry (``planner``, in any task) the short
+    search, so that a sweep over thousands of tools runs the planner's code in minutes."""
+    table_planner = getattr(policy, "planner", None)
+    if table_planner is not None:
+        table_planner.config = SHORT_TABLE_SEARCH
+        table_planner.teacher.config = SHORT_SEARCH
+    else:  # the in-hand planner, behind its servo
+        policy.teacher.config = SHORT_SEARCH
 
 
 def space_tools(

@@ -20,34 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from hand_env.tools import KINDS
-from policies.benchmark.tool_space import space_tools, sweep
-from policies.planner.grasp_planner import TeacherConfig
-from policies.planner.table_planner import TablePlannerConfig
+from policies.benchmark.tool_space import shorten_search, space_tools, sweep
 from policies.registry import PolicyError, PolicySpec, build_policy
 
-SHORT_TEACHER = TeacherConfig(
-    population=2,
-    elites=1,
-    iterations=1,
-    command_population=2,
-    command_iterations=1,
-    search_seeds=1,
-    validation_seeds=0,
-)
-SHORT_TABLE = TablePlannerConfig(
-    population=1, elites=1, iterations=1, search_seeds=1, validation_seeds=0
-)
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
-
-
-def shorten_search(policy: Any) -> None:
-    """Give a built planner policy the short search (``planner`` of any task)."""
-    planner = getattr(policy, "planner", None)  # the table planner's policy
-    if planner is not None:
-        planner.config = SHORT_TABLE
-        planner.teacher.config = SHORT_TEACHER
-    else:
-        policy.teacher.config = SHORT_TEACHER  # the in-hand planner (servoed)
 
 
 def main(argv: list[str] | None = None) -> int:
