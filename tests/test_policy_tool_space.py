@@ -18,7 +18,16 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from hand_env import Box, Clamp, Cylinder, Plate, ToolGraspEnv, ToolSpec, ToolSpecError
+from hand_env import (
+    Box,
+    Clamp,
+    Cylinder,
+    Plate,
+    ToolGraspEnv,
+    ToolGraspTableEnv,
+    ToolSpec,
+    ToolSpecError,
+)
 from hand_env.tools import KINDS, from_dict, tool_split
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX
 from policies.benchmark.evaluation import evaluate
@@ -52,8 +61,19 @@ def _template_bpnn(task: str) -> BPNNPolicy:
 
 def _spec(name: str, task: str, folder: Path) -> PolicySpec:
     """The spec of policy ``name`` in ``task``, with the files it needs written to ``folder``."""
+    from stable_baselines3 import PPO
+
     if name in ("random", "scripted", "planner"):
         return PolicySpec(name, task=task)
+    if name == "ppo":  # from scratch: an untrained agent on the env the spec builds
+        env = (
+            ToolGraspTableEnv(tools="paper")
+            if task == "table"
+            else ToolGraspEnv(tools="paper", task=task, action_mode="fingertip")
+        )
+        agent = folder / f"ppo_{task}.zip"
+        PPO("MlpPolicy", env, n_steps=64, batch_size=64, device="cpu").save(agent)
+        return PolicySpec("ppo", agent=str(agent), task=task)
     bpnn_path = folder / f"bpnn_{task}.pt"
     _template_bpnn("use" if task == "table" else task).save(bpnn_path)
     head = ""
@@ -63,22 +83,14 @@ def _spec(name: str, task: str, folder: Path) -> PolicySpec:
     spec = PolicySpec("bpnn", bpnn=str(bpnn_path), task=task, head=head)
     if name == "bpnn":
         return spec
-    from stable_baselines3 import PPO
+    from policies.rl.residual import BPNNResidualWrapper
 
-    scale = 0.2 if name == "bpnn+ppo" else 0.0
-    if name == "bpnn+ppo":  # the residual agent acts on the wrapped env
-        from policies.rl.residual import BPNNResidualWrapper
-
-        base, env = build_policy(spec)
-        env = BPNNResidualWrapper(env, base, scale)
-    else:
-        env = build_policy(PolicySpec("random", task=task))[1]
-        if task != "table":
-            env = ToolGraspEnv(tools="paper", task=task, action_mode="fingertip")
-    agent = folder / f"{name}_{task}.zip"
-    PPO("MlpPolicy", env, n_steps=64, batch_size=64, device="cpu").save(agent)
+    base, env = build_policy(spec)  # the residual agent acts on the wrapped env
+    agent = folder / f"residual_{task}.zip"
+    wrapped = BPNNResidualWrapper(env, base, 0.2)
+    PPO("MlpPolicy", wrapped, n_steps=64, batch_size=64, device="cpu").save(agent)
     return PolicySpec(
-        name, bpnn=str(bpnn_path), agent=str(agent), residual_scale=scale, task=task, head=head
+        name, bpnn=str(bpnn_path), agent=str(agent), residual_scale=0.2, task=task, head=head
     )
 
 
