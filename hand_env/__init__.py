@@ -5,7 +5,6 @@ from __future__ import annotations
 from hand_env.env import ToolGraspEnv
 from hand_env.registration import register_envs
 from hand_env.sim.diagnostics import PhysicsWarning
-from hand_env.table_env import ToolGraspTableEnv
 from hand_env.tools import (
     Box,
     Clamp,
@@ -32,7 +31,6 @@ __all__ = [
     "ToolSpec",
     "ToolSpecError",
     "ToolGraspEnv",
-    "ToolGraspTableEnv",
     "ToolType",
     "tool_split",
 ]

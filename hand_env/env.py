@@ -13,20 +13,18 @@ from gymnasium import spaces
 
 from hand_env.control.controllers import (
     ActionCodec,
-    ArmController,
     Controller,
     FingertipController,
     JointController,
 )
 from hand_env.control.ik import FingertipIK
-from hand_env.sim.arm import WristController
 from hand_env.sim.diagnostics import WarningWatch, install_mujoco_warning_handler
 from hand_env.sim.hand import load_hand_model
 from hand_env.sim.observation import ObservationBuilder
 from hand_env.sim.readouts import Readouts
 from hand_env.sim.rendering import WorldRenderer
-from hand_env.sim.scene import ToolWorld, WorldCache
-from hand_env.tasks import TASKS, StepOutcome, TaskConfig, TaskConfigError
+from hand_env.sim.scene import ToolWorld
+from hand_env.tasks import StepOutcome, TaskConfigError, config_for, task_type
 from hand_env.tools.base import ToolSpec
 from hand_env.tools.pool import ToolPool
 
@@ -99,7 +97,12 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
       release and the pulses, then squeeze clamps shut and pull triggers fully (by default);
       the pose is checked through release and the pulses. In it a fist is a good grasp.
 
-    The sections below give the rules both tasks share, and where they differ.
+    - ``"table"`` (``ToolGraspTable-v0``): the hand, on an arm, picks the tool up from a
+      table and uses it; :mod:`hand_env.tasks.table` gives its scene, action, observation,
+      phases, rewards and success.
+
+    The sections below give the rules the in-hand tasks (use, hold) share, and where they
+    differ.
 
     ## Description
     A right hand on a fixed wrist mount, palm facing down, is presented a tool at the palm's
@@ -237,8 +240,10 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     or a switch target other than 0 or 1, is refused.
 
     ## Arguments
-    ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and every field of
-    :class:`hand_env.tasks.TaskConfig` as a keyword: ``task`` (``"use"``), ``tools`` (split
+    ``render_mode`` (None, ``"rgb_array"``, ``"human"``), ``task`` (``"use"``) and every field
+    of the task's config (``hand_env.tasks.TASKS[task].config_type``: :class:`UseConfig`,
+    :class:`HoldConfig`, :class:`TableConfig` in :mod:`hand_env.tasks.config`) as a keyword; a
+    keyword the task does not take raises ``TypeError``. The in-hand tasks': ``tools`` (split
     name or list of ToolSpec, default ``"train"``), ``action_mode`` (``"joint"`` or
     ``"fingertip"``), ``ik_iterations`` (1, fingertip mode), ``frame_skip`` (10),
     ``close_time`` (1.0 s), ``release_time`` (0.4 s), ``pulse_time`` (0.2 s),
@@ -252,11 +257,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``strike_speed`` (1.2 m/s, use task), ``clamp_spring_torque`` (0.25 N m, use task: the
     return spring of a clamp without one), ``perturb_scale`` (1.0),
     ``position_noise`` (0.003 m), ``rotation_noise`` (5 deg), ``clearance`` (0.002 m),
-    ``width`` / ``height`` (480 x 360 px). The table task's keywords (``grasp_time``,
-    ``lift_time``, ``hold_time``, ``lift_height``, ``table_position_range``,
-    ``table_position_tolerance``, ``wrist_speed``, ``wrist_turn_speed``,
-    ``reach_reward_weight``, ``lift_reward_weight``) are
-    :class:`~hand_env.table_env.ToolGraspTableEnv`'s; the tasks here ignore them.
+    ``width`` / ``height`` (480 x 360 px). The table task's keywords are given in
+    :mod:`hand_env.tasks.table`.
 
     ``env.unwrapped.model`` / ``data`` are the ``MjModel`` / ``MjData`` being stepped. One
     world is compiled per tool topology (kind and variant) and reused, so these objects change
@@ -264,49 +266,34 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
-    _on_table = False  # ToolGraspTableEnv: the table task's worlds and action
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
-        unknown = sorted(set(kwargs) - set(TaskConfig.field_names()))
-        if unknown:
-            # Python's own wording first: clients such as TorchRL retry without a keyword
-            # when the error says "unexpected keyword argument"
-            raise TypeError(
-                f"{type(self).__name__}.__init__() got an unexpected keyword argument "
-                f"{unknown[0]!r} (unknown: {unknown}); expected render_mode or one of "
-                f"{sorted(TaskConfig.field_names())}"
-            )
+        task = kwargs.pop("task", "use")
+        self.config = c = config_for(task, kwargs, type(self).__name__)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise TaskConfigError(
                 f"render_mode = {render_mode!r}: expected None or one of "
                 f"{self.metadata['render_modes']}"
             )
-        self.config = c = TaskConfig(**kwargs)
-        task_type = TASKS[c.task]
-        if task_type.on_table != self._on_table:
-            raise TaskConfigError(
-                f"task = {c.task!r} in {type(self).__name__}: the table task runs in "
-                "ToolGraspTableEnv (gym.make('ToolGraspTable-v0')), the others in ToolGraspEnv"
-            )
         self.render_mode = render_mode
         install_mujoco_warning_handler()  # MuJoCo's warnings reach info and PhysicsWarning
+        self.frame_skip = c.frame_skip
         self._pool = ToolPool(c.tools)
-        self._worlds = WorldCache(table=self._on_table)
+        rules = task_type(c.task)
+        self._worlds = rules.make_worlds()
         self._readouts: dict[str, Readouts] = {}
         self._renderer = WorldRenderer(c.width, c.height)
         self._world = self._worlds.get(self._pool.tools[0])
-        self._obs = ObservationBuilder(self._world.hand.joint_range, table=self._on_table)
-        self._read = self._readouts_for(self._world)
-
-        self.frame_skip = c.frame_skip
         self.dt = c.frame_skip * float(self._world.model.opt.timestep)  # (s) control period
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
-        self.task = task_type(c, self.dt)
+        self.task = rules(c, self.dt)
         self.schedule = self.task.schedule
+        self._obs = ObservationBuilder(self._world.hand.joint_range, self.task.observation)
+        self._read = self._readouts_for(self._world)
 
         hand = self._world.hand
         self.joint_names: tuple[str, ...] = hand.joint_names
-        # the fingers' actuators, then (on the table) the arm's
+        # the fingers' actuators, then the arm's (a world with an arm)
         self._actuators = _index_or_slice(
             np.concatenate([hand.actuator_ids, self._world.arm_actuators])
         )
@@ -320,13 +307,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             else JointController(self.codec)
         )
         self.finger_controller = fingers
-        self.controller: Controller = (
-            ArmController(
-                fingers, WristController(c.wrist_speed * self.dt, c.wrist_turn_speed * self.dt)
-            )
-            if self._on_table
-            else fingers
-        )
+        self.controller = self.task.make_controller(fingers)
         dim = self.controller.action_dim
         self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
         self._action_buffer = np.zeros(dim)
@@ -344,7 +325,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     def _readouts_for(self, world: ToolWorld) -> Readouts:
         read = self._readouts.get(world.topology)
         if read is None or read.world is not world:
-            read = self._readouts[world.topology] = Readouts(world)
+            extra = [name for name, _, _ in self.task.observation.extra_sensed]
+            read = self._readouts[world.topology] = Readouts(world, extra)
             self._obs.check_sensor_runs(read.observation_runs)
         return read
 
@@ -424,9 +406,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
             fingers = self.codec.targets_to_units(t).astype(np.float32)
         else:
             fingers = self.codec.joints_to_action(self._ik.solve_command(t).qpos)
-        if self._on_table:
-            return np.concatenate([np.zeros(WristController.action_dim, np.float32), fingers])
-        return fingers
+        return self.controller.action_of_fingers(fingers)
 
     # -- reset and step ---------------------------------------------------------------------
 
@@ -540,7 +520,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     # -- pickling: the configuration and the random state; the worlds are rebuilt ----------
 
     def __getstate__(self) -> dict[str, Any]:
-        kwargs = {f: getattr(self.config, f) for f in TaskConfig.field_names()}
+        kwargs = {f: getattr(self.config, f) for f in self.config.field_names()}
         return {
             "render_mode": self.render_mode,
             "kwargs": kwargs,

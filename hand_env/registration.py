@@ -29,7 +29,6 @@ ENV_IDS: dict[str, dict[str, str]] = {
     TABLE_ENV_ID: {"task": "table"},
 }
 """Each registered id and the keywords it fixes."""
-_ENTRY_POINTS = {TABLE_ENV_ID: "hand_env.table_env:ToolGraspTableEnv"}
 _MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS}
 
 
@@ -40,7 +39,7 @@ def register_envs() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point=_ENTRY_POINTS.get(env_id, "hand_env.env:ToolGraspEnv"),
+            entry_point="hand_env.env:ToolGraspEnv",
             max_episode_steps=_MAX_STEPS.get(env_id, MAX_EPISODE_STEPS),
             kwargs=dict(kwargs),
         )

@@ -93,10 +93,10 @@ def load(
 
     Args:
         task_name: one of :data:`TASK_NAMES` (``"hold"``, ``"use"``; ``"table"``: over a
-            :class:`~hand_env.table_env.ToolGraspTableEnv`).
+            :mod:`hand_env.tasks.table`).
         task_kwargs: ``{"random": seed}`` seeds the first episode (dm_control's key).
-        environment_kwargs: any :class:`~hand_env.tasks.TaskConfig` keyword (``tools``,
-            ``action_mode``, reward weights, ...).
+        environment_kwargs: any keyword the task's config takes (``tools``, ``action_mode``,
+            reward weights, ...: ``hand_env.tasks.TASKS[task_name].config_type``).
     """
     if task_name not in TASK_NAMES:
         raise ValueError(f"task_name = {task_name!r}: expected one of {TASK_NAMES}")
@@ -104,8 +104,4 @@ def load(
     seed = task_kwargs.pop("random", None)
     if task_kwargs:
         raise ValueError(f"unknown task_kwargs {sorted(task_kwargs)}: expected only 'random'")
-    if task_name == "table":
-        from hand_env.table_env import ToolGraspTableEnv
-
-        return ToolGraspDmEnv(ToolGraspTableEnv(**(environment_kwargs or {})), seed)
     return ToolGraspDmEnv(ToolGraspEnv(task=task_name, **(environment_kwargs or {})), seed)

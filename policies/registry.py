@@ -13,7 +13,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hand_env import ToolGraspEnv, ToolGraspTableEnv
+from hand_env import ToolGraspEnv
 from policies.base import Policy
 
 __all__ = [
@@ -96,7 +96,7 @@ def _load_agent(spec: PolicySpec, env: gym.Env) -> Any:
     return agent
 
 
-def build_table_policy(spec: PolicySpec, env: ToolGraspTableEnv) -> tuple[Policy, gym.Env]:
+def build_table_policy(spec: PolicySpec, env: ToolGraspEnv) -> tuple[Policy, gym.Env]:
     """The table policy ``spec`` names on ``env`` (joint mode), and the env it acts in (the
     residual agent's: ``env`` wrapped)."""
     if env.config.action_mode != "joint":
@@ -145,7 +145,7 @@ def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, 
     floor baselines, fingertip mode for the BPNN and the agents; on the table, joint mode for
     every policy, see :func:`build_table_policy`)."""
     if spec.task == "table":
-        return build_table_policy(spec, ToolGraspTableEnv(tools="paper"))
+        return build_table_policy(spec, ToolGraspEnv(task="table", tools="paper"))
     if spec.kind in ("random", "scripted", "planner", "stored_plans"):
         env = ToolGraspEnv(tools="paper", task=spec.task)
         if spec.kind == "random":

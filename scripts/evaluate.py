@@ -28,12 +28,12 @@ from typing import Any
 
 import gymnasium as gym
 
-from hand_env import ToolGraspEnv, ToolGraspTableEnv, tool_split
-from hand_env.tasks import TASK_NAMES, TaskConfig
+from hand_env import ToolGraspEnv, tool_split
+from hand_env.tasks import TASK_NAMES, TASKS, EnvConfig
 from hand_env.tools import SPLITS
 from policies.baselines.fist import ScriptedClosePolicy
 from policies.baselines.random_actions import RandomPolicy
-from policies.benchmark.cli import add_config_arguments, config_from_arguments
+from policies.benchmark.cli import add_config_arguments, config_from_arguments, flag_of
 from policies.benchmark.evaluation import (
     Policy,
     evaluate,
@@ -49,15 +49,26 @@ from policies.planner.policy import PlannerPolicy
 from policies.registry import PolicyError, PolicySpec, build_table_policy
 
 ENV_SET_HERE = ("tools", "action_mode")
-"""TaskConfig fields this script sets itself: the tools (each split's), the action mode (the
+"""Config fields this script sets itself: the tools (each split's), the action mode (the
 policy's)."""
+TASK_CONFIGS: tuple[type[EnvConfig], ...] = tuple(
+    TASKS[name].config_type for name in ("use", "hold", "table")
+)
+"""Every task's config, the default task's first (its ``--task`` default is the flag's)."""
 
 
 def _env(args: argparse.Namespace, action_mode: str) -> ToolGraspEnv:
-    keywords = dataclasses.asdict(config_from_arguments(TaskConfig, args, tools="paper"))
+    config = TASKS[args.task].config_type
+    own = set(config.field_names())
+    for other in TASK_CONFIGS:
+        for f in dataclasses.fields(other):
+            if f.name not in own and getattr(args, f.name) != f.default:
+                raise SystemExit(
+                    f"error: {flag_of(f.name)} is not a keyword of --task {args.task} (it is "
+                    f"{other.__name__}'s)"
+                )
+    keywords = dataclasses.asdict(config_from_arguments(config, args, tools="paper"))
     keywords["action_mode"] = action_mode
-    if keywords["task"] == "table":
-        return ToolGraspTableEnv(**keywords)
     return ToolGraspEnv(**keywords)
 
 
@@ -93,7 +104,7 @@ def _servoed(policy: Any, env: gym.Env, args: argparse.Namespace) -> Any:
 
 def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
     env = _env(args, "joint")
-    assert isinstance(env, ToolGraspTableEnv)
+    assert isinstance(env, ToolGraspEnv) and env.config.task == "table"
     if name in ("bpnn", "bpnn+ppo") and (args.bpnn is None or args.head is None):
         raise SystemExit(
             f"error: --task table --policies {name} needs --bpnn CHECKPOINT and --head "
@@ -154,13 +165,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--n", type=int, default=None, help="tools per split (default: all)")
     parser.add_argument("--seed", type=int, default=0)
-    env_flags = parser.add_argument_group("the env (every TaskConfig field but these two)")
-    add_config_arguments(
-        env_flags,
-        TaskConfig,
-        exclude=ENV_SET_HERE,
-        choices={"task": TASK_NAMES, "reward_type": ("dense", "sparse")},
+    env_flags = parser.add_argument_group(
+        "the env (every field of the tasks' configs but tools and action_mode)"
     )
+    added: set[str] = set(ENV_SET_HERE)
+    for config in TASK_CONFIGS:
+        add_config_arguments(
+            env_flags,
+            config,
+            exclude=added,
+            choices={"task": TASK_NAMES, "reward_type": ("dense", "sparse")},
+        )
+        added |= set(config.field_names())
     parser.add_argument("--episodes-per-tool", type=int, default=1)
     parser.add_argument("--json", type=Path, help="write every number to this JSON file")
     args = parser.parse_args(argv)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_env.tasks import TASKS, TaskConfig
+from hand_env.tasks import TASKS
 from hand_env.tools import tool_split
 from policies.benchmark.cli import add_config_arguments, config_from_arguments
 from policies.benchmark.files import save_figure
@@ -48,7 +48,7 @@ def rules_report(policy: BPNNPolicy, split: str, task: str = "use") -> dict[str,
     "no style" or "ambiguous", and the gesture accuracy against the knowledge base's rule,
     over all of them and over the unflagged ones; beside them, how many lie outside their
     style's training ranges, and how many wrong judgements neither check flags."""
-    rules = TASKS[task](TaskConfig(task=task), 0.04)
+    rules = TASKS[task](TASKS[task].config_type(task=task), 0.04)
     rows = [
         (tool, command)
         for tool in tool_split(split)

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from hand_env import ToolGraspEnv
-from hand_env.sim.observation import OBSERVATION_STRUCTURE
+from hand_env.tasks import OBSERVATION_STRUCTURE
 from policies.bpnn.network import BPNN, BPNNError, BPNNPolicy, TrainConfig, train_network
 from policies.planner.knowledge_base import FORMAT_VERSION, GraspDataset
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from hand_env.tasks import TaskConfig
+from hand_env.tasks import TableConfig, UseConfig
 from policies.benchmark.cli import add_config_arguments, config_from_arguments, field_docs, flag_of
 from policies.bpnn.network import TrainConfig
 from policies.rl.training import RunConfig
@@ -63,7 +63,8 @@ def test_flags_take_each_fields_type_default_and_doc() -> None:
     [
         ("finetune_sb3.py", RunConfig, ()),
         ("train_bpnn.py", TrainConfig, ()),
-        ("evaluate.py", TaskConfig, ("tools", "action_mode")),
+        ("evaluate.py", UseConfig, ("tools", "action_mode")),
+        ("evaluate.py", TableConfig, ("tools", "action_mode")),
     ],
 )
 def test_every_config_field_is_a_documented_flag_of_its_script(

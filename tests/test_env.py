@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import hand_env
-from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv, ToolGraspTableEnv
+from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, MAX_EPISODE_STEPS
 from hand_env.sim.diagnostics import install_mujoco_warning_handler
-from hand_env.tasks import HoldTask, TaskConfig, TaskConfigError
+from hand_env.tasks import HoldConfig, HoldTask, TaskConfigError, UseConfig
 from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
 
 
@@ -91,7 +91,7 @@ def test_observation_reads_the_state() -> None:
 
 
 def test_the_sensed_slices_are_the_sensors_gathered_in_order() -> None:
-    for env in (make(tools="test"), ToolGraspTableEnv(tools="test")):
+    for env in (make(tools="test"), ToolGraspEnv(task="table", tools="test")):
         env.reset(seed=3)
         fist = np.zeros(env.action_space.shape, np.float32)
         fist[-21:] = closed_hand_action(env.joint_names)
@@ -405,7 +405,17 @@ def test_a_warning_handler_of_the_users_own_is_left_alone() -> None:
         mujoco.set_mju_user_warning(ours)
 
 
-def test_the_docstring_names_every_keyword() -> None:
+def test_the_docstring_names_every_in_hand_keyword() -> None:
     doc = ToolGraspEnv.__doc__ or ""
-    missing = [name for name in TaskConfig.field_names() if f"``{name}``" not in doc]
+    names = set(UseConfig.field_names()) | set(HoldConfig.field_names())
+    missing = [name for name in sorted(names) if f"``{name}``" not in doc]
     assert not missing, f"ToolGraspEnv's docstring does not document {missing}"
+
+
+def test_each_task_refuses_the_keywords_of_another_in_pythons_words() -> None:
+    with pytest.raises(TypeError, match="unexpected keyword argument 'twist_force'"):
+        ToolGraspEnv(task="hold", twist_force=1.0)
+    with pytest.raises(TypeError, match="the 'table' task takes it"):
+        gym.make(ENV_ID, wrist_speed=0.1)
+    with pytest.raises(TaskConfigError, match="task = 'use' in HoldConfig: expected 'hold'"):
+        HoldConfig(task="use")

@@ -67,7 +67,7 @@ def test_the_same_seed_and_actions_give_the_same_episode(env_id: str, mode: str)
 
 @pytest.mark.parametrize(("env_id", "mode"), CASES, ids=IDS)
 def test_a_pickled_env_goes_on_identically(env_id: str, mode: str) -> None:
-    env = gym.make(env_id, action_mode=mode, tools="test", close_time=0.8).unwrapped
+    env = gym.make(env_id, action_mode=mode, tools="test", pulse_time=0.16).unwrapped
     env.reset(seed=5)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.config == env.config

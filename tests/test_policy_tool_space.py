@@ -24,7 +24,6 @@ from hand_env import (
     Cylinder,
     Plate,
     ToolGraspEnv,
-    ToolGraspTableEnv,
     ToolSpec,
     ToolSpecError,
 )
@@ -67,7 +66,7 @@ def _spec(name: str, task: str, folder: Path) -> PolicySpec:
         return PolicySpec(name, task=task)
     if name == "ppo":  # from scratch: an untrained agent on the env the spec builds
         env = (
-            ToolGraspTableEnv(tools="paper")
+            ToolGraspEnv(task="table", tools="paper")
             if task == "table"
             else ToolGraspEnv(tools="paper", task=task, action_mode="fingertip")
         )

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hand_env import Stick, ToolGraspTableEnv
+from hand_env import Stick, ToolGraspEnv
 from policies.baselines.centre_grasp import CentreGraspPolicy
 from policies.bpnn.table import BPNNTablePolicy
 from policies.registry import PolicyError, PolicySpec, build_policy, build_table_policy
@@ -17,7 +17,9 @@ HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
 
 def test_the_table_specs_build_the_table_policies_in_joint_mode() -> None:
     policy, env = build_policy(PolicySpec("scripted", task="table"))
-    assert isinstance(policy, CentreGraspPolicy) and isinstance(env, ToolGraspTableEnv)
+    assert isinstance(policy, CentreGraspPolicy) and (
+        isinstance(env, ToolGraspEnv) and env.config.task == "table"
+    )
     policy, env = build_policy(PolicySpec("random", seed=3, task="table"))
     obs, _ = env.reset(seed=0)
     assert env.action_space.contains(policy.predict(obs)[0].astype(np.float32))
@@ -27,7 +29,7 @@ def test_the_table_specs_build_the_table_policies_in_joint_mode() -> None:
 def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> None:
     from tests.test_table_bpnn import _policy_and_head
 
-    env = ToolGraspTableEnv(tools=[HANDLE])
+    env = ToolGraspEnv(task="table", tools=[HANDLE])
     with pytest.raises(PolicyError, match="needs a BPNN checkpoint and its wrist head"):
         build_table_policy(PolicySpec("bpnn", task="table"), env)
     _, bpnn_path, head_path = _policy_and_head(tmp_path)
@@ -51,7 +53,7 @@ def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> N
     with pytest.raises(PolicyError, match="joint mode"):
         build_table_policy(
             PolicySpec("random", task="table"),
-            ToolGraspTableEnv(tools=[HANDLE], action_mode="fingertip"),
+            ToolGraspEnv(task="table", tools=[HANDLE], action_mode="fingertip"),
         )
     with pytest.raises(ValueError, match="stored plans replay in-hand"):
         PolicySpec("stored_plans", task="table")

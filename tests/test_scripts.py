@@ -192,9 +192,9 @@ def test_evaluate_script_runs_the_table_task_and_refuses_what_it_lacks(tmp_path:
     assert refused.returncode != 0 and "needs --agent MODEL_ZIP" in refused.stderr
     from stable_baselines3 import PPO
 
-    from hand_env import ToolGraspTableEnv
+    from hand_env import ToolGraspEnv
 
-    fingertip = PPO("MlpPolicy", ToolGraspTableEnv(tools="paper", action_mode="fingertip"))
+    fingertip = PPO("MlpPolicy", ToolGraspEnv(task="table", tools="paper", action_mode="fingertip"))
     fingertip.save(tmp_path / "fingertip.zip")  # untrained: acts on 6 + 15 values, not 6 + 21
     agent = ["--policies", "ppo", "--agent", str(tmp_path / "fingertip.zip")]
     refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, *agent)

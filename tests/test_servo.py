@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hand_env import Cylinder, Gun, ToolGraspEnv, ToolGraspTableEnv, tool_split
+from hand_env import Cylinder, Gun, ToolGraspEnv, tool_split
 from hand_env.sim.hand import HandIndex, load_hand_model
-from hand_env.sim.observation import OBSERVATION_STRUCTURE as S
+from hand_env.tasks import OBSERVATION_STRUCTURE as S
 from policies.bpnn.network import BPNNPolicy
 from policies.planner.grasp_planner import Teacher
 from policies.planner.servo import ServoConfig, ServoedPolicy, TriggerServo
@@ -124,7 +124,7 @@ def test_misuse_is_refused_clearly() -> None:
         with pytest.raises(ValueError, match=says):
             ServoConfig(**bad)
     with pytest.raises(ValueError, match="the trigger servo acts in ToolGrasp-v0"):
-        TriggerServo.for_env(ToolGraspTableEnv(tools="paper"))
+        TriggerServo.for_env(ToolGraspEnv(task="table", tools="paper"))
     servo = TriggerServo.for_env(ToolGraspEnv(tools="paper"))
     with pytest.raises(ValueError, match=r"observation of shape \(10,\)"):
         servo.correct(np.zeros(10), np.zeros(21))

@@ -9,13 +9,20 @@ import mujoco
 import numpy as np
 import pytest
 
-from hand_env import Clamp, Gun, Stick, ToolGraspEnv, ToolGraspTableEnv
+from hand_env import Clamp, Gun, Stick, ToolGraspEnv
 from hand_env.registration import TABLE_ENV_ID, TABLE_MAX_EPISODE_STEPS
 from hand_env.sim.arm import ARM_SERVO, WristController, home_wrist_rotation
-from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.sim.observation import features_from_observation
 from hand_env.sim.rest import rest_pose
 from hand_env.sim.scene import TABLE_CENTRE, TABLE_TOP
-from hand_env.tasks import TableTask, TaskConfig, TaskConfigError
+from hand_env.tasks import (
+    TABLE_OBSERVATION_STRUCTURE,
+    EnvConfig,
+    TableConfig,
+    TableTask,
+    TaskConfigError,
+)
+from hand_env.tasks import table as table_task
 from hand_env.tools import tool_split
 from policies.baselines.centre_grasp import CentreGraspPolicy
 from tests.conftest import count_steps
@@ -23,11 +30,11 @@ from tests.conftest import count_steps
 HAMMER = Stick(variant="hammer", radius=0.014, length=0.3)
 
 
-def table_env(*tools: object, **kwargs: object) -> ToolGraspTableEnv:
-    return ToolGraspTableEnv(tools=list(tools) or "paper", **kwargs)  # type: ignore[arg-type]
+def table_env(*tools: object, **kwargs: object) -> ToolGraspEnv:
+    return ToolGraspEnv(task="table", tools=list(tools) or "paper", **kwargs)  # type: ignore[arg-type]
 
 
-def still(env: ToolGraspTableEnv) -> np.ndarray:
+def still(env: ToolGraspEnv) -> np.ndarray:
     """No wrist motion, the fingers held at the flat start posture."""
     fingers = env.codec.joints_to_action(env._world.hand.flat_posture)
     return np.concatenate([np.zeros(6, np.float32), fingers])
@@ -35,7 +42,7 @@ def still(env: ToolGraspTableEnv) -> np.ndarray:
 
 def test_registration_and_spaces() -> None:
     env = gym.make(TABLE_ENV_ID, tools="test")
-    assert isinstance(env.unwrapped, ToolGraspTableEnv)
+    assert isinstance(env.unwrapped, ToolGraspEnv) and env.unwrapped.config.task == "table"
     assert isinstance(env.unwrapped.task, TableTask)
     assert env.spec is not None and env.spec.max_episode_steps == TABLE_MAX_EPISODE_STEPS
     assert env.unwrapped.task.length == TABLE_MAX_EPISODE_STEPS
@@ -198,7 +205,9 @@ def test_phases_and_observation_follow_the_table_schedule() -> None:
     # never lifted: the tool counts as dropped on the first step of the hold phase
     assert terminated and seen[-1] == "hold" and info["reward_drop"] < 0
     assert seen.count("grasp") == 75 and seen.count("lift") == 25
-    assert features_from_observation(obs)[0] == 1.0 + 1.0  # a stick (type 2)
+    assert (
+        features_from_observation(obs, TABLE_OBSERVATION_STRUCTURE)[0] == 1.0 + 1.0
+    )  # a stick (type 2)
 
 
 def test_reward_is_the_sum_of_its_terms_and_reaching_pays() -> None:
@@ -221,14 +230,14 @@ def test_reward_is_the_sum_of_its_terms_and_reaching_pays() -> None:
 
 
 def test_bad_input_is_refused_clearly() -> None:
-    with pytest.raises(TaskConfigError, match="table task runs in ToolGraspTableEnv"):
-        ToolGraspEnv(task="table")
-    with pytest.raises(TaskConfigError, match="the others in ToolGraspEnv"):
-        ToolGraspTableEnv(task="use")
+    with pytest.raises(TypeError, match="unexpected keyword argument 'close_time'"):
+        ToolGraspEnv(task="table", close_time=1.0)
+    with pytest.raises(TypeError, match="the 'table' task takes it"):
+        ToolGraspEnv(task="use", lift_height=0.1)
     with pytest.raises(TaskConfigError, match="lift_height = 0.5"):
-        ToolGraspTableEnv(lift_height=0.5)
+        ToolGraspEnv(task="table", lift_height=0.5)
     with pytest.raises(TaskConfigError, match="wrist_speed = -1"):
-        ToolGraspTableEnv(wrist_speed=-1)
+        ToolGraspEnv(task="table", wrist_speed=-1)
     env = table_env(Clamp())
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"expected \(27,\) normalized wrist motion"):
@@ -243,23 +252,11 @@ def test_bad_input_is_refused_clearly() -> None:
         CentreGraspPolicy.for_env(ToolGraspEnv(tools=[Clamp()]))
 
 
-def test_the_docstring_names_every_table_keyword() -> None:
-    doc = ToolGraspTableEnv.__doc__ or ""
-    table_fields = [
-        "grasp_time",
-        "lift_time",
-        "hold_time",
-        "lift_height",
-        "table_position_range",
-        "table_position_tolerance",
-        "wrist_speed",
-        "wrist_turn_speed",
-        "reach_reward_weight",
-        "lift_reward_weight",
-    ]
-    assert set(table_fields) <= set(TaskConfig.field_names())
-    missing = [name for name in table_fields if f"``{name}``" not in doc]
-    assert not missing, f"ToolGraspTableEnv's docstring does not document {missing}"
+def test_the_task_card_names_every_table_keyword() -> None:
+    doc = table_task.__doc__ or ""
+    own = set(TableConfig.field_names()) - set(EnvConfig.field_names())
+    missing = [name for name in sorted(own) if f"``{name}``" not in doc]
+    assert not missing, f"hand_env.tasks.table's docstring does not document {missing}"
     assert f"{TABLE_TOP * 100:.0f} cm" in doc
 
 
@@ -297,7 +294,7 @@ def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
         MotionExecutor(table_env(HAMMER, action_mode="fingertip"))
 
 
-def closed_hand_action_for(env: ToolGraspTableEnv) -> np.ndarray:
+def closed_hand_action_for(env: ToolGraspEnv) -> np.ndarray:
     from policies.baselines.fist import closed_hand_action
 
     return closed_hand_action(env.joint_names)

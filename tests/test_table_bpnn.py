@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hand_env import Stick, ToolGraspTableEnv
+from hand_env import Stick, ToolGraspEnv
 from policies.bpnn.network import BPNNPolicy
 from policies.bpnn.table import BPNNTablePolicy, HeadError, WristHead, head_source
 from tests.test_bpnn import synthetic
@@ -62,7 +62,7 @@ def test_the_policy_puts_the_palm_down_over_the_tool_from_the_observation_alone(
     bpnn = BPNNPolicy.fit(features, gestures, tips)[0]
     yaw, height = 0.7, 0.004
     head = WristHead.fit(np.array([6, 7]), np.array([[yaw, 0.0, 0.0, height, 1.0, 0.6]] * 2))
-    env = ToolGraspTableEnv(tools=[HANDLE])
+    env = ToolGraspEnv(task="table", tools=[HANDLE])
     policy = BPNNTablePolicy(bpnn, head, env)
     s = env.observation_structure
     for seed in range(3):
@@ -103,9 +103,9 @@ def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: P
 
     bpnn, _, head_path = _policy_and_head(tmp_path)
     head = WristHead.load(head_path)
-    alone_env = ToolGraspTableEnv(tools=[HANDLE])
+    alone_env = ToolGraspEnv(task="table", tools=[HANDLE])
     alone = BPNNTablePolicy(bpnn, head, alone_env)
-    wrapped_env = ToolGraspTableEnv(tools=[HANDLE])
+    wrapped_env = ToolGraspEnv(task="table", tools=[HANDLE])
     wrapped = BPNNResidualWrapper(wrapped_env, BPNNTablePolicy(bpnn, head, wrapped_env), 0.2)
     a_obs, _ = alone_env.reset(seed=3)
     w_obs, _ = wrapped.reset(seed=3)
@@ -116,7 +116,7 @@ def test_a_zero_residual_on_the_table_is_the_bpnn_table_policy_alone(tmp_path: P
         assert a_reward == w_reward
     expected = r"expected a BPNNPolicy \(alone or in a ServoedPolicy\) on ToolGrasp-v0"
     with pytest.raises(ValueError, match=expected):
-        BPNNResidualWrapper(ToolGraspTableEnv(tools=[Gun()]), bpnn, 0.2)
+        BPNNResidualWrapper(ToolGraspEnv(task="table", tools=[Gun()]), bpnn, 0.2)
 
 
 @pytest.mark.integration

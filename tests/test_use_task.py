@@ -11,7 +11,7 @@ import pytest
 import hand_env.tools.stick as stick_module
 from hand_env import Clamp, Cylinder, Gun, Stick, ToolGraspEnv
 from hand_env.registration import ENV_ID
-from hand_env.tasks import TASKS, TRIGGER_TARGETS, TaskConfig, UseTask, use_condition
+from hand_env.tasks import TASKS, TRIGGER_TARGETS, HoldConfig, UseConfig, UseTask, use_condition
 from hand_env.tools import CLAMP_MAX_OPEN, tool_split
 from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
 from policies.benchmark.evaluation import evaluate
@@ -209,12 +209,12 @@ def test_the_support_yields_so_that_the_grasp_carries_the_tool_at_release() -> N
 
 
 def test_the_support_yield_is_configurable_and_checked() -> None:
-    from hand_env.tasks import TaskConfig, TaskConfigError
+    from hand_env.tasks import HoldConfig, TaskConfigError, UseConfig
 
-    assert TaskConfig().support_yield_time is None
+    assert UseConfig().support_yield_time is None
     hold = ToolGraspEnv(tools=[Gun()], task="hold", support_yield_time=0.2)
-    assert sum(t > 0 for t in hold.task._support_timeconst) == 5  # the hold task honours it
-    assert not any(ToolGraspEnv(tools=[Gun()], task="hold").task._support_timeconst)
+    assert sum(t > 0 for t in hold.task.support.timeconst) == 5  # the hold task honours it
+    assert not any(ToolGraspEnv(tools=[Gun()], task="hold").task.support.timeconst)
     for bad, says in (
         (-0.1, r"support_yield_time = -0.1: expected None or a time in \[0, close_time"),
         (2.0, r"support_yield_time = 2.0: expected None or a time in \[0, close_time = 1.0\]"),
@@ -222,9 +222,11 @@ def test_the_support_yield_is_configurable_and_checked() -> None:
         ("0.2", "support_yield_time = '0.2'"),
     ):
         with pytest.raises(TaskConfigError, match=says):
-            TaskConfig(support_yield_time=bad)  # type: ignore[arg-type]
-    with pytest.raises(TaskConfigError, match="the table task has no support"):
-        TaskConfig(task="table", support_yield_time=0.1)
+            UseConfig(support_yield_time=bad)  # type: ignore[arg-type]
+        with pytest.raises(TaskConfigError, match=says):
+            HoldConfig(support_yield_time=bad)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="unexpected keyword argument 'support_yield_time'"):
+        ToolGraspEnv(task="table", support_yield_time=0.1)
 
 
 def test_use_conditions() -> None:
@@ -242,7 +244,7 @@ def test_use_conditions() -> None:
 
 
 def test_evaluation_commands_cover_each_use_condition_once_per_run() -> None:
-    task = UseTask(TaskConfig(), 0.04)
+    task = UseTask(UseConfig(), 0.04)
     for tool, conditions in (
         (Gun(), {"trigger carry", "trigger half", "trigger full"}),
         (Clamp(), {"clamp shut", "clamp half", "clamp open"}),
@@ -262,7 +264,7 @@ def test_evaluation_commands_cover_each_use_condition_once_per_run() -> None:
     openings = [c for o in range(20) for c in task.evaluation_commands(Clamp(), o, 3, seed=0)]
     assert len({round(float(c), 6) for c in openings}) == 60  # type: ignore[arg-type]
     assert task.evaluation_commands(Cylinder(), 0, 3, seed=0) == [None, None, None]
-    hold = TASKS["hold"](TaskConfig(task="hold"), 0.04)
+    hold = TASKS["hold"](HoldConfig(), 0.04)
     assert hold.evaluation_commands(Gun(), 0, 3, seed=0) == [None, None, None]  # the default
     with pytest.raises(ValueError, match="ordinal = -1"):
         task.evaluation_commands(Gun(), -1, 3, seed=0)

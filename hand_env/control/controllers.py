@@ -119,6 +119,10 @@ class Controller:
         """The episode's starting state is set: ``arm_positions`` are the arm's joint positions
         (none without an arm)."""
 
+    def action_of_fingers(self, finger_action: np.ndarray) -> np.ndarray:
+        """The whole action whose finger part is ``finger_action`` (float32; here the same)."""
+        return np.asarray(finger_action, np.float32)
+
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         """Actuator targets for ``action`` (clipped to [-1, 1], float64); ``commit`` False
         leaves the controller's state as it was. The result may be an internal buffer."""
@@ -211,6 +215,11 @@ class ArmController(Controller):
 
     def start(self, arm_positions: np.ndarray) -> None:
         self.wrist.reset(arm_positions)
+
+    def action_of_fingers(self, finger_action: np.ndarray) -> np.ndarray:
+        """The whole action: the wrist's part 0 (its target stays), then ``finger_action``."""
+        wrist = np.zeros(self.wrist.action_dim, np.float32)
+        return np.concatenate([wrist, np.asarray(finger_action, np.float32)])
 
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         n = self.wrist.action_dim

@@ -1,27 +1,27 @@
 """The ToolGrasp observation: its layout, its bounds and its assembly.
 
-The first six slices are MuJoCo sensors of the world (read by index from ``sensordata``); the
+The first slices are MuJoCo sensors of the world (read by index from ``sensordata``); the
 rest are the tool's state, the episode's command and constants, and the phase clock. Every
-observation is clipped to its bounds and returned as a fresh float32 array.
-
-The table task's observation (:data:`TABLE_OBSERVATION_STRUCTURE`) adds four sensed slices
-after ``touch`` (the wrist's and the tool's pose in the table frame) and has five phases.
+observation is clipped to its bounds and returned as a fresh float32 array. Each task names its
+layout (:class:`ObservationLayout`): the in-hand one, with any sensed slices of its own after
+``touch`` and as many phases as its schedule has.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from hand_env.sim.hand import FINGERS
-from hand_env.tasks.schedule import Phase, TablePhase
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX, ToolFeatures
 
 __all__ = [
-    "OBSERVATION_STRUCTURE",
-    "TABLE_OBSERVATION_STRUCTURE",
+    "SENSED",
     "ObservationBuilder",
+    "ObservationLayout",
     "features_from_observation",
 ]
 
@@ -31,77 +31,81 @@ _FINGERTIP_BOUND = 0.25  # (m) every fingertip stays inside this box around the 
 _TOOL_POS_BOUND = 0.5  # (m) tool positions relative to the palm are clipped to this box
 _QVEL_BOUND = 100.0  # (rad/s) far above what the damped finger servos reach; clipped
 _TOUCH_BOUND = 200.0  # (N) ten times a fingertip's force; clipped
-_TABLE_POS_BOUND = 0.5  # (m) positions in the table frame are clipped to this box
-
-LAYOUT: dict[str, int] = {
-    "qpos": _N_JOINTS,
-    "qvel": _N_JOINTS,
-    "fingertips": 3 * len(FINGERS),
-    "tool_pos": 3,
-    "tool_quat": 4,
-    "touch": len(FINGERS) + 1,
-    "tool_state": 1,
-    "target_state": 1,
-    "tool_type": 3,
-    "open_state": 1,
-    "envelope_radius": 1,
-    "phase": len(Phase),
-    "phase_progress": 1,
-}
-"""Observation slices in order, with their sizes."""
 
 SENSED = ("qpos", "qvel", "fingertips", "tool_pos", "tool_quat", "touch")
-"""The slices that come straight from MuJoCo sensors, in order."""
-
-TABLE_SENSED = (*SENSED, "wrist_pos", "wrist_quat", "tool_table_pos", "tool_table_quat")
-"""The table observation's sensed slices, in order."""
-_TABLE_EXTRA = {"wrist_pos": 3, "wrist_quat": 4, "tool_table_pos": 3, "tool_table_quat": 4}
+"""The slices every observation takes straight from MuJoCo sensors, in order."""
 
 
-def _table_layout() -> dict[str, int]:
-    layout: dict[str, int] = {}
-    for name, size in LAYOUT.items():
-        layout[name] = len(TablePhase) if name == "phase" else size
-        if name == "touch":
-            layout.update(_TABLE_EXTRA)
-    return layout
+@dataclass(frozen=True)
+class ObservationLayout:
+    """The slices of a task's observation, in order: the sensed ones (:data:`SENSED`, then
+    ``extra_sensed``), the tool's state, the command, the BPNN features, ``phases`` one-hot
+    phase entries and the phase's progress.
 
+    Attributes:
+        phases: how many phases the task's schedule has.
+        extra_sensed: (name, size, bound) of each sensed slice after ``touch``: the world's
+            sensor group of that name, clipped to +- bound.
+    """
 
-TABLE_LAYOUT = _table_layout()
+    phases: int
+    extra_sensed: tuple[tuple[str, int, float], ...] = ()
 
-
-def _slices(layout: dict[str, int]) -> dict[str, slice]:
-    out, start = {}, 0
-    for name, size in layout.items():
-        out[name] = slice(start, start + size)
-        start += size
-    return out
-
-
-OBSERVATION_STRUCTURE: dict[str, slice] = _slices(LAYOUT)
-"""Slices of the ToolGrasp observation by name (the same as each env's
-``observation_structure``)."""
-OBSERVATION_SIZE = OBSERVATION_STRUCTURE["phase_progress"].stop
-TABLE_OBSERVATION_STRUCTURE: dict[str, slice] = _slices(TABLE_LAYOUT)
-"""Slices of the table task's observation (``ToolGraspTable-v0``) by name."""
-_STRUCTURE_OF_SIZE = {
-    OBSERVATION_SIZE: OBSERVATION_STRUCTURE,
-    TABLE_OBSERVATION_STRUCTURE["phase_progress"].stop: TABLE_OBSERVATION_STRUCTURE,
-}
-
-
-def features_from_observation(observation: np.ndarray) -> np.ndarray:
-    """(n, 3) or (3,) [tool type 1-3, open state, envelope radius] read from observations
-    (of ``ToolGrasp-v0`` / ``ToolGraspHold-v0``, or of ``ToolGraspTable-v0``: told apart by
-    their size)."""
-    obs = np.asarray(observation, dtype=np.float64)
-    s = _STRUCTURE_OF_SIZE.get(obs.shape[-1]) if obs.ndim else None
-    if s is None:
-        raise ValueError(
-            f"observation of shape {obs.shape}: expected (..., {OBSERVATION_SIZE}) "
-            f"ToolGrasp-v0 or (..., {TABLE_OBSERVATION_STRUCTURE['phase_progress'].stop}) "
-            "ToolGraspTable-v0 observations"
+    @cached_property
+    def sizes(self) -> dict[str, int]:
+        """Each slice's size, in order."""
+        sizes = {
+            "qpos": _N_JOINTS,
+            "qvel": _N_JOINTS,
+            "fingertips": 3 * len(FINGERS),
+            "tool_pos": 3,
+            "tool_quat": 4,
+            "touch": len(FINGERS) + 1,
+        }
+        sizes.update({name: size for name, size, _ in self.extra_sensed})
+        sizes.update(
+            tool_state=1,
+            target_state=1,
+            tool_type=3,
+            open_state=1,
+            envelope_radius=1,
+            phase=self.phases,
+            phase_progress=1,
         )
+        return sizes
+
+    @cached_property
+    def structure(self) -> dict[str, slice]:
+        """Each slice by name (an env's ``observation_structure``)."""
+        out, start = {}, 0
+        for name, size in self.sizes.items():
+            out[name] = slice(start, start + size)
+            start += size
+        return out
+
+    @property
+    def sensed(self) -> tuple[str, ...]:
+        """The sensed slices' names, in order."""
+        return SENSED + tuple(name for name, _, _ in self.extra_sensed)
+
+    @property
+    def size(self) -> int:
+        return self.structure["phase_progress"].stop
+
+
+def features_from_observation(
+    observation: np.ndarray, structure: Mapping[str, slice]
+) -> np.ndarray:
+    """(n, 3) or (3,) [tool type 1-3, open state, envelope radius] read from observations
+    laid out as ``structure`` (an env's ``observation_structure``)."""
+    obs = np.asarray(observation, dtype=np.float64)
+    size = structure["phase_progress"].stop
+    if obs.ndim == 0 or obs.shape[-1] != size:
+        raise ValueError(
+            f"observation of shape {obs.shape}: expected (..., {size}) observations of the "
+            "env whose observation_structure was given"
+        )
+    s = structure
     tool_type = obs[..., s["tool_type"]].argmax(axis=-1) + 1.0
     return np.stack(
         [tool_type, obs[..., s["open_state"]][..., 0], obs[..., s["envelope_radius"]][..., 0]],
@@ -110,13 +114,14 @@ def features_from_observation(observation: np.ndarray) -> np.ndarray:
 
 
 class ObservationBuilder:
-    """Assembles observations into one buffer; ``low`` / ``high`` are the bounds (``table``:
-    the table task's layout)."""
+    """Assembles observations of ``layout`` into one buffer; ``low`` / ``high`` are the
+    bounds."""
 
-    def __init__(self, joint_range: np.ndarray, table: bool = False) -> None:
-        s = self.structure = dict(TABLE_OBSERVATION_STRUCTURE if table else OBSERVATION_STRUCTURE)
-        self.size = size = s["phase_progress"].stop
-        self._n_sensed = s[(TABLE_SENSED if table else SENSED)[-1]].stop
+    def __init__(self, joint_range: np.ndarray, layout: ObservationLayout) -> None:
+        self.layout = layout
+        s = self.structure = dict(layout.structure)
+        self.size = size = layout.size
+        self._n_sensed = s[layout.sensed[-1]].stop
         self._obs = np.zeros(size)
         self._clipped = np.zeros(size)  # (float64)
         self._i_tool_state = s["tool_state"].start
@@ -145,12 +150,8 @@ class ObservationBuilder:
         lo[s["envelope_radius"]], hi[s["envelope_radius"]] = 0.0, ENVELOPE_RADIUS_MAX
         lo[s["qvel"]], hi[s["qvel"]] = -_QVEL_BOUND, _QVEL_BOUND
         lo[s["touch"]], hi[s["touch"]] = 0.0, _TOUCH_BOUND
-        for name in ("wrist_pos", "tool_table_pos"):
-            if name in s:
-                lo[s[name]], hi[s[name]] = -_TABLE_POS_BOUND, _TABLE_POS_BOUND
-        for name in ("wrist_quat", "tool_table_quat"):
-            if name in s:
-                lo[s[name]], hi[s[name]] = -1.0, 1.0
+        for name, _, bound in self.layout.extra_sensed:
+            lo[s[name]], hi[s[name]] = -bound, bound
         return lo, hi
 
     def check_sensor_runs(self, sensor_runs: Sequence[tuple[slice, slice]]) -> None:
@@ -183,7 +184,7 @@ class ObservationBuilder:
         sensordata: np.ndarray,
         sensor_runs: Sequence[tuple[slice, slice]],
         tool_state: float,
-        phase: Phase | TablePhase,
+        phase: int,
         progress: float,
     ) -> np.ndarray:
         """A fresh float32 observation (never a view of an internal buffer). ``sensor_runs``:

@@ -55,9 +55,11 @@ def _contiguous_runs(index: np.ndarray) -> tuple[tuple[slice, slice], ...]:
 
 
 class Readouts:
-    """Readouts of one world; sensor addresses are looked up once."""
+    """Readouts of one world; sensor addresses are looked up once. ``extra_sensed``: the
+    sensor groups an observation reads after the touch sensors (a task's
+    :attr:`~hand_env.sim.observation.ObservationLayout.extra_sensed` names)."""
 
-    def __init__(self, world: ToolWorld) -> None:
+    def __init__(self, world: ToolWorld, extra_sensed: Sequence[str] = ()) -> None:
         self.world = world
         adr = world.sensor_adr
         self.qpos = adr["qpos"]
@@ -69,14 +71,13 @@ class Readouts:
         touch = world.hand.touch_sensor_adr
         self.touch_slice = slice(int(touch[0]), int(touch[-1]) + 1)
         self.state_adr = adr["tool_state"].start if "tool_state" in adr else -1
-        table_groups = ("wrist_pos", "wrist_quat", "tool_table_pos", "tool_table_quat")
         self.observation_index = np.concatenate(
             [
                 np.arange(adr[g].start, adr[g].stop)
                 for g in ("qpos", "qvel", "tip", "tool_pos", "tool_quat")
             ]
             + [np.arange(self.touch_slice.start, self.touch_slice.stop)]
-            + [np.arange(adr[g].start, adr[g].stop) for g in table_groups if world.table]
+            + [np.arange(adr[g].start, adr[g].stop) for g in extra_sensed]
         )
         """sensordata indices of the env observation's sensed slices, in order."""
         self.observation_runs = _contiguous_runs(self.observation_index)

@@ -1,26 +1,42 @@
 """What every ToolGrasp task object provides, dm_control-style, and one step's outcome.
 
-A task owns the episode's rules: how an episode starts (``initialize_episode``), what acts on
-the tool before each control step's physics (``before_step``: the support, pulses, loads) and
-what is judged after it (``after_step``: tolerances, gates, success, reward terms, episode
-end). The env glues a task to the world, the readouts and the controller; it never judges.
+A task owns its episode: its keywords (``config_type``), its worlds (``make_worlds``), its
+observation's layout (``observation``), its action (``make_controller``) and its rules: how an
+episode starts (``initialize_episode``), what acts on the tool before each control step's
+physics (``before_step``: the support, pulses, loads) and what is judged after it
+(``after_step``: tolerances, gates, success, reward terms, episode end). The env glues a task
+to the world, the readouts and the controller; it never judges and never asks which task it
+runs.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from hand_env.control.controllers import Controller
 from hand_env.sim.hand import HandIndex
+from hand_env.sim.observation import ObservationLayout
 from hand_env.sim.readouts import Readouts
-from hand_env.sim.scene import ToolWorld
-from hand_env.tasks.config import TaskConfig
-from hand_env.tasks.schedule import Phase, PhaseSchedule, Schedule, TablePhase
+from hand_env.sim.scene import ToolWorld, WorldCache
+from hand_env.tasks.config import EnvConfig
+from hand_env.tasks.schedule import EpisodePhase, Phase, PhaseSchedule
 from hand_env.tools.base import ToolFeatures, ToolSpec
 
-__all__ = ["RewardTerms", "StepOutcome", "Task"]
+__all__ = [
+    "IN_HAND_OBSERVATION",
+    "OBSERVATION_STRUCTURE",
+    "RewardTerms",
+    "StepOutcome",
+    "Task",
+]
+
+IN_HAND_OBSERVATION = ObservationLayout(phases=len(Phase))
+"""The observation of the tasks whose tool is presented in the palm (hold, use): 82 values."""
+OBSERVATION_STRUCTURE: dict[str, slice] = IN_HAND_OBSERVATION.structure
+"""Slices of the in-hand observation (``ToolGrasp-v0``, ``ToolGraspHold-v0``) by name."""
 
 
 @dataclass(slots=True)
@@ -52,7 +68,7 @@ class RewardTerms:
 class StepOutcome:
     """What a task judged about one control step (or the start of an episode)."""
 
-    phase: Phase | TablePhase
+    phase: EpisodePhase
     success: bool = False
     terminated: bool = False
     terms: RewardTerms = field(default_factory=RewardTerms)
@@ -65,26 +81,42 @@ class Task:
     """The rules of one kind of ToolGrasp episode.
 
     Args:
-        config: the env's configuration.
+        config: the env's configuration (an instance of the task's ``config_type``).
         dt: the control period (s).
     """
 
-    name: str = ""
+    name: ClassVar[str] = ""
     """The ``task=`` name this task is registered under."""
-    on_table: bool = False
-    """Whether the task's worlds are table worlds (the table, the wrist on the arm)."""
+    config_type: ClassVar[type[EnvConfig]] = EnvConfig
+    """The dataclass of the keywords the task takes."""
+    observation: ClassVar[ObservationLayout] = IN_HAND_OBSERVATION
+    """The layout of the task's observation."""
 
-    def __init__(self, config: TaskConfig, dt: float) -> None:
+    def __init__(self, config: EnvConfig, dt: float) -> None:
+        if type(config) is not self.config_type:
+            raise TypeError(
+                f"{type(self).__name__} takes a {self.config_type.__name__}: got "
+                f"{type(config).__name__}"
+            )
         self.config = config
         self.dt = dt
-        self.schedule: PhaseSchedule = self._make_schedule(config, dt)
+        self.schedule: PhaseSchedule = self._make_schedule()
         steps = range(self.schedule.length)
         # per control step: its phase and the fraction of the phase done after it
         self.phases = [self.schedule.phase(t) for t in steps]
         self.progress = [self.schedule.progress(t) for t in steps]
 
-    def _make_schedule(self, config: TaskConfig, dt: float) -> PhaseSchedule:
-        return Schedule.from_config(config, dt)
+    def _make_schedule(self) -> PhaseSchedule:
+        raise NotImplementedError
+
+    @classmethod
+    def make_worlds(cls) -> WorldCache:
+        """The cache of the worlds the task's episodes run in (one per tool topology)."""
+        return WorldCache()
+
+    def make_controller(self, fingers: Controller) -> Controller:
+        """The task's action: here the fingers' alone."""
+        return fingers
 
     @property
     def length(self) -> int:

@@ -18,15 +18,17 @@ import math
 import mujoco
 import numpy as np
 
-from hand_env.sim.readouts import Readouts, quat_angle_between
-from hand_env.sim.scene import SUPPORT_TIMECONST, ToolWorld
-from hand_env.tasks.base import RewardTerms, StepOutcome, Task
-from hand_env.tasks.config import TaskConfig
-from hand_env.tasks.schedule import PERTURB_DIRECTIONS, Phase, TablePhase, control_steps
+from hand_env.sim.readouts import Readouts
+from hand_env.sim.scene import ToolWorld
+from hand_env.tasks.base import StepOutcome, Task
+from hand_env.tasks.commands import is_operable
+from hand_env.tasks.config import HoldConfig, UseConfig
+from hand_env.tasks.rules import PalmPose, Pulses, Support, in_hand_terms
+from hand_env.tasks.schedule import EpisodePhase, Phase, PhaseSchedule, Schedule
 from hand_env.tools.base import ToolSpec, ToolType
 from hand_env.tools.clamp import CLAMP_MAX_OPEN
 
-__all__ = ["HoldTask", "default_target_state", "is_operable"]
+__all__ = ["HoldTask", "InHandEpisode", "default_target_state", "is_operable"]
 
 
 def default_target_state(tool: ToolSpec) -> float:
@@ -34,137 +36,73 @@ def default_target_state(tool: ToolSpec) -> float:
     return 1.0 if tool.kind == "gun" else 0.0
 
 
-def is_operable(tool: ToolSpec) -> bool:
-    """Clamps and guns have an operation; everything else is only held."""
-    return tool.kind in ("clamp", "gun")
+class InHandEpisode(Task):
+    """What the in-hand tasks (hold, use) share: the phase schedule (close, release, perturb,
+    operate), the tool presented at the palm on its support, the support's release, the
+    pulses, and the pose at release checked through ``pose_checked`` (a drop beyond
+    ``drop_distance`` ends the episode)."""
 
+    config: HoldConfig
+    pose_checked: tuple[Phase, ...] = (Phase.RELEASE, Phase.PERTURB)
+    """The phases through which the tool must keep its pose at release."""
+    own_yield_time = 0.0
+    """(s) the task's ``support_yield_time`` when the config's is None."""
 
-class HoldTask(Task):
-    """Grasp, hold through release and pulses, operate (see the module docstring)."""
-
-    name = "hold"
-    support_yield_time = 0.0
-    """(s) the task's own ``support_yield_time`` (TaskConfig's None): the hold task's support
-    lets go at once, at release."""
-
-    def __init__(self, config: TaskConfig, dt: float) -> None:
+    def __init__(self, config: HoldConfig | UseConfig, dt: float) -> None:
         super().__init__(config, dt)
-        steps = range(self.schedule.length)
-        self.pulses = [self.schedule.pulse_index(t) for t in steps]  # -1: no pulse
-        yield_time = config.support_yield_time
-        if yield_time is None:
-            yield_time = self.support_yield_time
-        n = min(control_steps(yield_time, dt), self.schedule.reference_step) if yield_time else 0
-        # the support weld's time constant per control step (s), from the n steps before
-        # release on: growing geometrically to 10 x its own at the last one (0: unchanged)
-        self._support_timeconst = [0.0] * self.schedule.length
-        for k in range(n):
-            self._support_timeconst[self.schedule.reference_step - n + k] = (
-                SUPPORT_TIMECONST * 10.0 ** ((k + 1) / n)
-            )
-        self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # palm frame, at release
+        c = self.config
+        yield_time = self.own_yield_time if c.support_yield_time is None else c.support_yield_time
+        self.support = Support(self.schedule, yield_time, dt)
+        self.pulses = Pulses(self.schedule, c.perturb_scale)
+        self.pose = PalmPose(c.position_tolerance, c.rotation_tolerance)
+        self._checked = [phase in self.pose_checked for phase in self.phases]
         self._held = True
         self._dropped = False
-        self._operable = False
-        self._is_clamp = False
-        self._target = 0.0
-        self._pulse_force = 0.0  # (N)
 
-    def target_state(
-        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
-    ) -> float:
-        return default_target_state(tool) if requested is None else requested
+    def _make_schedule(self) -> PhaseSchedule:
+        return Schedule.from_config(self.config, self.dt)
 
     def initialize_episode(
         self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
     ) -> StepOutcome:
-        self._place(world, rng)
-        mujoco.mj_forward(world.model, world.data)
-        return self._begin(world, readouts, target_state)
-
-    def _place(self, world: ToolWorld, rng: np.random.Generator) -> None:
-        """Put the tool where the episode starts: at the palm, on its support, with the
-        seeded random offset."""
         c = self.config
         offset = rng.uniform(-c.position_noise, c.position_noise, 3)
         axis = rng.normal(size=3)
         norm = float(np.linalg.norm(axis))
         axis *= rng.uniform(0.0, c.rotation_noise) / max(norm, 1e-12)
         world.present_tool(c.clearance, offset, axis)
-        world.model.eq_solref[world.support_eq, 0] = SUPPORT_TIMECONST  # a yield undone
-
-    def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
-        """Start the episode's judgement (the world is in its starting state)."""
-        c = self.config
-        tool = world.tool
-        self._ref_pose = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        self.support.begin(world)
+        mujoco.mj_forward(world.model, world.data)
+        self.pose.begin()
+        self.pulses.begin(world)
         self._held = True
         self._dropped = False
-        self._operable = is_operable(tool)
-        self._is_clamp = tool.tool_type == ToolType.CLAMP
-        self._target = target_state
-        weight = world.tool_mass * float(np.linalg.norm(world.model.opt.gravity))  # (N)
-        self._pulse_force = weight * c.perturb_scale
-        state = readouts.tool_state()
-        first = self.phases[0]
-        return StepOutcome(first, info=self._info(0.0, 0.0, self._operation_done(first, state)))
+        return self._begin(world, readouts, target_state)
+
+    def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
+        raise NotImplementedError
 
     def before_step(self, world: ToolWorld, readouts: Readouts, step: int) -> None:
-        d, sched = world.data, self.schedule
-        if step == sched.reference_step:
-            # the moment of release: the reference pose, then the support lets go
-            self._ref_pose = readouts.tool_pose_list()
-            d.eq_active[world.support_eq] = 0
-            world.model.eq_solref[world.support_eq, 0] = SUPPORT_TIMECONST
-        elif self._support_timeconst[step]:  # the support yields before release
-            world.model.eq_solref[world.support_eq, 0] = self._support_timeconst[step]
-        pulse = self.pulses[step]
-        if pulse >= 0:
-            rot = d.site_xmat[world.hand.grasp_site_id].reshape(3, 3)
-            force = (rot @ PERTURB_DIRECTIONS[pulse]) * self._pulse_force
-            d.xfrc_applied[world.tool_body, :3] = force
-        elif step == sched.operate_start:
-            d.xfrc_applied[world.tool_body] = 0.0
-
-    POSE_CHECKED: tuple[Phase, ...] = (Phase.RELEASE, Phase.PERTURB)
-    """The phases through which the tool must keep its pose at release."""
+        if step == self.support.release_step:
+            self.pose.capture(readouts)  # the moment of release: the reference pose
+        self.support.before_step(world, step)
+        self.pulses.before_step(world, step)
 
     def _track_pose(
-        self, readouts: Readouts, phase: Phase | TablePhase
+        self, readouts: Readouts, step: int, phase: EpisodePhase
     ) -> tuple[float, float, bool]:
         """Displacement (m) and rotation (rad) from the pose at release, and whether the tool
-        dropped this step; clears ``_held`` when a checked phase leaves the tolerance."""
+        dropped this step; the tool is no longer held once a checked step leaves the
+        tolerance."""
         if phase == Phase.CLOSE:
             return 0.0, 0.0, False
-        c = self.config
         pose = readouts.tool_pose_list()  # [x, y, z, qw, qx, qy, qz], palm frame
-        ref = self._ref_pose
-        displacement = math.dist(pose[:3], ref[:3])
-        rotation = quat_angle_between(pose[3:], ref[3:])
-        if phase in self.POSE_CHECKED and (
-            displacement > c.position_tolerance or rotation > c.rotation_tolerance
-        ):
+        displacement, rotation = self.pose.measure(pose)
+        if self._checked[step] and not self.pose.within(displacement, rotation):
             self._held = False
-        dropped = math.hypot(*pose[:3]) > c.drop_distance
+        dropped = math.hypot(*pose[:3]) > self.config.drop_distance
         self._dropped = self._dropped or dropped
         return displacement, rotation, dropped
-
-    def after_step(
-        self, world: ToolWorld, readouts: Readouts, step: int, contacts: np.ndarray, state: float
-    ) -> StepOutcome:
-        phase = self.phases[step]
-        displacement, rotation, dropped = self._track_pose(readouts, phase)
-        operated = self._operation_done(phase, state)
-        success = (
-            step + 1 >= self.schedule.operate_start
-            and self._held
-            and not self._dropped
-            and operated
-        )
-        terms = self._reward_terms(phase, contacts, displacement, rotation, success, dropped, state)
-        return StepOutcome(
-            phase, success, dropped, terms, self._info(displacement, rotation, operated)
-        )
 
     def _info(self, displacement: float, rotation: float, operated: bool) -> dict[str, object]:
         return {
@@ -174,7 +112,58 @@ class HoldTask(Task):
             "operated": operated,
         }
 
-    def _operation_done(self, phase: Phase | TablePhase, state: float) -> bool:
+
+class HoldTask(InHandEpisode):
+    """Grasp, hold through release and pulses, operate (see the module docstring)."""
+
+    name = "hold"
+    config_type = HoldConfig
+
+    def __init__(self, config: HoldConfig, dt: float) -> None:
+        super().__init__(config, dt)
+        self._operable = False
+        self._is_clamp = False
+        self._target = 0.0
+
+    def target_state(
+        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
+    ) -> float:
+        return default_target_state(tool) if requested is None else requested
+
+    def _begin(self, world: ToolWorld, readouts: Readouts, target_state: float) -> StepOutcome:
+        tool = world.tool
+        self._operable = is_operable(tool)
+        self._is_clamp = tool.tool_type == ToolType.CLAMP
+        self._target = target_state
+        first = self.phases[0]
+        operated = self._operation_done(first, readouts.tool_state())
+        return StepOutcome(first, info=self._info(0.0, 0.0, operated))
+
+    def after_step(
+        self, world: ToolWorld, readouts: Readouts, step: int, contacts: np.ndarray, state: float
+    ) -> StepOutcome:
+        phase = self.phases[step]
+        displacement, rotation, dropped = self._track_pose(readouts, step, phase)
+        operated = self._operation_done(phase, state)
+        success = (
+            step + 1 >= self.schedule.operate_start
+            and self._held
+            and not self._dropped
+            and operated
+        )
+        c = self.config
+        checked = phase != Phase.CLOSE
+        terms = in_hand_terms(
+            c, self.pose, checked, contacts, displacement, rotation, success, dropped
+        )
+        if c.reward_type == "dense" and phase == Phase.OPERATE and self._operable:
+            error = abs(state - self._target)
+            terms.operation = c.operation_reward_weight * max(0.0, 1.0 - error)
+        return StepOutcome(
+            phase, success, dropped, terms, self._info(displacement, rotation, operated)
+        )
+
+    def _operation_done(self, phase: EpisodePhase, state: float) -> bool:
         if not self._operable:
             return True
         if phase is not Phase.OPERATE:
@@ -183,45 +172,3 @@ class HoldTask(Task):
         if self._is_clamp:
             return error * CLAMP_MAX_OPEN <= self.config.clamp_tolerance
         return error <= self.config.trigger_tolerance
-
-    def _common_terms(
-        self,
-        phase: Phase | TablePhase,
-        contacts: np.ndarray,
-        displacement: float,
-        rotation: float,
-        success: bool,
-        dropped: bool,
-    ) -> RewardTerms:
-        """The terms both tasks share: success; and, when dense, contact, stability (after
-        close) and the drop penalty."""
-        c = self.config
-        terms = RewardTerms()
-        terms.success = c.success_reward_weight if success else 0.0
-        if c.reward_type == "sparse":
-            return terms
-        terms.contact = c.contact_reward_weight * float(np.count_nonzero(contacts[:5])) / 5.0
-        if phase != Phase.CLOSE:
-            keep = max(0.0, 1.0 - displacement / c.position_tolerance) * max(
-                0.0, 1.0 - rotation / c.rotation_tolerance
-            )
-            terms.stability = c.stability_reward_weight * keep
-        if dropped:
-            terms.drop = -c.drop_penalty_weight
-        return terms
-
-    def _reward_terms(
-        self,
-        phase: Phase | TablePhase,
-        contacts: np.ndarray,
-        displacement: float,
-        rotation: float,
-        success: bool,
-        dropped: bool,
-        state: float,
-    ) -> RewardTerms:
-        terms = self._common_terms(phase, contacts, displacement, rotation, success, dropped)
-        if self.config.reward_type == "dense" and phase == Phase.OPERATE and self._operable:
-            error = abs(state - self._target)
-            terms.operation = self.config.operation_reward_weight * max(0.0, 1.0 - error)
-        return terms

@@ -24,10 +24,11 @@ from typing import Protocol
 
 import numpy as np
 
-from hand_env.tasks.config import TaskConfig
+from hand_env.tasks.config import HoldConfig, TableConfig
 
 __all__ = [
     "PERTURB_DIRECTIONS",
+    "EpisodePhase",
     "Phase",
     "PhaseSchedule",
     "Schedule",
@@ -41,7 +42,9 @@ PERTURB_DIRECTIONS = np.array(
 """Unit directions of the six pulses, in the palm frame, in the order they are applied."""
 
 
-class _Labelled(enum.IntEnum):
+class EpisodePhase(enum.IntEnum):
+    """A task's phases, in order (each task's schedule has its own)."""
+
     label: str
     """The phase's name in lower case, as ``info["phase"]`` reports it (set once per member:
     the env reads it every step)."""
@@ -50,7 +53,7 @@ class _Labelled(enum.IntEnum):
         self.label = self.name.lower()
 
 
-class Phase(_Labelled):
+class Phase(EpisodePhase):
     """The phases of the in-hand episode (``ToolGrasp-v0``, ``ToolGraspHold-v0``)."""
 
     CLOSE = 0
@@ -59,7 +62,7 @@ class Phase(_Labelled):
     OPERATE = 3
 
 
-class TablePhase(_Labelled):
+class TablePhase(EpisodePhase):
     """The phases of the table episode (``ToolGraspTable-v0``)."""
 
     GRASP = 0
@@ -89,7 +92,7 @@ class PhaseSchedule(Protocol):
     def operate_start(self) -> int: ...
     @property
     def length(self) -> int: ...
-    def phase(self, step: int) -> Phase | TablePhase: ...
+    def phase(self, step: int) -> EpisodePhase: ...
     def progress(self, step: int) -> float: ...
     def pulse_index(self, step: int) -> int: ...
 
@@ -131,7 +134,7 @@ class Schedule(_PulsesThenOperate):
     operate: int
 
     @classmethod
-    def from_config(cls, config: TaskConfig, dt: float) -> Schedule:
+    def from_config(cls, config: HoldConfig, dt: float) -> Schedule:
         times = (config.close_time, config.release_time, config.pulse_time, config.operate_time)
         return cls(*(control_steps(t, dt) for t in times))
 
@@ -179,7 +182,7 @@ class TableSchedule(_PulsesThenOperate):
     operate: int
 
     @classmethod
-    def from_config(cls, config: TaskConfig, dt: float) -> TableSchedule:
+    def from_config(cls, config: TableConfig, dt: float) -> TableSchedule:
         times = (
             config.grasp_time,
             config.lift_time,

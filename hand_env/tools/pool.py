@@ -14,7 +14,7 @@ __all__ = ["ToolPool"]
 
 
 class ToolPool:
-    """``TaskConfig.tools`` resolved to a list of tools, each compiled once (its small model,
+    """``EnvConfig.tools`` resolved to a list of tools, each compiled once (its small model,
     its envelope: about 1 ms per tool, so that a reset only copies numbers into a world), and
     the draw of an episode's tool, from the pool or from a split a reset names.
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from hand_env.sim.arm import WristController
-from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE
 from hand_env.sim.readouts import quat_to_matrix
+from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE
 from hand_env.tasks.schedule import TablePhase
 from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
@@ -53,10 +53,13 @@ class CentreGraspPolicy(PolicyBase):
     @classmethod
     def for_env(cls, env: object) -> CentreGraspPolicy:
         """The policy for a ``ToolGraspTable-v0`` env (wrapped or not) in joint mode."""
-        from hand_env.table_env import ToolGraspTableEnv
+        from hand_env.env import ToolGraspEnv
 
         base = getattr(env, "unwrapped", env)
-        if not isinstance(base, ToolGraspTableEnv) or base.config.action_mode != "joint":
+        if (
+            not (isinstance(base, ToolGraspEnv) and base.config.task == "table")
+            or base.config.action_mode != "joint"
+        ):
             raise ValueError(
                 f"{env!r}: expected a ToolGraspTable-v0 env in joint mode (the centre grasp "
                 "commands joint targets)"

@@ -33,7 +33,18 @@ def flag_of(name: str, prefix: str = "") -> str:
 
 def field_docs(cls: type) -> dict[str, str]:
     """Each field's documentation: attribute docstrings first, else the ``Attributes:``
-    entries of the class docstring (``a, b: text`` documents both)."""
+    entries of the class docstring (``a, b: text`` documents both); a base class's documents
+    the fields it defines, a subclass's win."""
+    docs: dict[str, str] = {}
+    for base in reversed(cls.__mro__[1:]):
+        if dataclasses.is_dataclass(base):
+            docs.update({k: v for k, v in _own_field_docs(base).items() if v})
+    docs.update({k: v for k, v in _own_field_docs(cls).items() if v or k not in docs})
+    return docs
+
+
+def _own_field_docs(cls: type) -> dict[str, str]:
+    """The documentation one class's own source gives its fields."""
     docs: dict[str, str] = {}
     text = inspect.getdoc(cls) or ""
     section = re.search(r"^Attributes:\n(?P<body>(?:[ \t]+.*\n?|\n)*)", text, flags=re.M)

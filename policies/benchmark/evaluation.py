@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hand_env.tasks.use import commanded_states
+from hand_env.tasks import commanded_states
 from hand_env.tools.base import ToolSpec
 from policies.base import Policy
 

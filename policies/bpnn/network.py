@@ -38,6 +38,7 @@ import dataclasses
 import os
 import pickle
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,6 +49,7 @@ import torch
 from hand_env.control.controllers import ActionCodec
 from hand_env.sim.hand import FINGERS
 from hand_env.sim.observation import features_from_observation
+from hand_env.tasks import OBSERVATION_STRUCTURE
 from policies.base import PolicyBase
 from policies.planner.gestures import GESTURES, OPEN_THRESHOLD
 
@@ -275,6 +277,8 @@ class BPNNPolicy(PolicyBase):
         self.input_low = np.asarray(input_low, dtype=np.float64)
         self.input_high = np.asarray(input_high, dtype=np.float64)
         self.codec = ActionCodec.for_hand()
+        self.observation_structure: Mapping[str, slice] = OBSERVATION_STRUCTURE
+        """The layout of the observations :meth:`predict` reads (the in-hand tasks')."""
         self.training = training or {}
         self.style_ranges = np.asarray(style_ranges, dtype=np.float64)
         if self.style_ranges.shape != (3, 2, 3):
@@ -449,7 +453,7 @@ class BPNNPolicy(PolicyBase):
         """Fingertip-mode actions (float32, clipped to [-1, 1]) for one observation (82,) or
         a batch (n, 82). The network is deterministic; ``deterministic`` is accepted for SB3
         compatibility."""
-        features = features_from_observation(observation)
+        features = features_from_observation(observation, self.observation_structure)
         _, units = self.outputs(features)
         return np.clip(units, -1.0, 1.0).astype(np.float32), None
 

@@ -28,12 +28,13 @@ from typing import Any
 import numpy as np
 
 from hand_env.control.ik import FingertipIK
+from hand_env.env import ToolGraspEnv
 from hand_env.sim.arm import home_wrist_rotation
 from hand_env.sim.hand import load_hand_model
-from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE, features_from_observation
+from hand_env.sim.observation import features_from_observation
 from hand_env.sim.readouts import quat_to_matrix
 from hand_env.sim.rest import RestPose, rest_pose
-from hand_env.table_env import ToolGraspTableEnv
+from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE
 from hand_env.tools import from_dict, tool_split
 from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
@@ -274,7 +275,7 @@ class BPNNTablePolicy(PolicyBase):
     ``predict``) on a ``ToolGraspTable-v0`` env in joint mode. The grasp is worked out on an
     episode's first observation and kept through the episode."""
 
-    def __init__(self, bpnn: BPNNPolicy, head: WristHead, env: ToolGraspTableEnv) -> None:
+    def __init__(self, bpnn: BPNNPolicy, head: WristHead, env: ToolGraspEnv) -> None:
         self.bpnn = bpnn
         self.head = head
         self.env = env
@@ -290,7 +291,7 @@ class BPNNTablePolicy(PolicyBase):
     def grasp_for(self, observation: np.ndarray) -> TableGrasp:
         """The grasp for the tool as this observation shows it."""
         obs = np.asarray(observation, dtype=np.float64)
-        features = features_from_observation(obs)
+        features = features_from_observation(obs, self.env.observation_structure)
         plan = self.bpnn.plan(features)
         self.last_gesture = plan.gesture
         yaw, site_x, site_y, height, squeeze, close_at = self.head.row(plan.gesture).tolist()

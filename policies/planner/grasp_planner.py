@@ -30,7 +30,7 @@ import numpy as np
 from hand_env.control.ik import FingertipIK
 from hand_env.env import ToolGraspEnv
 from hand_env.sim.hand import HandIndex, load_hand_model
-from hand_env.tasks import commanded_states, default_target_state
+from hand_env.tasks import IN_HAND_TASKS, HoldConfig, commanded_states, default_target_state
 from hand_env.tools.base import ToolFeatures, ToolSpec, ToolSpecError, palm_side_extent
 from policies.planner.gestures import Gesture, gesture_for
 from policies.planner.servo import TriggerServo
@@ -186,6 +186,13 @@ class Teacher:
         self.env = env or ToolGraspEnv(tools="paper")
         if self.env.config.action_mode != "joint":
             raise ValueError("the teacher scores candidates in action_mode='joint'")
+        if not isinstance(self.env.config, HoldConfig):
+            raise ValueError(
+                f"the teacher plans the in-hand tasks {IN_HAND_TASKS}: got task = "
+                f"{self.env.config.task!r}"
+            )
+        self.presentation: HoldConfig = self.env.config
+        """The in-hand env's keywords (its clearance and tolerances)."""
         model = load_hand_model()
         self.ik = FingertipIK(model)
         hand = HandIndex(model)
@@ -220,7 +227,7 @@ class Teacher:
         tool, command = self._command(tool, target_state)
         gesture = self.gesture(tool, command)
         layout = self._scored_tools(tool, gesture)[1]
-        geometry = TemplateGeometry(layout, self.env.config.clearance, command=command)
+        geometry = TemplateGeometry(layout, self.presentation.clearance, command=command)
         p = template_defaults(gesture, command, self.use) if params is None else params
         return template_targets(
             gesture,
@@ -282,7 +289,7 @@ class Teacher:
                 break
             if stop and not can_still_succeed(info):
                 break
-        c = env.config
+        c = self.presentation
         success = bool(info["is_success"])
         score = (
             10.0 * success
@@ -339,7 +346,7 @@ class Teacher:
         c = self.config
         rng = np.random.default_rng(base_seed)
         scored_on, layout, notes = self._scored_tools(tool, gesture)
-        geometry = TemplateGeometry(layout, self.env.config.clearance, command=command)
+        geometry = TemplateGeometry(layout, self.presentation.clearance, command=command)
         # presentation k: one of the scored tools (the tool first) on planning seed k
         shown = [
             (scored_on[k % len(scored_on)], PLANNING_SEEDS + 10 * base_seed + k)

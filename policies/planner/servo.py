@@ -33,8 +33,7 @@ import numpy as np
 
 from hand_env.control.ik import FingertipIK
 from hand_env.sim.hand import FINGERS, HandIndex, load_hand_model
-from hand_env.sim.observation import OBSERVATION_STRUCTURE
-from hand_env.tasks import CARRY_BELOW
+from hand_env.tasks import CARRY_BELOW, OBSERVATION_STRUCTURE
 from hand_env.tools.base import ToolType
 from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action

@@ -35,12 +35,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hand_env.env import ToolGraspEnv
 from hand_env.sim.arm import home_wrist_rotation
-from hand_env.sim.observation import TABLE_OBSERVATION_STRUCTURE
 from hand_env.sim.readouts import quat_to_matrix
 from hand_env.sim.rest import RestPose, rest_pose
-from hand_env.table_env import ToolGraspTableEnv
-from hand_env.tasks import commanded_states
+from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE, TableConfig, commanded_states
 from hand_env.tasks.schedule import TablePhase
 from hand_env.tools.base import ToolSpec, palm_side_extent
 from policies.base import PolicyBase
@@ -110,15 +109,18 @@ class MotionExecutor:
     """Pregrasp, approach, close, squeeze, lift (see the module docstring) for one env.
 
     Args:
-        env: the ``ToolGraspTableEnv`` (joint mode) the actions are for.
+        env: the ``ToolGraspEnv`` (joint mode) the actions are for.
         approach_height: (m) how far above the grasp pose the pregrasp waits.
         lift_target: (m) how far the wrist rises through the lift phase.
     """
 
     def __init__(
-        self, env: ToolGraspTableEnv, approach_height: float = 0.06, lift_target: float = 0.18
+        self, env: ToolGraspEnv, approach_height: float = 0.06, lift_target: float = 0.18
     ) -> None:
-        if not isinstance(env, ToolGraspTableEnv) or env.config.action_mode != "joint":
+        if (
+            not (isinstance(env, ToolGraspEnv) and env.config.task == "table")
+            or env.config.action_mode != "joint"
+        ):
             raise ValueError(
                 f"{env!r}: the motion executor drives a ToolGraspTable-v0 env in joint mode"
             )
@@ -219,7 +221,7 @@ class TablePlanner:
         self,
         config: TablePlannerConfig | None = None,
         teacher: Teacher | None = None,
-        env: ToolGraspTableEnv | None = None,
+        env: ToolGraspEnv | None = None,
     ) -> None:
         from hand_env import ToolGraspEnv
 
@@ -227,7 +229,12 @@ class TablePlanner:
         self.teacher = teacher or Teacher(env=ToolGraspEnv(tools="paper", task="use"))
         if self.teacher.env.config.task != "use":
             raise ValueError("the table planner starts from a use-task in-hand planner")
-        self.env = env or ToolGraspTableEnv(tools="paper")
+        self.env = env or ToolGraspEnv(task="table", tools="paper")
+        if not isinstance(self.env.config, TableConfig):
+            raise ValueError(
+                f"the table planner plans the table task: got {self.env.config.task!r}"
+            )
+        self.table: TableConfig = self.env.config
         self.executor = MotionExecutor(self.env)
         self.fist = closed_hand_action(self.env.joint_names)
         self.home = home_wrist_rotation()
@@ -263,7 +270,9 @@ class TablePlanner:
         # the in-hand planner's env presents the tool as ToolGrasp-v0 does
         in_hand = self.teacher.env.task
         presented = in_hand.presented_tool(tool, 0.0 if target_state is None else target_state)
-        lift = palm_side_extent(presented) + self.env.config.clearance  # site to tool origin
+        lift = (
+            palm_side_extent(presented) + self.teacher.presentation.clearance
+        )  # site to tool origin
         to_origin = -np.array([rest.centre[0], rest.centre[1], 0.0])
         return np.array(
             [
@@ -291,7 +300,7 @@ class TablePlanner:
         stop = self.config.stop_at_failure
         while True:
             obs, _, terminated, truncated, info = env.step(self.executor.act(obs, grasp))
-            lifted_steps += float(info["lift"]) >= env.config.lift_height  # type: ignore[arg-type]
+            lifted_steps += float(info["lift"]) >= self.table.lift_height  # type: ignore[arg-type]
             if terminated or truncated:
                 break
             if stop and not can_still_succeed(info):
@@ -392,7 +401,7 @@ class TablePlannerPolicy(PolicyBase):
     :class:`~policies.planner.policy.PlannerPolicy` has), then executes the plan's grasp from
     the observations. ``plans`` lists the plans made; ``episode_plan_seconds`` each episode's."""
 
-    def __init__(self, planner: TablePlanner, env: ToolGraspTableEnv) -> None:
+    def __init__(self, planner: TablePlanner, env: ToolGraspEnv) -> None:
         self.planner = planner
         self.env = env
         self.executor = MotionExecutor(env)

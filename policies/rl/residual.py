@@ -54,10 +54,10 @@ class BPNNResidualWrapper(gym.Wrapper):
         include_base_action: bool = True,
     ) -> None:
         super().__init__(env)
-        from hand_env.table_env import ToolGraspTableEnv
+        from hand_env.env import ToolGraspEnv
 
         config = getattr(env.unwrapped, "config", None)
-        on_table = isinstance(env.unwrapped, ToolGraspTableEnv)
+        on_table = isinstance(env.unwrapped, ToolGraspEnv) and env.unwrapped.config.task == "table"
         wanted = "joint" if on_table else "fingertip"
         if config is None or getattr(config, "action_mode", None) != wanted:
             raise ValueError(

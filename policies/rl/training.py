@@ -246,10 +246,10 @@ def make_env(
                 from policies.bpnn.table import BPNNTablePolicy, WristHead
 
                 assert config.head is not None
-                from hand_env.table_env import ToolGraspTableEnv
+                from hand_env.env import ToolGraspEnv
 
                 table_env = env.unwrapped
-                assert isinstance(table_env, ToolGraspTableEnv)
+                assert isinstance(table_env, ToolGraspEnv) and table_env.config.task == "table"
                 base = BPNNTablePolicy(bpnn, WristHead.load(config.head), table_env)
                 env = BPNNResidualWrapper(env, base, config.residual_scale)
             else:  # with its trigger servo, as the benchmark evaluates it

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_env.sim.observation import OBSERVATION_STRUCTURE
+from hand_env.tasks import OBSERVATION_STRUCTURE
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.bpnn.network import BPNNError, BPNNPolicy

@@ -39,7 +39,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hand_env import PhysicsWarning, ToolGraspEnv, ToolGraspTableEnv
+from hand_env import PhysicsWarning, ToolGraspEnv
 from hand_env.tasks import TASK_NAMES
 from hand_env.tools import KINDS, SPLITS, ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
@@ -57,7 +57,7 @@ def _empty() -> dict[str, int]:
 
 def _make_env(task: str, tools: str | list[ToolSpec]) -> ToolGraspEnv:
     if task == "table":
-        return ToolGraspTableEnv(tools=tools)
+        return ToolGraspEnv(task="table", tools=tools)
     return ToolGraspEnv(tools=tools, task=task)
 
 
