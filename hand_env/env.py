@@ -3,7 +3,6 @@ the controller)."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -11,16 +10,13 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from hand_env.control.controllers import (
-    ActionCodec,
-    Controller,
-    FingertipController,
-    JointController,
-)
+from hand_env.control.controllers import ActionCodec, ActionGuard, finger_controller
 from hand_env.control.ik import FingertipIK
+from hand_env.reset_options import parse_reset_options
 from hand_env.sim.diagnostics import WarningWatch, install_mujoco_warning_handler
 from hand_env.sim.hand import load_hand_model
 from hand_env.sim.observation import ObservationBuilder
+from hand_env.sim.physics import advance_physics, index_or_slice
 from hand_env.sim.readouts import Readouts
 from hand_env.sim.rendering import WorldRenderer
 from hand_env.sim.scene import ToolWorld
@@ -29,49 +25,6 @@ from hand_env.tools.base import ToolSpec
 from hand_env.tools.pool import ToolPool
 
 __all__ = ["ToolGraspEnv"]
-
-_RESET_OPTIONS = ("tool", "target_state")
-_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-
-
-def advance_physics(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int) -> None:
-    """One control step of physics: ``frame_skip`` physics steps from a state whose position
-    and velocity stages are computed (``mj_step1`` has run), leaving them computed, sensors
-    included, for the state it ends in.
-
-    ``mj_step2``, then ``frame_skip - 1`` x ``mj_step``, then ``mj_step1`` does the work of
-    ``frame_skip`` ``mj_step`` calls, bit for bit. Sensors do not act on the dynamics, and
-    only their values at the step's end are read (the observation and the task's
-    judgements): the position and velocity sensors of the end state (``mj_step1``) and the
-    acceleration-stage ones (touch, contact counts) of the last physics step, as every
-    ``mj_step`` leaves them. So the sensors are switched off (``mjDSBL_SENSOR``) for every
-    physics step before the last, where MuJoCo would compute values that the next step
-    overwrites; states and sensor values stay bit for bit those of ``frame_skip``
-    ``mj_step`` calls. The model's own disable flags are restored, also after an error."""
-    if frame_skip == 1:
-        mujoco.mj_step2(model, data)
-        mujoco.mj_step1(model, data)
-        return
-    opt = model.opt
-    flags = opt.disableflags
-    opt.disableflags = flags | _NO_SENSORS
-    try:
-        mujoco.mj_step2(model, data)
-        if frame_skip > 2:
-            mujoco.mj_step(model, data, nstep=frame_skip - 2)
-    finally:
-        opt.disableflags = flags
-    mujoco.mj_step(model, data)
-    mujoco.mj_step1(model, data)
-
-
-def _index_or_slice(index: np.ndarray) -> np.ndarray | slice:
-    """``index`` as a slice when it is a contiguous ascending run (a slice's write into
-    ``ctrl`` costs less than a fancy-indexed one), else unchanged."""
-    start = int(index[0]) if len(index) else 0
-    if np.array_equal(index, np.arange(start, start + len(index))):
-        return slice(start, start + len(index))
-    return index
 
 
 class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -281,7 +234,6 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._pool = ToolPool(c.tools)
         rules = task_type(c.task)
         self._worlds = rules.make_worlds()
-        self._readouts: dict[str, Readouts] = {}
         self._renderer = WorldRenderer(c.width, c.height)
         self._world = self._worlds.get(self._pool.tools[0])
         self.dt = c.frame_skip * float(self._world.model.opt.timestep)  # (s) control period
@@ -289,29 +241,26 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.task = rules(c, self.dt)
         self.schedule = self.task.schedule
         self._obs = ObservationBuilder(self._world.hand.joint_range, self.task.observation)
-        self._read = self._readouts_for(self._world)
+        self._read = self._obs.readouts(self._world)
 
         hand = self._world.hand
         self.joint_names: tuple[str, ...] = hand.joint_names
         # the fingers' actuators, then the arm's (a world with an arm)
-        self._actuators = _index_or_slice(
+        self._actuators = index_or_slice(
             np.concatenate([hand.actuator_ids, self._world.arm_actuators])
         )
         self.codec = ActionCodec.for_hand()
         self.fingertip_workspace = self.codec.workspace  # (5, 2, 3) (m, wrist frame)
         # the IK runs on the hand alone: the fingers' kinematics are the same in every world
         self._ik = FingertipIK(load_hand_model())
-        fingers: Controller = (
-            FingertipController(self.codec, self._ik, hand.open_posture, c.ik_iterations)
-            if c.action_mode == "fingertip"
-            else JointController(self.codec)
+        self.finger_controller = finger_controller(
+            c.action_mode, self.codec, self._ik, hand.open_posture, c.ik_iterations
         )
-        self.finger_controller = fingers
-        self.controller = self.task.make_controller(fingers)
+        self.controller = self.task.make_controller(self.finger_controller)
         dim = self.controller.action_dim
         self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
-        self._action_buffer = np.zeros(dim)
-        self._action_low, self._action_high = np.full(dim, -1.0), np.full(dim, 1.0)
+        what = f"{self.controller.what} (action_mode={c.action_mode!r})"
+        self._check_action = ActionGuard(dim, what)
         self.observation_structure: dict[str, slice] = dict(self._obs.structure)
         self.observation_space = spaces.Box(
             self._obs.low.astype(np.float32), self._obs.high.astype(np.float32)
@@ -322,13 +271,16 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self._tool_kind = ""
         self._watch = WarningWatch()
 
-    def _readouts_for(self, world: ToolWorld) -> Readouts:
-        read = self._readouts.get(world.topology)
-        if read is None or read.world is not world:
-            extra = [name for name, _, _ in self.task.observation.extra_sensed]
-            read = self._readouts[world.topology] = Readouts(world, extra)
-            self._obs.check_sensor_runs(read.observation_runs)
-        return read
+    @property
+    def world(self) -> ToolWorld:
+        """The world being stepped (one per tool topology: it changes when a reset brings a
+        tool of another topology)."""
+        return self._world
+
+    @property
+    def readouts(self) -> Readouts:
+        """The current world's named readouts."""
+        return self._read
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -354,26 +306,6 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # -- actions ----------------------------------------------------------------------------
 
-    def _check_action(self, action: np.ndarray) -> np.ndarray:
-        a = action
-        if type(a) is not np.ndarray or a.dtype.kind != "f" or a.shape != self._action_buffer.shape:
-            a = np.asarray(action, dtype=np.float64)
-            if a.shape != self._action_buffer.shape:
-                raise ValueError(
-                    f"action has shape {a.shape}: expected {self._action_buffer.shape} "
-                    f"normalized {self.controller.what} in [-1, 1] "
-                    f"(action_mode={self.config.action_mode!r})"
-                )
-        # a finite dot product rules out NaN and inf cheaply (a huge finite value can
-        # overflow it: only then look element by element)
-        if not math.isfinite(a.dot(a)) and not bool(np.isfinite(a).all()):
-            bad = np.flatnonzero(~np.isfinite(a)).tolist()
-            raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
-        # the clip as two ufuncs on array bounds (np.clip's Python wrapper and scalar bounds
-        # cost more than the arithmetic)
-        np.maximum(a, self._action_low, out=self._action_buffer)
-        return np.minimum(self._action_buffer, self._action_high, out=self._action_buffer)
-
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The actuator targets (rad, in ``joint_names`` order; on the table followed by the
         arm's six, m and rad) that ``action`` would command now (in fingertip mode: the IK
@@ -384,10 +316,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         """(5, 3) fingertip targets (m, wrist frame) that ``action`` commands: the workspace
         box point in fingertip mode, the forward kinematics of the joint targets in joint
         mode (on the table: of the action's finger part)."""
-        a = self._check_action(action)[-self.finger_controller.action_dim :].copy()
-        if isinstance(self.finger_controller, FingertipController):
-            return self.codec.units_to_targets(a)
-        return self._ik.fingertips(self.codec.action_to_joints(a))
+        return self.controller.action_to_targets(self._check_action(action).copy())
 
     def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
         """The action (float32) commanding fingertip ``targets`` ((5, 3), m, wrist frame).
@@ -396,17 +325,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         finger's box gives values outside [-1, 1], which ``step`` clips to the box). Joint
         mode: the normalized joint angles of the IK solution from the relaxed posture. On the
         table the action's wrist part is 0 (the wrist's target stays where it is)."""
-        t = np.asarray(targets, dtype=np.float64)
-        if t.shape != (5, 3) or not np.all(np.isfinite(t)):
-            raise ValueError(
-                f"targets of shape {t.shape}: expected finite (5, 3) fingertip positions (m, "
-                "wrist frame), thumb first"
-            )
-        if isinstance(self.finger_controller, FingertipController):
-            fingers = self.codec.targets_to_units(t).astype(np.float32)
-        else:
-            fingers = self.codec.joints_to_action(self._ik.solve_command(t).qpos)
-        return self.controller.action_of_fingers(fingers)
+        return self.controller.targets_to_action(targets)
 
     # -- reset and step ---------------------------------------------------------------------
 
@@ -414,46 +333,26 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        options = {} if options is None else options
-        if not isinstance(options, dict):
-            raise ValueError(f"options = {options!r}: expected a dict or None")
-        unknown = sorted(set(options) - set(_RESET_OPTIONS))
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {unknown}: expected any of {list(_RESET_OPTIONS)}"
-            )
-        tool = self._pool.pick(options.get("tool"), self.np_random)
-        target = options.get("target_state")
-        if target is not None and (
-            isinstance(target, bool)
-            or not isinstance(target, (int, float, np.floating))
-            or not 0.0 <= float(target) <= 1.0
-        ):
-            raise ValueError(f"options['target_state'] = {target!r}: expected a number in [0, 1]")
-        requested = None if target is None else float(target)
+        requested_tool, requested = parse_reset_options(options)
+        tool = self._pool.pick(requested_tool, self.np_random)
         self._target_state = self.task.target_state(tool, requested, self.np_random)
         presented = self.task.presented_tool(tool, self._target_state)
 
         self._world = world = self._worlds.get(presented)
-        self._read = read = self._readouts_for(world)
+        self._read = read = self._obs.readouts(world)
         read.refresh()
         self.controller.reset()
-        m, d = world.model, world.data
-        mujoco.mj_resetData(m, d)
-        posture = self.task.start_posture(world.hand)
-        d.qpos[world.hand.qpos_adr] = posture
-        d.ctrl[world.hand.actuator_ids] = posture
-        outcome = self.task.initialize_episode(world, read, self._target_state, self.np_random)
-        self.controller.start(d.qpos[world.arm_qpos])
+        outcome = self.task.start_episode(world, read, self._target_state, self.np_random)
+        self.controller.start(world.data.qpos[world.arm_qpos])
         self._step = 0
         self._needs_reset = False
-        self._watch.start(d)
-        self._features = self.task.features(presented, self._target_state)
-        self._features_array = self._features.as_array()
+        self._watch.start(world.data)
+        features = self.task.features(presented, self._target_state)
+        self._features_array = features.as_array()
         self._tool_kind = world.tool.topology
-        self._obs.set_episode_constants(self._features, self._target_state)
+        self._obs.set_episode_constants(features, self._target_state)
         state = read.tool_state()
-        obs = self._obs.build(d.sensordata, read.observation_runs, state, outcome.phase, 0.0)
+        obs = self._obs.build(read, state, outcome.phase, 0.0)
         info = self._info(outcome, read.contacts_per_finger(), "", state)
         if self.render_mode == "human":
             self.render()
@@ -469,14 +368,10 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         advance_physics(world.model, d, self.frame_skip)
         self._step = t + 1
 
-        warning = self._watch.check()
-        if warning:
-            self._watch.warn(warning, self._step * self.dt, self.tool)
+        warning = self._watch.check(self._step * self.dt, world.tool)
         contacts = read.contacts_per_finger()
         state = read.tool_state()
-        obs = self._obs.build(
-            d.sensordata, read.observation_runs, state, self.task.phases[t], self.task.progress[t]
-        )
+        obs = self._obs.build(read, state, self.task.phases[t], self.task.progress[t])
         outcome = self.task.after_step(world, read, t, contacts, state)
         truncated = bool(warning) or self._step >= self.task.length
         if outcome.terminated or truncated:
@@ -489,19 +384,9 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     def _info(
         self, outcome: StepOutcome, contacts: np.ndarray, warning: str, state: float
     ) -> dict[str, Any]:
-        """The step's ``info``: the task's entries (a new dict each step), the readouts' and
-        the reward terms added to it."""
-        info = outcome.info
-        info["phase"] = outcome.phase.label
-        info["is_success"] = bool(outcome.success)
-        info["tool_features"] = self._features_array.copy()
-        info["tool_kind"] = self._tool_kind
-        info["contacts"] = contacts
-        info["tool_state"] = state
-        info["target_state"] = self._target_state
-        info["physics_warning"] = warning
-        outcome.terms.write_info(info)
-        return info
+        return outcome.env_info(
+            self._features_array, self._tool_kind, contacts, state, self._target_state, warning
+        )
 
     # -- rendering --------------------------------------------------------------------------
 

@@ -32,7 +32,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from hand_env import ToolGraspEnv, tool_split
-from hand_env.sim.hand import FINGERS
+from hand_env.control.ik import FingertipIK
+from hand_env.sim.hand import FINGERS, load_hand_model
 from hand_env.tasks import IN_HAND_TASKS, commanded_states
 from policies.benchmark.files import write_text
 from policies.benchmark.provenance import markdown_footer, provenance
@@ -123,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---|---|---|---|",
     ]
     planned: dict[str, np.ndarray] = {}
+    ik = FingertipIK(load_hand_model())
     for name, tool in zip(SCENARIOS, tool_split("paper"), strict=True):
         options: dict[str, object] = {"tool": tool}
         if args.task == "use" and commanded_states(tool):
@@ -130,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         obs, _ = env.reset(seed=args.seed, options=options)
         features = env.task.features(env.tool, env.target_state)  # what the network reads
         plan = policy.plan(features.as_array().astype(np.float64))
-        solved = env._ik.solve(plan.fingertips)
+        solved = ik.solve(plan.fingertips)
         angles = planned[name] = paper_angles(env.joint_names, solved.qpos)
         action, _ = policy.predict(obs)
         image = None

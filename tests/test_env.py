@@ -14,6 +14,8 @@ import hand_env
 from hand_env import Clamp, Cylinder, Gun, PhysicsWarning, Stick, ToolGraspEnv
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, MAX_EPISODE_STEPS
 from hand_env.sim.diagnostics import install_mujoco_warning_handler
+from hand_env.sim.observation import ObservationBuilder
+from hand_env.sim.physics import advance_physics
 from hand_env.tasks import HoldConfig, HoldTask, TaskConfigError, UseConfig
 from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
 
@@ -71,14 +73,14 @@ def test_observation_reads_the_state() -> None:
     obs, info = env.reset(seed=0)
     s = env.observation_structure
     m, d = env.model, env.data
-    hand = env._world.hand
+    hand = env.world.hand
     np.testing.assert_allclose(obs[s["qpos"]], d.qpos[hand.qpos_adr], atol=1e-6)
     wrist = d.xmat[hand.wrist_body_id].reshape(3, 3)
     tips = (d.site_xpos[hand.fingertip_site_ids] - d.xpos[hand.wrist_body_id]) @ wrist
     np.testing.assert_allclose(env.fingertip_positions(), tips, atol=1e-12)
     np.testing.assert_allclose(obs[s["fingertips"]], tips.reshape(-1), atol=1e-6)
     site = d.site_xmat[hand.grasp_site_id].reshape(3, 3)
-    tool = env._world.tool_body
+    tool = env.world.tool_body
     pos = site.T @ (d.xpos[tool] - d.site_xpos[hand.grasp_site_id])
     np.testing.assert_allclose(obs[s["tool_pos"]], pos, atol=1e-6)
     assert obs[s["tool_type"]].tolist() == [1.0, 0.0, 0.0]
@@ -97,14 +99,15 @@ def test_the_sensed_slices_are_the_sensors_gathered_in_order() -> None:
         fist[-21:] = closed_hand_action(env.joint_names)
         for _ in range(20):
             obs, *_ = env.step(fist)
-        read, builder = env._read, env._obs
+        read, space = env.readouts, env.observation_space
         index = read.observation_index
         gathered = np.clip(
-            env.data.sensordata[index], builder.low[: len(index)], builder.high[: len(index)]
+            env.data.sensordata[index], space.low[: len(index)], space.high[: len(index)]
         )
         np.testing.assert_array_equal(obs[: len(index)], gathered.astype(np.float32))
         assert len(read.observation_runs) > 1  # the touch sensors come first in sensordata
         gap = ((slice(0, 10), slice(0, 10)), (slice(11, len(index)), slice(11, len(index))))
+        builder = ObservationBuilder(env.world.hand.joint_range, env.task.observation)
         with pytest.raises(ValueError, match="expected consecutive runs"):
             builder.check_sensor_runs(gap)
 
@@ -129,14 +132,14 @@ def test_advance_physics_is_frame_skip_mj_steps_bit_for_bit() -> None:
         for _ in range(3):
             mujoco.mj_step(m, plain, nstep=frame_skip)
             mujoco.mj_step1(m, plain)
-            hand_env.env.advance_physics(m, ours, frame_skip)
+            advance_physics(m, ours, frame_skip)
             assert m.opt.disableflags == flags
-        assert ours.ncon > 0 and np.any(ours.sensordata[env._read.touch_slice] > 0)
+        assert ours.ncon > 0 and np.any(ours.sensordata[env.readouts.touch_slice] > 0)
         for field in ("qpos", "qvel", "act", "qacc_warmstart", "sensordata"):
             np.testing.assert_array_equal(getattr(ours, field), getattr(plain, field), field)
         assert ours.time == plain.time
     with pytest.raises(TypeError):
-        hand_env.env.advance_physics(m, None, 10)  # type: ignore[arg-type]
+        advance_physics(m, None, 10)  # type: ignore[arg-type]
     assert m.opt.disableflags == flags
 
 
@@ -262,7 +265,7 @@ def test_new_tool_of_a_seen_topology_reuses_the_world() -> None:
     model = env.model
     env.reset(options={"tool": Cylinder(radius=0.02)})
     assert env.model is model
-    assert env.model.geom_size[env._world.tool_geoms[0], 0] == pytest.approx(0.02)
+    assert env.model.geom_size[env.world.tool_geoms[0], 0] == pytest.approx(0.02)
 
 
 def test_dropping_terminates_with_a_penalty() -> None:
@@ -365,13 +368,13 @@ def test_named_readouts_match_the_simulator() -> None:
     action = closed_hand_action(env.joint_names)
     for _ in range(20):
         env.step(action)
-    read, d, hand = env._read, env.data, env._world.hand
+    read, d, hand = env.readouts, env.data, env.world.hand
     np.testing.assert_allclose(read.joint_positions(), d.qpos[hand.qpos_adr], atol=1e-12)
     np.testing.assert_allclose(read.joint_velocities(), d.qvel[hand.dof_adr], atol=1e-12)
     np.testing.assert_allclose(read.touch(), d.sensordata[hand.touch_sensor_adr])
     contacts = read.contacts_per_finger()
     assert contacts.shape == (6,) and contacts.sum() > 0  # the closed hand touches the tool
-    tool_geoms = set(env._world.tool_geoms.tolist())
+    tool_geoms = set(env.world.tool_geoms.tolist())
     touching = sum(
         1
         for i in range(d.ncon)

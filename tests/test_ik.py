@@ -44,7 +44,7 @@ def test_fingertips_are_in_the_wrist_frame() -> None:
     env = ToolGraspEnv(tools=[Cylinder()])
     env.reset(seed=0)
     ik = FingertipIK(env.model)
-    q = env.data.qpos[env._world.hand.qpos_adr]
+    q = env.data.qpos[env.world.hand.qpos_adr]
     np.testing.assert_allclose(ik.fingertips(q), env.fingertip_positions(), atol=1e-9)
     assert ik.site_names == tuple(f"rh_{f}_tip" for f in FINGERS)
 
@@ -141,7 +141,7 @@ def test_fingertip_action_mode() -> None:
     np.testing.assert_allclose(env.action_to_targets(action), targets, atol=1e-6)
     # the commanded joint angles put the fingertips on the (reachable) targets
     ctrl = env.action_to_ctrl(action)
-    np.testing.assert_allclose(env._ik.fingertips(ctrl), targets, atol=1e-3)
+    np.testing.assert_allclose(FingertipIK(load_hand_model()).fingertips(ctrl), targets, atol=1e-3)
     np.testing.assert_array_equal(ctrl, env.action_to_ctrl(action))  # nothing changed
     obs, reward, terminated, truncated, info = env.step(action)
     assert env.observation_space.contains(obs)

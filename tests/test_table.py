@@ -36,7 +36,7 @@ def table_env(*tools: object, **kwargs: object) -> ToolGraspEnv:
 
 def still(env: ToolGraspEnv) -> np.ndarray:
     """No wrist motion, the fingers held at the flat start posture."""
-    fingers = env.codec.joints_to_action(env._world.hand.flat_posture)
+    fingers = env.codec.joints_to_action(env.world.hand.flat_posture)
     return np.concatenate([np.zeros(6, np.float32), fingers])
 
 
@@ -77,7 +77,7 @@ def test_rest_poses_are_the_tools_own() -> None:
     env = table_env(Clamp(), Gun(), HAMMER)
     for tool in (Clamp(), Gun(), HAMMER):
         env.reset(seed=0, options={"tool": tool})
-        pose = rest_pose(env._world)
+        pose = rest_pose(env.world)
         mat = np.zeros(9)
         mujoco.mju_quat2Mat(mat, np.array(pose.quat))
         rot = mat.reshape(3, 3)
@@ -136,7 +136,7 @@ def test_the_hand_pushes_on_the_table_with_finite_force_and_no_deep_penetration(
     action = still(env)
     action[2] = -1.0  # down, as hard as the arm goes
     m, d = env.model, env.data
-    table = env._world.table_geom
+    table = env.world.table_geom
     deepest, largest = 0.0, 0.0
     for _ in range(60):
         env.step(action)
@@ -349,13 +349,13 @@ def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_ya
     s = env.observation_structure
     for seed in range(4):
         obs, _ = env.reset(seed=seed, options={"tool": HAMMER})
-        rest = rest_pose(env._world)
+        rest = rest_pose(env.world)
         grasp = planner._grasp(rest, hand_plan, np.array([0.7, 0.0, 0.0, 0.01, 1.0, 0.6]))
         tool_rot = quat_to_matrix(obs[s["tool_table_quat"]])
         wrist_rot = tool_rot @ grasp.wrist_rot
         wrist_pos = obs[s["tool_table_pos"]] + tool_rot @ grasp.wrist_pos
         site = wrist_pos + wrist_rot @ planner.site
-        com = env.data.xipos[env._world.tool_body] - np.array([*TABLE_CENTRE, TABLE_TOP])
+        com = env.data.xipos[env.world.tool_body] - np.array([*TABLE_CENTRE, TABLE_TOP])
         np.testing.assert_allclose(site[:2], com[:2], atol=1e-4)
         assert site[2] == pytest.approx(rest.top + 0.01, abs=1e-4)
         np.testing.assert_allclose(wrist_rot[:, 2], [0.0, 0.0, -1.0], atol=1e-6)  # palm down

@@ -230,7 +230,7 @@ def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> No
             if terminated or truncated:
                 break
         assert info["use_condition"] == condition and info["is_success"]
-        trigger = dict(zip(env._read.part_names, env._read.part_contacts(), strict=True))
+        trigger = dict(zip(env.readouts.part_names, env.readouts.part_contacts(), strict=True))
         index_on_trigger = bool(trigger["trigger"][1])
         assert index_on_trigger == (command > 0), condition
     with pytest.raises(ValueError, match="has no commanded state"):

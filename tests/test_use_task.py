@@ -159,8 +159,8 @@ def test_the_use_loads_act_in_the_operate_phase() -> None:
         loads = []
         for _ in range(sched.length):
             env.step(a)
-            loads.append(env.data.xfrc_applied[env._world.tool_body].copy())
-        rot = env.data.xmat[env._world.tool_body].reshape(3, 3)
+            loads.append(env.data.xfrc_applied[env.world.tool_body].copy())
+        rot = env.data.xmat[env.world.tool_body].reshape(3, 3)
         use = loads[sched.operate_start :]
         task = env.task
         assert isinstance(task, UseTask)
@@ -187,7 +187,7 @@ def test_the_support_yields_so_that_the_grasp_carries_the_tool_at_release() -> N
     first_release_displacement = {}
     for yield_time in (0.0, None):
         env = use_env(Gun(), support_yield_time=yield_time)
-        world = env._world
+        world = env.world
         env.reset(seed=0, options={"target_state": 1.0})
         timeconsts = []
         while True:

@@ -15,6 +15,7 @@ from step to step.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import numpy as np
@@ -25,10 +26,13 @@ from hand_env.sim.hand import FINGERS, HandIndex, load_hand_model
 
 __all__ = [
     "ActionCodec",
+    "ActionGuard",
     "ArmController",
     "Controller",
     "FingertipController",
     "JointController",
+    "check_targets",
+    "finger_controller",
 ]
 
 N_JOINTS = 21
@@ -107,7 +111,8 @@ class ActionCodec:
 
 
 class Controller:
-    """Turns one step's normalized action into the 21 actuator targets (rad)."""
+    """Turns one step's normalized action into the actuator targets, and converts between
+    fingertip targets and actions."""
 
     action_dim: int
     what: str  # what the action holds, for error messages
@@ -119,14 +124,59 @@ class Controller:
         """The episode's starting state is set: ``arm_positions`` are the arm's joint positions
         (none without an arm)."""
 
-    def action_of_fingers(self, finger_action: np.ndarray) -> np.ndarray:
-        """The whole action whose finger part is ``finger_action`` (float32; here the same)."""
-        return np.asarray(finger_action, np.float32)
-
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         """Actuator targets for ``action`` (clipped to [-1, 1], float64); ``commit`` False
         leaves the controller's state as it was. The result may be an internal buffer."""
         raise NotImplementedError
+
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
+        """The action (float32) commanding fingertip ``targets`` ((5, 3), m, wrist frame;
+        checked finite)."""
+        raise NotImplementedError
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        """(5, 3) the fingertip targets (m, wrist frame) a clipped ``action`` commands."""
+        raise NotImplementedError
+
+
+class ActionGuard:
+    """Checks an action and clips it to [-1, 1] into a buffer that the next call reuses:
+    a wrong shape or a non-finite value raises ``ValueError`` naming what was expected."""
+
+    def __init__(self, dim: int, what: str) -> None:
+        self.what = what
+        self._buffer = np.zeros(dim)
+        self._low, self._high = np.full(dim, -1.0), np.full(dim, 1.0)
+
+    def __call__(self, action: np.ndarray) -> np.ndarray:
+        a, shape = action, self._buffer.shape
+        if type(a) is not np.ndarray or a.dtype.kind != "f" or a.shape != shape:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != shape:
+                raise ValueError(
+                    f"action has shape {a.shape}: expected {shape} normalized {self.what} in "
+                    "[-1, 1]"
+                )
+        # a finite dot product rules out NaN and inf cheaply (a huge finite value can
+        # overflow it: only then look element by element)
+        if not math.isfinite(a.dot(a)) and not bool(np.isfinite(a).all()):
+            bad = np.flatnonzero(~np.isfinite(a)).tolist()
+            raise ValueError(f"action has non-finite values at indices {bad}: {a[bad].tolist()}")
+        # the clip as two ufuncs on array bounds (np.clip's Python wrapper and scalar bounds
+        # cost more than the arithmetic)
+        np.maximum(a, self._low, out=self._buffer)
+        return np.minimum(self._buffer, self._high, out=self._buffer)
+
+
+def check_targets(targets: np.ndarray) -> np.ndarray:
+    """``targets`` as float64 (5, 3) fingertip positions, or ``ValueError``."""
+    t = np.asarray(targets, dtype=np.float64)
+    if t.shape != (len(FINGERS), 3) or not np.all(np.isfinite(t)):
+        raise ValueError(
+            f"targets of shape {t.shape}: expected finite (5, 3) fingertip positions (m, "
+            "wrist frame), thumb first"
+        )
+    return t
 
 
 class JointController(Controller):
@@ -135,9 +185,18 @@ class JointController(Controller):
     action_dim = N_JOINTS
     what = "joint targets"
 
-    def __init__(self, codec: ActionCodec) -> None:
+    def __init__(self, codec: ActionCodec, ik: FingertipIK) -> None:
         self.codec = codec
+        self.ik = ik
         self._ctrl = np.zeros(N_JOINTS)
+
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
+        """The normalized joint angles of the IK solution from the relaxed posture."""
+        return self.codec.joints_to_action(self.ik.solve_command(check_targets(targets)).qpos)
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        """The forward kinematics of the joint targets."""
+        return self.ik.fingertips(self.codec.action_to_joints(action))
 
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         np.multiply(action, self.codec.ctrl_half, out=self._ctrl)
@@ -169,6 +228,14 @@ class FingertipController(Controller):
         self._started = False
         self._settled = False
 
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
+        """The targets' normalized box coordinates (a target outside its finger's box gives
+        values outside [-1, 1], which a step clips to the box)."""
+        return self.codec.targets_to_units(check_targets(targets)).astype(np.float32)
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        return self.codec.units_to_targets(action)
+
     def reset(self) -> None:
         self.joint_command = self._initial.copy()
         self.targets[:] = np.nan
@@ -195,6 +262,16 @@ class FingertipController(Controller):
         return q
 
 
+def finger_controller(
+    action_mode: str, codec: ActionCodec, ik: FingertipIK, initial: np.ndarray, iterations: int
+) -> Controller:
+    """The fingers' controller of ``action_mode`` (``joint`` or ``fingertip``; ``initial``
+    and ``iterations``: the fingertip controller's posture and IK iterations per step)."""
+    if action_mode == "fingertip":
+        return FingertipController(codec, ik, initial, iterations)
+    return JointController(codec, ik)
+
+
 class ArmController(Controller):
     """The table task's action: the wrist's motion, then the fingers in either mode.
 
@@ -216,10 +293,14 @@ class ArmController(Controller):
     def start(self, arm_positions: np.ndarray) -> None:
         self.wrist.reset(arm_positions)
 
-    def action_of_fingers(self, finger_action: np.ndarray) -> np.ndarray:
-        """The whole action: the wrist's part 0 (its target stays), then ``finger_action``."""
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
+        """The wrist's part 0 (its target stays where it is), then the fingers' action."""
         wrist = np.zeros(self.wrist.action_dim, np.float32)
-        return np.concatenate([wrist, np.asarray(finger_action, np.float32)])
+        return np.concatenate([wrist, self.fingers.targets_to_action(targets)])
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        """The targets of the action's finger part."""
+        return self.fingers.action_to_targets(action[self.wrist.action_dim :])
 
     def command(self, action: np.ndarray, commit: bool) -> np.ndarray:
         n = self.wrist.action_dim

@@ -75,11 +75,13 @@ class WarningWatch:
         self._counts = data.warning.number
         self._seen = self._counts.tobytes()
 
-    def check(self) -> str:
+    def check(self, time: float, tool: object) -> str:
         """A new MuJoCo warning since the last check, or "" (the common case costs a copy of
-        the counters' bytes and a comparison, less than any numpy reduction). MuJoCo's own
-        checks of qpos, qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL /
-        BADQACC) reset the state and count a warning, so a non-finite state shows here too."""
+        the counters' bytes and a comparison, less than any numpy reduction); a new one is also
+        raised as a :class:`PhysicsWarning` naming the episode's ``time`` (s) and ``tool``, at
+        the caller of the caller (the env's ``step``'s caller). MuJoCo's own checks of qpos,
+        qvel and qacc (NaN, inf or huge values: mjWARN_BADQPOS / BADQVEL / BADQACC) reset the
+        state and count a warning, so a non-finite state shows here too."""
         counts = self._counts
         assert counts is not None, "WarningWatch.check before start"
         seen = counts.tobytes()
@@ -88,16 +90,11 @@ class WarningWatch:
         self._seen = seen
         names = [mujoco.mjtWarning(i).name for i, n in enumerate(counts) if n > 0]
         texts = recent_mujoco_messages()
-        return "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
-
-    @staticmethod
-    def warn(message: str, time: float, tool: object) -> None:
-        """Raise ``message`` (from :meth:`check`) as a :class:`PhysicsWarning` naming the
-        episode's ``time`` (s) and ``tool``, at the caller of the caller (the env's
-        ``step``'s caller)."""
+        message = "MuJoCo warning: " + ", ".join(names) + (f" ({texts[-1]})" if texts else "")
         warnings.warn(
             f"{message} at t = {time:.2f} s of an episode with {tool!r}; the episode is "
             "truncated (info['physics_warning'])",
             PhysicsWarning,
             stacklevel=3,
         )
+        return message

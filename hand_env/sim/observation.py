@@ -16,6 +16,8 @@ from functools import cached_property
 import numpy as np
 
 from hand_env.sim.hand import FINGERS
+from hand_env.sim.readouts import Readouts
+from hand_env.sim.scene import ToolWorld
 from hand_env.tools.base import ENVELOPE_RADIUS_MAX, ToolFeatures
 
 __all__ = [
@@ -119,6 +121,7 @@ class ObservationBuilder:
 
     def __init__(self, joint_range: np.ndarray, layout: ObservationLayout) -> None:
         self.layout = layout
+        self._readouts: dict[str, Readouts] = {}
         s = self.structure = dict(layout.structure)
         self.size = size = layout.size
         self._n_sensed = s[layout.sensed[-1]].stop
@@ -154,6 +157,15 @@ class ObservationBuilder:
             lo[s[name]], hi[s[name]] = -bound, bound
         return lo, hi
 
+    def readouts(self, world: ToolWorld) -> Readouts:
+        """The readouts of ``world`` for this layout (made and checked once per world)."""
+        read = self._readouts.get(world.topology)
+        if read is None or read.world is not world:
+            extra = [name for name, _, _ in self.layout.extra_sensed]
+            read = self._readouts[world.topology] = Readouts(world, extra)
+            self.check_sensor_runs(read.observation_runs)
+        return read
+
     def check_sensor_runs(self, sensor_runs: Sequence[tuple[slice, slice]]) -> None:
         """Raise unless ``sensor_runs`` fill the sensed slices exactly, in order (checked once
         per world: :meth:`build` trusts them)."""
@@ -180,18 +192,12 @@ class ObservationBuilder:
         o[s["target_state"]] = target_state
 
     def build(
-        self,
-        sensordata: np.ndarray,
-        sensor_runs: Sequence[tuple[slice, slice]],
-        tool_state: float,
-        phase: int,
-        progress: float,
+        self, readouts: Readouts, tool_state: float, phase: int, progress: float
     ) -> np.ndarray:
-        """A fresh float32 observation (never a view of an internal buffer). ``sensor_runs``:
-        the sensed slices' (observation slice, ``sensordata`` slice) pairs, in order, covering
-        the sensed slices at the observation's start (``Readouts.observation_runs``)."""
-        o = self._obs
-        for dst, src in sensor_runs:  # slice copies: cheaper than one gather
+        """A fresh float32 observation (never a view of an internal buffer) of the world
+        ``readouts`` read, their sensed slices first (``Readouts.observation_runs``)."""
+        o, sensordata = self._obs, readouts.data.sensordata
+        for dst, src in readouts.observation_runs:  # slice copies: cheaper than one gather
             o[dst] = sensordata[src]
         o[self._i_tool_state] = tool_state
         o[self._phase] = 0.0

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+import mujoco
 import numpy as np
 
 from hand_env.control.controllers import Controller
@@ -75,6 +76,29 @@ class StepOutcome:
     info: dict[str, Any] = field(default_factory=dict)
     """The task's own ``info`` entries, a new dict each step (the env adds the readouts and
     the reward terms to it)."""
+
+    def env_info(
+        self,
+        features: np.ndarray,
+        tool_kind: str,
+        contacts: np.ndarray,
+        tool_state: float,
+        target_state: float,
+        warning: str,
+    ) -> dict[str, Any]:
+        """The step's whole ``info``: the task's entries, the episode's and the readouts',
+        and the reward terms."""
+        info = self.info
+        info["phase"] = self.phase.label
+        info["is_success"] = bool(self.success)
+        info["tool_features"] = features.copy()
+        info["tool_kind"] = tool_kind
+        info["contacts"] = contacts
+        info["tool_state"] = tool_state
+        info["target_state"] = target_state
+        info["physics_warning"] = warning
+        self.terms.write_info(info)
+        return info
 
 
 class Task:
@@ -159,6 +183,18 @@ class Task:
         """(21,) the finger joint angles (rad) the episode starts in, and holds until the
         first action: the open hand."""
         return hand.open_posture
+
+    def start_episode(
+        self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator
+    ) -> StepOutcome:
+        """Reset the world, put the hand in :meth:`start_posture` (its actuators holding it)
+        and :meth:`initialize_episode`."""
+        m, d = world.model, world.data
+        mujoco.mj_resetData(m, d)
+        posture = self.start_posture(world.hand)
+        d.qpos[world.hand.qpos_adr] = posture
+        d.ctrl[world.hand.actuator_ids] = posture
+        return self.initialize_episode(world, readouts, target_state, rng)
 
     def initialize_episode(
         self, world: ToolWorld, readouts: Readouts, target_state: float, rng: np.random.Generator

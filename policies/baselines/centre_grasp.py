@@ -65,7 +65,7 @@ class CentreGraspPolicy(PolicyBase):
                 "commands joint targets)"
             )
         wrist = base.controller.wrist  # type: ignore[attr-defined]
-        hand = base._world.hand
+        hand = base.world.hand
         flat = base.codec.joints_to_action(base.task.start_posture(hand))
         return cls(base.joint_names, wrist.max_step, flat, hand.grasp_site_position)
 

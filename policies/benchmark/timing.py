@@ -30,7 +30,7 @@ def time_env_against_physics(env: gym.Env, steps: int, seed: int) -> dict[str, f
     physics from memory the copy has just touched. Returns medians and rates.
 
     A ToolGrasp env's physics skips the sensors of the physics steps whose values the next
-    step overwrites (:func:`~hand_env.env.advance_physics`), which ``mj_step`` computes at
+    step overwrites (:func:`~hand_env.sim.physics.advance_physics`), which ``mj_step`` computes at
     every step: the ratio counts that saving for the env."""
     base: Any = env.unwrapped
     rng = np.random.default_rng(seed)

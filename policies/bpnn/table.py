@@ -208,7 +208,7 @@ def _plan_head_row(
     tool = from_dict(tool_dict)
     plan = planner.plan(tool, target_state=command)
     env = planner.env
-    rest = rest_pose(env._world)  # the planner's env holds the tool as it lay
+    rest = rest_pose(env.world)  # the planner's env holds the tool as it lay
     radius = env.task.observed_features(tool, command).envelope_radius
     row = head_row(plan, rest, radius)
     return index, plan.hand_plan.gesture.number, plan.success, row.tolist(), plan.seconds
@@ -284,7 +284,7 @@ class BPNNTablePolicy(PolicyBase):
         self.codec = env.codec
         self.fist = closed_hand_action(env.joint_names)
         self.home = home_wrist_rotation()
-        self.site = env._world.hand.grasp_site_position  # (m, wrist frame)
+        self.site = env.world.hand.grasp_site_position  # (m, wrist frame)
         self._grasp: TableGrasp | None = None
         self.last_gesture = 0
 

@@ -126,7 +126,7 @@ class MotionExecutor:
             )
         wrist = env.controller.wrist  # type: ignore[attr-defined]
         self.max_step, self.max_turn = float(wrist.max_step), float(wrist.max_turn)
-        self.flat = env.codec.joints_to_action(env.task.start_posture(env._world.hand))
+        self.flat = env.codec.joints_to_action(env.task.start_posture(env.world.hand))
         self.approach_height = approach_height
         sched = env.task.schedule
         lift_steps = sched.phase_steps(TablePhase.LIFT)  # type: ignore[attr-defined]
@@ -238,7 +238,7 @@ class TablePlanner:
         self.executor = MotionExecutor(self.env)
         self.fist = closed_hand_action(self.env.joint_names)
         self.home = home_wrist_rotation()
-        self.site = self.env._world.hand.grasp_site_position  # (m, wrist frame)
+        self.site = self.env.world.hand.grasp_site_position  # (m, wrist frame)
 
     def _grasp(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
         """The grasp of ``params`` (:data:`PARAMETERS`) for a tool lying in ``rest``: the
@@ -336,7 +336,7 @@ class TablePlanner:
         if target_state is not None:
             options["target_state"] = target_state
         self.env.reset(seed=seeds[0], options=options)
-        rest = rest_pose(self.env._world)
+        rest = rest_pose(self.env.world)
         episodes = 0
 
         def evaluate(params: np.ndarray, on: list[int]) -> tuple[float, bool, TableGrasp]:

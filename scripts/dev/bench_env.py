@@ -11,7 +11,7 @@ Env steps use random actions and include resets. The raw rate steps a copy of th
 (same model, same contacts, same controls) with ``mujoco.mj_step(model, data, nstep)`` for
 the same substeps, timed side by side with each env step, so the ratio is measured on
 identical physics (the env's physics skips the sensors of the physics steps whose values
-the next one overwrites, ``hand_env.env.advance_physics``; ``mj_step`` computes them every
+the next one overwrites, ``hand_env.sim.physics.advance_physics``; ``mj_step`` computes them every
 time). With the ``compare`` extra installed, AdroitHandHammer-v1 is timed the same way in
 the same run.
 """

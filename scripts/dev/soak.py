@@ -66,7 +66,7 @@ def _table_depth(env: ToolGraspEnv) -> tuple[float, int]:
     act (``TABLE_CONTACT_MARGIN`` above its face: a contact's ``includemargin``), 0 without a
     table or a contact, and its index in ``env.data.contact`` (-1 without one). The depth
     into the face itself is this less the margin."""
-    table = env._world.table_geom
+    table = env.world.table_geom
     deepest, which = 0.0, -1
     if table < 0:
         return deepest, which
@@ -97,7 +97,7 @@ class _PhysicsStepDepths:
         self._error: Exception | None = None
 
     def __enter__(self) -> _PhysicsStepDepths:
-        if self.env._world.table_geom >= 0:  # no table, no depths: no callback's cost
+        if self.env.world.table_geom >= 0:  # no table, no depths: no callback's cost
             mujoco.set_mjcb_control(self._check)
         return self
 
@@ -130,7 +130,7 @@ def _describe_table_contact(env: ToolGraspEnv, i: int) -> str:
     (m/s, along the contact normal; at the 4 ms physics step, 1 m/s is 4 mm a step)."""
     m, d = env.model, env.data
     contact = d.contact[i]
-    table = env._world.table_geom
+    table = env.world.table_geom
     other = contact.geom2 if contact.geom1 == table else contact.geom1
     name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom {other}"
     velocity = np.zeros(6)  # (rad/s, m/s) at the geom, world frame
