@@ -1,14 +1,17 @@
 """The one place that builds a named policy: :func:`build_policy` from a small picklable spec.
 
-A :class:`PolicySpec` names a policy by its kind, the task it acts in and the files it is
-loaded from; :func:`build_policy` builds it and the env it acts in, in any process (the
-benchmark's jobs, :mod:`policies.benchmark.jobs`, rebuild their policies where they run).
+A :class:`PolicySpec` names a policy by its kind, the task it acts in, the files it is loaded
+from and the env's keywords; :func:`build_policy` builds it and the env it acts in, in any
+process (the benchmark's jobs, :mod:`policies.benchmark.jobs`, rebuild their policies where
+they run). :func:`residual_base` builds the network a residual agent acts on, for an env made
+elsewhere (the training's).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Union
 
 import gymnasium as gym
 import numpy as np
@@ -16,12 +19,22 @@ import numpy as np
 from hand_env import ToolGraspEnv
 from policies.base import Policy
 
+if TYPE_CHECKING:
+    from policies.bpnn.network import BPNNPolicy
+    from policies.bpnn.table import BPNNTablePolicy
+    from policies.planner.servo import ServoedPolicy
+
+ResidualBase = Union["BPNNPolicy", "ServoedPolicy", "BPNNTablePolicy"]
+"""The policies a residual agent acts on."""
+
 __all__ = [
     "POLICY_KINDS",
     "PolicyError",
     "PolicySpec",
     "build_policy",
     "build_table_policy",
+    "policy_action_mode",
+    "residual_base",
 ]
 
 POLICY_KINDS = ("random", "scripted", "planner", "stored_plans", "bpnn", "bpnn+ppo", "ppo")
@@ -48,6 +61,12 @@ class PolicySpec:
             grasp, ``planner`` the table planner and its motion executor, and the BPNN's
             policies also need ``head``).
         head: the BPNN's wrist head (``bpnn`` and ``bpnn+ppo`` on the table).
+        servo: in the in-hand tasks, the planner's and the BPNN's grasps with the trigger
+            servo (:mod:`policies.planner.servo`), as the benchmark runs them; False:
+            open-loop.
+        env_kwargs: keywords of the env the policy acts in (the task's config fields but
+            ``task`` and ``action_mode``, which the spec decides; ``render_mode``); ``tools``
+            defaults to ``"paper"`` (evaluations choose each episode's tool).
     """
 
     kind: str
@@ -58,10 +77,17 @@ class PolicySpec:
     dataset: str = ""
     task: str = "use"
     head: str = ""
+    servo: bool = True
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         from hand_env.tasks import TASK_NAMES
 
+        decided = sorted({"task", "action_mode"} & set(self.env_kwargs))
+        if decided:
+            raise ValueError(
+                f"PolicySpec.env_kwargs sets {decided}: the spec's task and kind decide them"
+            )
         if self.kind not in POLICY_KINDS:
             raise ValueError(f"PolicySpec.kind = {self.kind!r}: expected one of {POLICY_KINDS}")
         if self.task not in TASK_NAMES:
@@ -96,6 +122,70 @@ def _load_agent(spec: PolicySpec, env: gym.Env) -> Any:
     return agent
 
 
+def policy_action_mode(kind: str, task: str) -> str:
+    """The action mode the policy ``kind`` acts in: joint for every table policy, the planner
+    and the floor baselines; fingertip for the in-hand BPNN and agents."""
+    if task == "table" or kind in ("random", "scripted", "planner", "stored_plans"):
+        return "joint"
+    return "fingertip"
+
+
+def make_env(spec: PolicySpec) -> ToolGraspEnv:
+    """The env ``spec``'s policy acts in (before any residual wrapper)."""
+    kwargs = {"tools": "paper", **spec.env_kwargs}
+    return ToolGraspEnv(
+        task=spec.task, action_mode=policy_action_mode(spec.kind, spec.task), **kwargs
+    )
+
+
+def _load_bpnn(spec: PolicySpec) -> BPNNPolicy:
+    from policies.bpnn.network import BPNNError, BPNNPolicy
+
+    try:
+        return BPNNPolicy.load(spec.bpnn)
+    except BPNNError as err:
+        raise PolicyError(f"{spec.kind}: {err}") from None
+
+
+def residual_base(spec: PolicySpec, env: gym.Env) -> ResidualBase:
+    """The network a residual agent acts on in ``env`` (wrapped or not): the BPNN with its
+    trigger servo (unless ``spec.servo`` is False) in the in-hand tasks, the BPNN with its
+    wrist head and motion executor on the table."""
+    base = env.unwrapped
+    if not isinstance(base, ToolGraspEnv) or base.config.task != spec.task:
+        raise PolicyError(f"{env!r}: expected a ToolGrasp env of the {spec.task!r} task")
+    bpnn = _load_bpnn(spec)
+    if spec.task == "table":
+        if not spec.head:
+            raise PolicyError(
+                f"{spec.kind} on the table needs the BPNN's wrist head (got head "
+                f"{spec.head!r}; scripts/make_table_head.py builds one)"
+            )
+        from policies.bpnn.table import BPNNTablePolicy, HeadError, WristHead
+
+        try:
+            return BPNNTablePolicy(bpnn, WristHead.load(spec.head), base)
+        except HeadError as err:
+            raise PolicyError(str(err)) from None
+    if not spec.servo:
+        return bpnn
+    from policies.planner.servo import ServoedPolicy
+
+    return ServoedPolicy.for_env(bpnn, env)
+
+
+def _with_residual(spec: PolicySpec, env: gym.Env, base: ResidualBase) -> tuple[Policy, gym.Env]:
+    from policies.rl.residual import BPNNResidualWrapper
+
+    if not spec.residual_scale > 0:
+        raise PolicyError(
+            f"bpnn+ppo: residual_scale {spec.residual_scale!r}: expected the agent's run's "
+            "positive scale (its config.json)"
+        )
+    wrapped = BPNNResidualWrapper(env, base, spec.residual_scale)
+    return _load_agent(spec, wrapped), wrapped
+
+
 def build_table_policy(spec: PolicySpec, env: ToolGraspEnv) -> tuple[Policy, gym.Env]:
     """The table policy ``spec`` names on ``env`` (joint mode), and the env it acts in (the
     residual agent's: ``env`` wrapped)."""
@@ -120,72 +210,43 @@ def build_table_policy(spec: PolicySpec, env: ToolGraspEnv) -> tuple[Policy, gym
             f"{spec.kind} on the table needs a BPNN checkpoint and its wrist head (got bpnn "
             f"{spec.bpnn!r}, head {spec.head!r}; scripts/make_table_head.py builds a head)"
         )
-    from policies.bpnn.network import BPNNError, BPNNPolicy
-    from policies.bpnn.table import BPNNTablePolicy, HeadError, WristHead
-
-    try:
-        base = BPNNTablePolicy(BPNNPolicy.load(spec.bpnn), WristHead.load(spec.head), env)
-    except (BPNNError, HeadError) as err:
-        raise PolicyError(str(err)) from None
+    base = residual_base(spec, env)
     if spec.kind == "bpnn":
         return base, env
-    from policies.rl.residual import BPNNResidualWrapper
-
-    if not spec.residual_scale > 0:
-        raise PolicyError(
-            f"bpnn+ppo: residual_scale {spec.residual_scale!r}: expected the agent's run's "
-            "positive scale (its config.json)"
-        )
-    wrapped = BPNNResidualWrapper(env, base, spec.residual_scale)
-    return _load_agent(spec, wrapped), wrapped
+    return _with_residual(spec, env, base)
 
 
 def build_policy(spec: PolicySpec, episodes_per_tool: int = 1) -> tuple[Policy, gym.Env]:
-    """The policy ``spec`` names and the env it acts in (joint mode for the planner and the
-    floor baselines, fingertip mode for the BPNN and the agents; on the table, joint mode for
-    every policy, see :func:`build_table_policy`)."""
+    """The policy ``spec`` names and the env it acts in (:func:`policy_action_mode`; a
+    residual agent's env is wrapped by :class:`~policies.rl.residual.BPNNResidualWrapper`).
+    ``episodes_per_tool``: stored plans replay each plan that many times."""
+    env = make_env(spec)
     if spec.task == "table":
-        return build_table_policy(spec, ToolGraspEnv(task="table", tools="paper"))
-    if spec.kind in ("random", "scripted", "planner", "stored_plans"):
-        env = ToolGraspEnv(tools="paper", task=spec.task)
-        if spec.kind == "random":
-            from policies.baselines.random_actions import RandomPolicy
+        return build_table_policy(spec, env)
+    if spec.kind == "random":
+        from policies.baselines.random_actions import RandomPolicy
 
-            return RandomPolicy(21, spec.seed), env
-        if spec.kind == "scripted":
-            from policies.baselines.fist import ScriptedClosePolicy
+        return RandomPolicy(21, spec.seed), env
+    if spec.kind == "scripted":
+        from policies.baselines.fist import ScriptedClosePolicy
 
-            return ScriptedClosePolicy(env.joint_names), env
-        if spec.kind == "planner":  # its plans executed with the trigger servo
-            from policies.planner.grasp_planner import Teacher
-            from policies.planner.policy import PlannerPolicy
-            from policies.planner.servo import ServoedPolicy
+        return ScriptedClosePolicy(env.joint_names), env
+    if spec.kind == "planner":
+        from policies.planner.grasp_planner import Teacher
+        from policies.planner.policy import PlannerPolicy
+        from policies.planner.servo import ServoedPolicy
 
-            planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env)
-            return ServoedPolicy.for_env(planner, env), env
+        planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=spec.task)), env)
+        return (ServoedPolicy.for_env(planner, env) if spec.servo else planner), env
+    if spec.kind == "stored_plans":
         from policies.planner.knowledge_base import GraspDataset, StoredPlans
 
         data = GraspDataset.load(spec.dataset)
-        return StoredPlans(
-            env.codec.joints_to_action(data["joint_targets"]), episodes_per_tool
-        ), env
-    from policies.bpnn.network import BPNNError, BPNNPolicy
-    from policies.planner.servo import ServoedPolicy
-
-    tip_env = ToolGraspEnv(tools="paper", action_mode="fingertip", task=spec.task)
+        actions = env.codec.joints_to_action(data["joint_targets"])
+        return StoredPlans(actions, episodes_per_tool), env
     if spec.kind == "ppo":  # from scratch: no network under it
-        return _load_agent(spec, tip_env), tip_env
-    try:
-        network = BPNNPolicy.load(spec.bpnn)
-    except BPNNError as err:
-        raise PolicyError(f"{spec.kind}: {err}") from None
-    # the BPNN's fingertips executed with the trigger servo (alone and under the residual)
-    bpnn = ServoedPolicy.for_env(network, tip_env)
+        return _load_agent(spec, env), env
+    base = residual_base(spec, env)
     if spec.kind == "bpnn":
-        return bpnn, tip_env
-    if spec.kind == "bpnn+ppo":
-        from policies.rl.residual import BPNNResidualWrapper
-
-        wrapped = BPNNResidualWrapper(tip_env, bpnn, spec.residual_scale)
-        return _load_agent(spec, wrapped), wrapped
-    raise AssertionError(f"PolicySpec.kind {spec.kind!r} not built")  # __post_init__ checks it
+        return base, env
+    return _with_residual(spec, env, base)

@@ -10,8 +10,9 @@ conditions (each counts once however many episodes it has) beside the pooled rat
 table`` evaluates on ``ToolGraspTable-v0`` (by use condition too): ``scripted`` is then the
 centre grasp (:mod:`policies.baselines.centre_grasp`) and ``planner`` the table planner with its
 motion executor (:mod:`policies.planner.table_planner`), ``bpnn`` the network with its wrist head
-(``--head``, :mod:`policies.bpnn.table`), ``bpnn+ppo`` and ``ppo`` a table run's agent
-(``--agent``, the residual's scale read from its run's ``config.json``).
+(``--head``, :mod:`policies.bpnn.table`). In every task ``bpnn+ppo`` and ``ppo`` are a run's
+agent (``--agent``: its ``best_model.zip``; the residual's scale is read from the run's
+``config.json``). Every policy is built by :func:`policies.registry.build_policy`.
 
 In ``ToolGrasp-v0`` the planner and the BPNN run with the trigger servo, as the benchmark runs
 them (:mod:`policies.planner.servo`); ``--no-servo`` runs their grasps open-loop.
@@ -28,11 +29,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from hand_env import ToolGraspEnv, tool_split
+from hand_env import tool_split
 from hand_env.tasks import TASK_NAMES, TASKS, EnvConfig
 from hand_env.tools import SPLITS
-from policies.baselines.fist import ScriptedClosePolicy
-from policies.baselines.random_actions import RandomPolicy
 from policies.benchmark.cli import add_config_arguments, config_from_arguments, flag_of
 from policies.benchmark.evaluation import (
     Policy,
@@ -43,10 +42,8 @@ from policies.benchmark.evaluation import (
 )
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
-from policies.bpnn.network import BPNNError, BPNNPolicy
-from policies.planner.grasp_planner import Teacher
-from policies.planner.policy import PlannerPolicy
-from policies.registry import PolicyError, PolicySpec, build_table_policy
+from policies.bpnn.network import BPNNError
+from policies.registry import PolicyError, PolicySpec, build_policy
 
 ENV_SET_HERE = ("tools", "action_mode")
 """Config fields this script sets itself: the tools (each split's), the action mode (the
@@ -57,7 +54,9 @@ TASK_CONFIGS: tuple[type[EnvConfig], ...] = tuple(
 """Every task's config, the default task's first (its ``--task`` default is the flag's)."""
 
 
-def _env(args: argparse.Namespace, action_mode: str) -> ToolGraspEnv:
+def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The env keywords of the flags (those of ``--task``'s config; another task's flag
+    given is refused)."""
     config = TASKS[args.task].config_type
     own = set(config.field_names())
     for other in TASK_CONFIGS:
@@ -68,54 +67,24 @@ def _env(args: argparse.Namespace, action_mode: str) -> ToolGraspEnv:
                     f"{other.__name__}'s)"
                 )
     keywords = dataclasses.asdict(config_from_arguments(config, args, tools="paper"))
-    keywords["action_mode"] = action_mode
-    return ToolGraspEnv(**keywords)
+    return {k: v for k, v in keywords.items() if k not in ("task", "action_mode")}
 
 
-def _make(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
-    if args.task == "table":
-        return _make_table(name, args)
-    if name in ("bpnn+ppo", "ppo"):
+def _spec(name: str, args: argparse.Namespace) -> PolicySpec:
+    """The registry's spec of ``--policies name`` (the files it needs checked first)."""
+    table = args.task == "table"
+    if name in ("bpnn", "bpnn+ppo") and (args.bpnn is None or (table and args.head is None)):
+        needs = "--bpnn CHECKPOINT and --head WRIST_HEAD" if table else "--bpnn CHECKPOINT"
         raise SystemExit(
-            f"error: --policies {name} is evaluated here on --task table only (the benchmark "
-            "evaluates the agents on ToolGrasp-v0)"
-        )
-    if name == "bpnn":
-        if args.bpnn is None:
-            raise SystemExit("error: --policies bpnn needs --bpnn CHECKPOINT")
-        env = _env(args, "fingertip")
-        return _servoed(BPNNPolicy.load(args.bpnn), env, args), env
-    env = _env(args, "joint")
-    if name == "random":
-        return RandomPolicy(len(env.joint_names), args.seed), env
-    if name == "scripted":
-        return ScriptedClosePolicy(env.joint_names), env
-    return _servoed(PlannerPolicy(Teacher(), env), env, args), env
-
-
-def _servoed(policy: Any, env: gym.Env, args: argparse.Namespace) -> Any:
-    """``policy`` with the trigger servo of ``env``'s action mode (unless ``--no-servo``)."""
-    if args.no_servo:
-        return policy
-    from policies.planner.servo import ServoedPolicy
-
-    return ServoedPolicy.for_env(policy, env)
-
-
-def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
-    env = _env(args, "joint")
-    assert isinstance(env, ToolGraspEnv) and env.config.task == "table"
-    if name in ("bpnn", "bpnn+ppo") and (args.bpnn is None or args.head is None):
-        raise SystemExit(
-            f"error: --task table --policies {name} needs --bpnn CHECKPOINT and --head "
-            "WRIST_HEAD (scripts/make_table_head.py builds one)"
+            f"error: --task {args.task} --policies {name} needs {needs} (scripts/train_bpnn.py "
+            "and scripts/make_table_head.py write them)"
         )
     scale = 0.0
     if name in ("bpnn+ppo", "ppo"):
         if args.agent is None:
             raise SystemExit(
                 f"error: --policies {name} needs --agent MODEL_ZIP (scripts/finetune_sb3.py "
-                "--task table writes one)"
+                "writes one: its run folder's best_model.zip)"
             )
         if name == "bpnn+ppo":
             from policies.rl.training import saved_run_config
@@ -127,17 +96,22 @@ def _make_table(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
                     "residual scale is read from there)"
                 )
             scale = float(saved["residual_scale"])
-    spec = PolicySpec(
+    return PolicySpec(
         name,
         seed=args.seed,
         bpnn=str(args.bpnn or ""),
         head=str(args.head or ""),
         agent=str(args.agent or ""),
         residual_scale=scale,
-        task="table",
+        task=args.task,
+        servo=not args.no_servo,
+        env_kwargs=_env_kwargs(args),
     )
+
+
+def _make(name: str, args: argparse.Namespace) -> tuple[Policy, gym.Env]:
     try:
-        return build_table_policy(spec, env)
+        return build_policy(_spec(name, args))
     except PolicyError as err:
         raise SystemExit(f"error: {err}") from None
 
@@ -153,10 +127,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint for --policies bpnn")
     parser.add_argument(
-        "--head", type=Path, help="the BPNN's wrist head for --task table --policies bpnn"
+        "--head", type=Path, help="the BPNN's wrist head for --task table --policies bpnn(+ppo)"
     )
     parser.add_argument(
-        "--agent", type=Path, help="SB3 model zip for --task table --policies bpnn+ppo / ppo"
+        "--agent", type=Path, help="SB3 model zip (a run's best_model.zip) for bpnn+ppo / ppo"
     )
     parser.add_argument(
         "--no-servo",

@@ -4,14 +4,17 @@
         --target-state 0 --out gun_carry.mp4
     MUJOCO_GL=egl python scripts/record.py --policy bpnn --bpnn results/bpnn.pt --tool test:5 \\
         --out bpnn.gif
+    MUJOCO_GL=egl python scripts/record.py --policy bpnn+ppo --bpnn results/bpnn.pt \\
+        --agent results/runs/residual/seed0 --tool test:5 --out residual.mp4
 
-Needs the ``video`` extra (``pip install ".[video]"``: moviepy, which also makes Gymnasium's
-``RecordVideo`` work). ``--tool`` is a kind (``clamp``, ``gun``, ``stick/flashlight``, ...,
-with its default sizes) or ``SPLIT:INDEX`` (a tool of a named split); ``--then TOOL=STATE``
-(repeatable) appends a further episode of that tool under that command (``TOOL=`` for
-the default), one after the other in the same file. Each frame shows the
-phase and time, the tool's state against the command, every contact gate of the use task
-and whether the episode counts as a success so far. The file is written atomically.
+Every policy is built by :func:`policies.registry.build_policy`, as the benchmark builds it
+(an agent is its run's ``best_model.zip``). Needs the ``video`` extra (``pip install
+".[video]"``: moviepy, which also makes Gymnasium's ``RecordVideo`` work). ``--tool`` is a kind
+(``clamp``, ``gun``, ``stick/flashlight``, ..., with its default sizes) or ``SPLIT:INDEX`` (a
+tool of a named split); ``--then TOOL=STATE`` (repeatable) appends a further episode of that
+tool under that command (``TOOL=`` for the default), one after the other in the same file.
+Each frame shows the phase and time, the tool's state against the command, every contact gate
+of the use task and whether the episode counts as a success so far. The file is written atomically.
 """
 
 from __future__ import annotations
@@ -24,13 +27,14 @@ from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hand_env import ToolGraspEnv, tool_split  # noqa: E402
-from hand_env.tasks import IN_HAND_TASKS, commanded_states  # noqa: E402
+from hand_env.tasks import TASK_NAMES, commanded_states  # noqa: E402
 from hand_env.tools import KINDS, SPLITS, Stick, ToolSpec  # noqa: E402
 
-POLICIES = ("scripted", "planner", "bpnn", "residual")
+POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 
 
 def tool_from_text(text: str) -> ToolSpec:
@@ -50,43 +54,39 @@ def tool_from_text(text: str) -> ToolSpec:
     raise ValueError(f"--tool {text!r}: expected one of {sorted(KINDS)}, stick/VARIANT or SPLIT:I")
 
 
-def make_policy(args: argparse.Namespace) -> tuple[Any, ToolGraspEnv]:
-    """The policy and its env; the planner and the BPNN with the trigger servo, as the
-    benchmark runs them."""
-    from policies.planner.servo import ServoedPolicy
+def make_policy(args: argparse.Namespace) -> tuple[Any, gym.Env]:
+    """The policy and its env, built by the registry as the benchmark builds them (the
+    planner and the BPNN with the trigger servo; an agent's run's ``best_model.zip``)."""
+    from policies.registry import PolicyError, PolicySpec, build_policy
 
-    size = {"width": args.width, "height": args.height, "render_mode": "rgb_array"}
-    if args.policy in ("scripted", "planner"):
-        env = ToolGraspEnv(tools="paper", task=args.task, **size)
-        if args.policy == "scripted":
-            from policies.baselines.fist import ScriptedClosePolicy
-
-            return ScriptedClosePolicy(env.joint_names), env
-        from policies.planner.grasp_planner import Teacher
-        from policies.planner.policy import PlannerPolicy
-
-        planner = PlannerPolicy(Teacher(env=ToolGraspEnv(tools="paper", task=args.task)), env)
-        return ServoedPolicy.for_env(planner, env), env
-    if args.bpnn is None:
+    scale, agent = 0.0, ""
+    if args.policy in ("bpnn", "bpnn+ppo") and args.bpnn is None:
         raise ValueError(f"--policy {args.policy} needs --bpnn CHECKPOINT")
-    from policies.bpnn.network import BPNNPolicy
+    if args.policy in ("bpnn+ppo", "ppo"):
+        from policies.rl.training import saved_run_config
 
-    env = ToolGraspEnv(tools="paper", task=args.task, action_mode="fingertip", **size)
-    bpnn = ServoedPolicy.for_env(BPNNPolicy.load(args.bpnn), env)
-    if args.policy == "bpnn":
-        return bpnn, env
-    if args.agent is None:
-        raise ValueError("--policy residual needs --agent RUN_FOLDER (its model.zip and config)")
-    from stable_baselines3 import PPO
-
-    from policies.rl.residual import BPNNResidualWrapper
-    from policies.rl.training import saved_run_config
-
-    saved = saved_run_config(args.agent)
-    if saved is None:
-        raise ValueError(f"--agent {args.agent}: no config.json there")
-    wrapper = BPNNResidualWrapper(env, bpnn, float(saved["residual_scale"]))
-    return PPO.load(Path(args.agent) / "model.zip", device="cpu"), wrapper  # type: ignore[return-value]
+        saved = None if args.agent is None else saved_run_config(args.agent)
+        if saved is None:
+            raise ValueError(
+                f"--policy {args.policy} needs --agent RUN_FOLDER (a finetune_sb3.py run's "
+                "folder, with its best_model.zip and config.json)"
+            )
+        agent = str(Path(args.agent) / "best_model.zip")
+        scale = float(saved.get("residual_scale", 0.0))
+    spec = PolicySpec(
+        args.policy,
+        seed=args.seed,
+        bpnn=str(args.bpnn or ""),
+        head=str(args.head or ""),
+        agent=agent,
+        residual_scale=scale,
+        task=args.task,
+        env_kwargs={"width": args.width, "height": args.height, "render_mode": "rgb_array"},
+    )
+    try:
+        return build_policy(spec)
+    except PolicyError as err:
+        raise ValueError(str(err)) from None
 
 
 def overlay(frame: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -118,11 +118,12 @@ def caption(env: ToolGraspEnv, info: dict[str, Any], step: int) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--policy", required=True, choices=POLICIES)
-    parser.add_argument("--task", default="use", choices=IN_HAND_TASKS)
+    parser.add_argument("--task", default="use", choices=TASK_NAMES)
     parser.add_argument("--tool", default="gun", help="a kind, stick/VARIANT or SPLIT:INDEX")
     parser.add_argument("--target-state", type=float, default=None, help="the command")
-    parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint (bpnn, residual)")
-    parser.add_argument("--agent", type=Path, help="residual run folder (residual)")
+    parser.add_argument("--bpnn", type=Path, help="BPNN checkpoint (bpnn, bpnn+ppo)")
+    parser.add_argument("--head", type=Path, help="the BPNN's wrist head (--task table)")
+    parser.add_argument("--agent", type=Path, help="an agent's run folder (bpnn+ppo, ppo)")
     parser.add_argument(
         "--then",
         action="append",
@@ -165,10 +166,12 @@ def main(argv: list[str] | None = None) -> int:
             if target is not None:
                 options["target_state"] = target
             obs, info = env.reset(seed=args.seed, options=options)
+            getattr(policy, "reset", lambda: None)()  # an SB3 agent has no episode state
             frames.append(overlay(base.render(), caption(base, info, 0)))
             step = 0
             while True:
-                action, _ = policy.predict(obs, deterministic=True)
+                start = np.array([step == 0])
+                action, _ = policy.predict(obs, episode_start=start, deterministic=True)
                 obs, _, terminated, truncated, info = env.step(action)
                 step += 1
                 frames.append(overlay(base.render(), caption(base, info, step)))

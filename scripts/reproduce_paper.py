@@ -37,7 +37,8 @@ from hand_env.sim.hand import FINGERS, load_hand_model
 from hand_env.tasks import IN_HAND_TASKS, commanded_states
 from policies.benchmark.files import write_text
 from policies.benchmark.provenance import markdown_footer, provenance
-from policies.bpnn.network import BPNNError, BPNNPolicy
+from policies.bpnn.network import BPNNPolicy
+from policies.registry import PolicyError, PolicySpec, build_policy
 
 SCENARIOS = ("cylinder", "square box", "plate", "clamp closed 0.9 deg", "clamp open 21 deg")
 PAPER_TABLES = {  # degrees, joints 1-3 of fingers 1-5 (Table 2: closed, Table 4: open)
@@ -105,19 +106,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--task", choices=IN_HAND_TASKS, default="use", help="the env's task")
     args = parser.parse_args(argv)
     started = time.time()
+    spec = PolicySpec(
+        "bpnn",
+        bpnn=str(args.checkpoint),
+        task=args.task,
+        servo=False,  # the network's own fingertips, as the paper drives them
+        env_kwargs={"render_mode": "rgb_array", "width": 480, "height": 360},
+    )
     try:
-        policy = BPNNPolicy.load(args.checkpoint)
-    except BPNNError as err:
+        policy, env = build_policy(spec)
+    except PolicyError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    env = ToolGraspEnv(
-        tools="paper",
-        action_mode="fingertip",
-        render_mode="rgb_array",
-        width=480,
-        height=360,
-        task=args.task,
-    )
+    assert isinstance(policy, BPNNPolicy) and isinstance(env, ToolGraspEnv)
     args.out.mkdir(parents=True, exist_ok=True)
     lines = [
         "| scenario | finger | ours: joint 1, 2, 3 (deg) | paper | deviation |",

@@ -199,9 +199,18 @@ def test_evaluate_script_runs_the_table_task_and_refuses_what_it_lacks(tmp_path:
     agent = ["--policies", "ppo", "--agent", str(tmp_path / "fingertip.zip")]
     refused = run(str(ROOT / "scripts" / "evaluate.py"), *args, *agent)
     assert refused.returncode != 0 and "acts on actions of shape (21,)" in refused.stderr
-    in_hand = ["--splits", "paper", "--n", "1", "--policies", "bpnn+ppo"]
-    refused = run(str(ROOT / "scripts" / "evaluate.py"), *in_hand)
-    assert refused.returncode != 0 and "on --task table only" in refused.stderr
+    in_hand = ["--splits", "paper", "--n", "1", "--policies"]
+    refused = run(str(ROOT / "scripts" / "evaluate.py"), *in_hand, "bpnn+ppo")
+    assert refused.returncode != 0 and "bpnn+ppo needs --bpnn CHECKPOINT" in refused.stderr
+    # an agent of ToolGrasp-v0 is evaluated there like any other policy
+    PPO("MlpPolicy", ToolGraspEnv(tools="paper", action_mode="fingertip")).save(
+        tmp_path / "in_hand.zip"
+    )
+    report_path = tmp_path / "in_hand.json"
+    agent = ["ppo", "--agent", str(tmp_path / "in_hand.zip"), "--json", str(report_path)]
+    result = run(str(ROOT / "scripts" / "evaluate.py"), *in_hand, *agent)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert json.loads(report_path.read_text())["ppo"]["paper"]["all"]["episodes"] == 1
 
 
 @pytest.mark.slow

@@ -226,7 +226,6 @@ def make_env(
         from stable_baselines3.common.monitor import Monitor
 
         import hand_env  # noqa: F401  (a fresh subprocess registers the env here)
-        from policies.bpnn.network import BPNNPolicy
         from policies.rl.residual import BPNNResidualWrapper
 
         table = config.task == "table"
@@ -240,23 +239,16 @@ def make_env(
         filename = str(monitor_dir / f"env{rank}") if monitor_dir is not None else None
         env = Monitor(env, filename, info_keywords=("is_success",), override_existing=not append)
         if config.mode == "residual":
-            assert config.bpnn is not None
-            bpnn = BPNNPolicy.load(config.bpnn)
-            if table:
-                from policies.bpnn.table import BPNNTablePolicy, WristHead
+            from policies.registry import PolicySpec, residual_base
 
-                assert config.head is not None
-                from hand_env.env import ToolGraspEnv
-
-                table_env = env.unwrapped
-                assert isinstance(table_env, ToolGraspEnv) and table_env.config.task == "table"
-                base = BPNNTablePolicy(bpnn, WristHead.load(config.head), table_env)
-                env = BPNNResidualWrapper(env, base, config.residual_scale)
-            else:  # with its trigger servo, as the benchmark evaluates it
-                from policies.planner.servo import ServoedPolicy
-
-                servoed = ServoedPolicy.for_env(bpnn, env)
-                env = BPNNResidualWrapper(env, servoed, config.residual_scale)
+            spec = PolicySpec(
+                "bpnn+ppo",
+                bpnn=str(config.bpnn),
+                head=str(config.head or ""),
+                task=config.task,
+                residual_scale=config.residual_scale,
+            )
+            env = BPNNResidualWrapper(env, residual_base(spec, env), config.residual_scale)
         env.reset(seed=config.seed + rank)
         return env
 
