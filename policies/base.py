@@ -32,8 +32,26 @@ class Policy(Protocol):
 
 
 class PolicyBase:
-    """The shared parts of the project's policies: a ``reset`` that forgets nothing (a policy
-    with per-episode state overrides it) and the test for an episode's first observation."""
+    """The shared parts of the project's policies: SB3's ``predict``, which tells
+    :meth:`compute_action` whether the observation opens an episode; a ``reset`` that forgets
+    nothing (a policy with per-episode state overrides it)."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The action for ``observation`` (a batch where the policy takes batches), and no
+        recurrent state. The project's policies are deterministic; ``deterministic`` is
+        accepted for SB3 compatibility."""
+        obs = np.asarray(observation)
+        return self.compute_action(obs, self.episode_begins(obs, episode_start)), None
+
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
+        """The action for ``observation``; ``first``: it opens an episode."""
+        raise NotImplementedError
 
     def reset(self) -> None:
         """Forget the current episode (the evaluator calls it before each one)."""

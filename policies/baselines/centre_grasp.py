@@ -102,14 +102,7 @@ class CentreGraspPolicy(PolicyBase):
             wrist = np.zeros(6)
         return np.concatenate([wrist, fingers]).astype(np.float32)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: object = None,
-        episode_start: object = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        obs = np.asarray(observation)
-        if obs.ndim == 1:
-            return self.act(obs), None
-        return np.stack([self.act(o) for o in obs]), None
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
+        if observation.ndim == 1:
+            return self.act(observation)
+        return np.stack([self.act(o) for o in observation])

@@ -28,15 +28,8 @@ class ScriptedClosePolicy(PolicyBase):
     def __init__(self, joint_names: tuple[str, ...]) -> None:
         self.action = closed_hand_action(joint_names)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: object = None,
-        episode_start: object = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
         """The closed-hand action for one observation (shape (82,)) or a batch (n, 82)."""
-        obs = np.asarray(observation)
-        if obs.ndim == 1:
-            return self.action.copy(), None
-        return np.tile(self.action, (obs.shape[0], 1)), None
+        if observation.ndim == 1:
+            return self.action.copy()
+        return np.tile(self.action, (observation.shape[0], 1))

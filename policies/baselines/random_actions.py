@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from policies.base import PolicyBase
@@ -22,13 +20,6 @@ class RandomPolicy(PolicyBase):
         self.action_dim = action_dim
         self._rng = np.random.default_rng(seed)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        obs = np.asarray(observation)
-        shape = (self.action_dim,) if obs.ndim == 1 else (obs.shape[0], self.action_dim)
-        return self._rng.uniform(-1.0, 1.0, shape).astype(np.float32), None
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
+        n = () if observation.ndim == 1 else (len(observation),)
+        return self._rng.uniform(-1.0, 1.0, (*n, self.action_dim)).astype(np.float32)

@@ -443,19 +443,12 @@ class BPNNPolicy(PolicyBase):
         )
         return out
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
         """Fingertip-mode actions (float32, clipped to [-1, 1]) for one observation (82,) or
-        a batch (n, 82). The network is deterministic; ``deterministic`` is accepted for SB3
-        compatibility."""
+        a batch (n, 82)."""
         features = features_from_observation(observation, self.observation_structure)
         _, units = self.outputs(features)
-        return np.clip(units, -1.0, 1.0).astype(np.float32), None
+        return np.clip(units, -1.0, 1.0).astype(np.float32)
 
     # -- checkpoints ----------------------------------------------------------------------------
 

@@ -316,14 +316,7 @@ class BPNNTablePolicy(PolicyBase):
     def reset(self) -> None:
         self._grasp = None
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: object = None,
-        episode_start: object = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        obs = np.asarray(observation)
-        if self._grasp is None or self.episode_begins(obs, episode_start):
-            self._grasp = self.grasp_for(obs)
-        return self.executor.act(obs, self._grasp), None
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
+        if self._grasp is None or first:
+            self._grasp = self.grasp_for(observation)
+        return self.executor.act(observation, self._grasp)

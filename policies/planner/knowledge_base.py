@@ -335,13 +335,7 @@ class StoredPlans(PolicyBase):
     def __init__(self, actions: np.ndarray, episodes_per_tool: int = 1) -> None:
         self.actions, self.episodes_per_tool, self.episode = actions, episodes_per_tool, -1
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        if self.episode_begins(observation, episode_start):
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
+        if first:
             self.episode += 1
-        return self.actions[self.episode // self.episodes_per_tool], None
+        return self.actions[self.episode // self.episodes_per_tool]

@@ -34,13 +34,7 @@ class PlannerPolicy(PolicyBase):
         """The plan made most recently (None before the first)."""
         return self.plans[-1] if self.plans else None
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: object = None,
-        episode_start: object = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
         tool = self.env.tool
         # the use task's command is part of what is planned for (None: the hold task's)
         command = self.env.target_state if self.teacher.use and commanded_states(tool) else None
@@ -49,6 +43,6 @@ class PlannerPolicy(PolicyBase):
             plan = self.teacher.plan(tool, target_state=command)
             self.plans.append(plan)
             self._action = plan.action
-        if self.episode_begins(observation, episode_start):
+        if first:
             self.episode_plan_seconds.append(self.plans[-1].seconds)
-        return self._action.copy(), None
+        return self._action.copy()

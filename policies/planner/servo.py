@@ -174,25 +174,16 @@ class ServoedPolicy(PolicyBase):
         if callable(reset):
             reset()
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: object = None,
-        episode_start: object = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        obs = np.asarray(observation)
-        if obs.ndim != 1:
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
+        if observation.ndim != 1:
             raise ValueError(
-                f"observation of shape {obs.shape}: a servoed policy acts in one env (the "
-                "servo keeps state per episode), one observation at a time"
+                f"observation of shape {observation.shape}: a servoed policy acts in one env "
+                "(the servo keeps state per episode), one observation at a time"
             )
-        action, _ = self.policy.predict(
-            observation, episode_start=episode_start, deterministic=deterministic
-        )
-        if self.episode_begins(obs, episode_start):
+        action, _ = self.policy.predict(observation, episode_start=np.array([first]))
+        if first:
             self.servo.reset()
-        return self.servo.correct(obs, action), None
+        return self.servo.correct(observation, action)
 
     def __getattr__(self, name: str) -> Any:
         if name in ("policy", "servo"):  # not set yet (unpickling)

@@ -409,19 +409,12 @@ class TablePlannerPolicy(PolicyBase):
         self.episode_plan_seconds: list[float] = []
         self._planned_for: tuple[ToolSpec, float | None] | None = None
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: object = None,
-        episode_start: object = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
+    def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
         tool = self.env.tool
         command = self.env.target_state if commanded_states(tool) else None
         if not self.plans or (tool, command) != self._planned_for:
             self._planned_for = (tool, command)
             self.plans.append(self.planner.plan(tool, target_state=command))
-        obs = np.asarray(observation)
-        if self.episode_begins(obs, episode_start):
+        if first:
             self.episode_plan_seconds.append(self.plans[-1].seconds)
-        return self.executor.act(obs, self.plans[-1].grasp), None
+        return self.executor.act(observation, self.plans[-1].grasp)
