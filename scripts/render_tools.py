@@ -15,7 +15,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
-from hand_env.sim.scene import CAMERA, WorldCache
+from hand_env.sim.arena import CAMERA
+from hand_env.sim.scene import WorldCache
 from hand_env.tools import Box, Clamp, Cylinder, Gun, Plate, Stick, ToolSpec
 
 SHOWCASE: tuple[tuple[str, ToolSpec], ...] = (

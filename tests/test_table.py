@@ -11,10 +11,10 @@ import pytest
 
 from hand_env import Clamp, Gun, Stick, ToolGraspEnv
 from hand_env.registration import TABLE_ENV_ID, TABLE_MAX_EPISODE_STEPS
+from hand_env.sim.arena import TABLE_CENTRE, TABLE_TOP
 from hand_env.sim.arm import ARM_SERVO, WristController, home_wrist_rotation
 from hand_env.sim.observation import features_from_observation
 from hand_env.sim.rest import rest_pose
-from hand_env.sim.scene import TABLE_CENTRE, TABLE_TOP
 from hand_env.tasks import (
     TABLE_OBSERVATION_STRUCTURE,
     EnvConfig,

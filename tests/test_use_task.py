@@ -182,7 +182,7 @@ def test_the_support_yields_so_that_the_grasp_carries_the_tool_at_release() -> N
     """Over the close phase's last 0.2 s the support's weld softens tenfold in time constant
     and is restored for the next episode; a fist on a gun then barely moves at release,
     where with the support letting go at once it drops by millimetres."""
-    from hand_env.sim.scene import SUPPORT_TIMECONST
+    from hand_env.sim.arena import SUPPORT_TIMECONST
 
     first_release_displacement = {}
     for yield_time in (0.0, None):

@@ -6,7 +6,7 @@ Its wrist body ``rh_wrist`` is a mocap body: the 6-DoF mount is kinematic, moved
 frame" are expressed in that body's frame: x radial (toward the thumb), y distal (toward the
 fingertips), z palmar (out of the palm).
 
-Only this module and :mod:`hand_env.sim.scene` know where files are; everything else takes a
+Only this module and :mod:`hand_env.sim.arena` know where files are; everything else takes a
 compiled ``mujoco.MjModel``.
 """
 

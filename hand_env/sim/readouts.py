@@ -1,6 +1,6 @@
 """Named physics readouts of a ToolGrasp world (the dm_control ``Physics`` role).
 
-Every readout is a MuJoCo sensor of the world (see :func:`hand_env.sim.scene._add_sensors`),
+Every readout is a MuJoCo sensor of the world (see :mod:`hand_env.sim.arena`),
 computed by the simulator itself in its position and velocity stages; the env keeps them
 current after each control step. All positions are in metres. "Wrist frame": the frame of the
 hand's mocap body ``rh_wrist`` (x radial, y distal, z palmar). "Palm frame": the frame of the

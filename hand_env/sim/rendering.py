@@ -7,7 +7,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hand_env.sim.scene import CAMERA, ToolWorld
+from hand_env.sim.arena import CAMERA
+from hand_env.sim.scene import ToolWorld
 
 __all__ = ["WorldRenderer"]
 

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hand_env.sim.arena import TABLE_CENTRE, TABLE_TOP
 from hand_env.sim.arm import ARM_SERVO
-from hand_env.sim.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld
+from hand_env.sim.scene import ToolWorld
 from hand_env.tools.base import ToolSpec
 from hand_env.tools.clamp import Clamp
 from hand_env.tools.stick import Stick

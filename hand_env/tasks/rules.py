@@ -11,8 +11,9 @@ import math
 
 import numpy as np
 
+from hand_env.sim.arena import SUPPORT_TIMECONST
 from hand_env.sim.readouts import Readouts, quat_angle_between
-from hand_env.sim.scene import SUPPORT_TIMECONST, ToolWorld
+from hand_env.sim.scene import ToolWorld
 from hand_env.tasks.base import RewardTerms
 from hand_env.tasks.config import EnvConfig
 from hand_env.tasks.schedule import PERTURB_DIRECTIONS, PhaseSchedule, control_steps

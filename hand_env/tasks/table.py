@@ -6,11 +6,11 @@ controllers and the readouts are those of ``ToolGrasp-v0``
 (:class:`~hand_env.env.ToolGraspEnv`'s docstring gives what is not repeated here).
 
 ## Scene
-A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.sim.scene.TABLE_TOP` = 10 cm above
-the floor, its centre :data:`~hand_env.sim.scene.TABLE_CENTRE` under the palm when the arm is at
+A table (box geom ``table``): a 1 x 1 m top, :data:`~hand_env.sim.arena.TABLE_TOP` = 10 cm above
+the floor, its centre :data:`~hand_env.sim.arena.TABLE_CENTRE` under the palm when the arm is at
 home; friction 0.8 sliding, 10 mm torsional, 2 mm rolling (condim 6: round tools come to
 rest); its contacts take these and its stiffness alone (a higher geom priority than the
-hand's and the tools'), and act from :data:`~hand_env.sim.scene.TABLE_CONTACT_MARGIN` = 2 mm
+hand's and the tools'), and act from :data:`~hand_env.sim.arena.TABLE_CONTACT_MARGIN` = 2 mm
 above its face, so that a finger driven fast onto it stops within a physics step, and a tool
 at rest lies that far above the face. The tool lies on it in a stable rest pose of its own
 (:mod:`hand_env.sim.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
@@ -117,12 +117,13 @@ import mujoco
 import numpy as np
 
 from hand_env.control.controllers import ArmController, Controller
+from hand_env.sim.arena import TABLE_CENTRE, TABLE_TOP
 from hand_env.sim.arm import WristController
 from hand_env.sim.hand import HandIndex
 from hand_env.sim.observation import ObservationLayout
 from hand_env.sim.readouts import Readouts
 from hand_env.sim.rest import rest_pose
-from hand_env.sim.scene import TABLE_CENTRE, TABLE_TOP, ToolWorld, WorldCache
+from hand_env.sim.scene import ToolWorld, WorldCache
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.commands import (
     balanced_commands,

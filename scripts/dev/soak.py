@@ -21,7 +21,7 @@ measured at every physics step, not only at the control steps (a part moving at 
 travels 8 mm in one 4 ms physics step, and is out again a few steps later), through MuJoCo's
 control callback (``mjcb_control``, which runs once in every physics step, after its
 collision detection), and from where the table's contacts act,
-``hand_env.sim.scene.TABLE_CONTACT_MARGIN`` (2 mm) above its face: a part that deep is that much
+``hand_env.sim.arena.TABLE_CONTACT_MARGIN`` (2 mm) above its face: a part that deep is that much
 less deep in the face itself.
 """
 
