@@ -1,0 +1,101 @@
+"""What a benchmark run is: its configuration, its envs, and what its training stages made."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hand_env.registration import ENV_ID, HOLD_ENV_ID, TABLE_ENV_ID
+from policies.rl.training import RunConfig
+
+__all__ = ["BenchmarkConfig", "BenchmarkError", "EnvPlan", "Trained", "env_plans"]
+
+
+class BenchmarkError(RuntimeError):
+    """A stage that cannot go on (a saved file of another run, a wrist head with no plan)."""
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """One benchmark run (``scripts/benchmark.py`` documents each as a flag)."""
+
+    out: Path
+    data: Path
+    task: str = "use"
+    with_table: bool = True
+    steps: int = 20_000
+    seeds: tuple[int, ...] = (0, 1, 2)
+    seed: int = 0
+    train_tools: int | None = None
+    test_tools: int | None = None
+    ood_tools: int | None = 30
+    head_tools: int = 40
+    episodes_per_tool: int = 3
+    table_episodes_per_tool: int = 1
+    use_saved: bool = False
+    workers: int = 1
+    json_path: Path | None = None
+
+    @property
+    def split_sizes(self) -> dict[str, int | None]:
+        """The evaluated splits and how many tools of each (None: all)."""
+        return {"test": self.test_tools, "ood": self.ood_tools, "paper": None}
+
+
+@dataclass(frozen=True)
+class EnvPlan:
+    """One env of the run: its id, task, the RL agents' action modes, where its files go,
+    how many presentations of each tool it is evaluated on, and how many evaluations each
+    agent's learning curve has (20 episodes each, on training tools: ``RunConfig.eval_tools``)."""
+
+    env_id: str
+    task: str
+    agent_modes: dict[str, str]  # RL policy -> RunConfig.mode
+    runs_dir: Path
+    episodes_per_tool: int
+    plot_prefix: str
+    curve_points: int
+
+
+@dataclass
+class Trained:
+    """What the training stages made: the knowledge bases, the networks, the head, the
+    agents' runs and the residuals' scales."""
+
+    dataset_paths: dict[str, Path]
+    checkpoints: dict[int, Path]
+    head_path: Path
+    head_summary: dict[str, Any] = field(default_factory=dict)
+    runs: dict[tuple[str, str, int], RunConfig] = field(default_factory=dict)
+    residual_scale: dict[tuple[str, int], float] = field(default_factory=dict)
+
+
+def env_plans(config: BenchmarkConfig) -> list[EnvPlan]:
+    """The envs of the run: the in-hand task's, and the table's with ``with_table``."""
+    envs = [
+        EnvPlan(
+            ENV_ID if config.task == "use" else HOLD_ENV_ID,
+            config.task,
+            {"bpnn+ppo": "residual", "ppo": "fingertip"},
+            config.out / "runs",
+            config.episodes_per_tool,
+            "",
+            curve_points=8,
+        )
+    ]
+    if config.with_table:
+        envs.append(
+            EnvPlan(
+                TABLE_ENV_ID,
+                "table",
+                {"bpnn+ppo": "residual", "ppo": "joint"},
+                config.out / "runs" / "table",
+                config.table_episodes_per_tool,
+                "table_",
+                # a table episode is twice as long: at 8 points the curve's 20-episode
+                # evaluations would cost more steps than the training itself
+                curve_points=4,
+            )
+        )
+    return envs
