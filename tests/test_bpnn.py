@@ -101,14 +101,14 @@ def test_plan_and_the_robustness_rules(policy: BPNNPolicy) -> None:
         weight = policy.membership.output.weight.clone()
         policy.membership.output.weight.zero_()
         policy.membership.output.bias.fill_(0.3)
-        policy._weights = policy._numpy_weights()
+        policy.sync_weights()
         assert policy.plan(np.array([2.0, 0.0, 0.012])).verdict == "no style"
         policy.membership.output.bias.fill_(0.9)
-        policy._weights = policy._numpy_weights()
+        policy.sync_weights()
         assert policy.plan(np.array([2.0, 0.0, 0.012])).verdict == "ambiguous"
         policy.membership.output.bias.copy_(saved)
         policy.membership.output.weight.copy_(weight)
-        policy._weights = policy._numpy_weights()
+        policy.sync_weights()
     with pytest.raises(BPNNError, match="expected 3 finite numbers"):
         policy.plan(np.array([2.0, np.nan, 0.01]))
 

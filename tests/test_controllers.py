@@ -37,7 +37,7 @@ def test_env_steps_the_codecs_joint_targets() -> None:
     expected = env.codec.action_to_joints(a)
     np.testing.assert_array_equal(env.action_to_ctrl(a), expected)
     env.step(a)
-    np.testing.assert_array_equal(env.data.ctrl[env.unwrapped._actuators], expected)
+    np.testing.assert_array_equal(env.data.ctrl[env.unwrapped.world.hand.actuator_ids], expected)
 
 
 def test_fingertip_controller_holds_a_settled_command_and_resets() -> None:
@@ -58,7 +58,7 @@ def test_fingertip_controller_holds_a_settled_command_and_resets() -> None:
 def test_the_planners_actions_are_the_codecs() -> None:
     teacher = Teacher()
     targets = teacher.targets(Cylinder())
-    q, action = teacher._action(targets)
+    q, action = teacher.joint_action(targets)
     np.testing.assert_array_equal(action, ActionCodec.for_hand().joints_to_action(q))
 
 

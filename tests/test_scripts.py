@@ -378,16 +378,16 @@ def test_the_table_soak_judges_the_depth_at_every_physics_step(
     assert spec is not None and spec.loader is not None
     soak = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(soak)
-    env = soak._make_env("table", "train")
+    env = soak.make_env("table", "train")
     depths: list[float] = []
-    measure = soak._table_depth
+    measure = soak.table_depth
 
     def counted(e: object) -> tuple[float, int]:
         depth, which = measure(e)
         depths.append(depth)
         return depth, which
 
-    monkeypatch.setattr(soak, "_table_depth", counted)
+    monkeypatch.setattr(soak, "table_depth", counted)
     env.reset(seed=3)
     with soak._PhysicsStepDepths(env) as probe:
         probe.take()
@@ -408,7 +408,7 @@ def test_the_table_soak_judges_the_depth_at_every_physics_step(
     def broken(e: object) -> tuple[float, int]:
         raise RuntimeError("a depth that cannot be read")
 
-    monkeypatch.setattr(soak, "_table_depth", broken)  # a failure inside the callback
+    monkeypatch.setattr(soak, "table_depth", broken)  # a failure inside the callback
     with soak._PhysicsStepDepths(env) as probe:
         env.step(action)  # MuJoCo itself sees nothing wrong
         with pytest.raises(RuntimeError, match="a depth that cannot be read"):

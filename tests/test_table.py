@@ -350,7 +350,7 @@ def test_a_palm_down_grasp_puts_the_grasp_site_over_the_centre_of_mass_at_any_ya
     for seed in range(4):
         obs, _ = env.reset(seed=seed, options={"tool": HAMMER})
         rest = rest_pose(env.world)
-        grasp = planner._grasp(rest, hand_plan, np.array([0.7, 0.0, 0.0, 0.01, 1.0, 0.6]))
+        grasp = planner.grasp_of(rest, hand_plan, np.array([0.7, 0.0, 0.0, 0.01, 1.0, 0.6]))
         tool_rot = quat_to_matrix(obs[s["tool_table_quat"]])
         wrist_rot = tool_rot @ grasp.wrist_rot
         wrist_pos = obs[s["tool_table_pos"]] + tool_rot @ grasp.wrist_pos

@@ -123,15 +123,15 @@ def test_the_use_tasks_stick_wrap_keeps_the_thumb_off_a_switch(
     presses it; a handle of the same features gets the same targets."""
     teacher = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
     light = Stick(variant="flashlight", radius=radius, length=length)
-    wrap = teacher.gesture(*teacher._command(light, 0.0))
+    wrap = teacher.gesture(*teacher.presentation_of(light, 0.0))
     assert wrap.name == gesture
     held = {}
     for task, default in (
         ("use", template_defaults(wrap, 0.0, use_task=True)),
         ("hold", template_defaults(wrap)),
     ):
-        _, action = teacher._action(teacher.targets(light, default, target_state=0.0))
-        presented, command = teacher._command(light, 0.0)
+        _, action = teacher.joint_action(teacher.targets(light, default, target_state=0.0))
+        presented, command = teacher.presentation_of(light, 0.0)
         held[task] = teacher.score(presented, PLANNING_SEEDS, action, command)[1]
     assert held == {"use": True, "hold": False}
     handle = Stick(variant="handle", radius=radius, length=length)
@@ -150,12 +150,12 @@ def test_a_commanded_clamp_is_squeezed_enough_to_hold_its_opening(
     """The use task's defaults for a clamp held shut or nearly hold the opening against the
     clamp's spring; the hold task's defaults of these gestures let the spring open it."""
     teacher = Teacher(env=ToolGraspEnv(tools="paper", task="use"))
-    presented, command = teacher._command(clamp, opening)
+    presented, command = teacher.presentation_of(clamp, opening)
     grasp = teacher.gesture(presented, command)
     assert grasp.name == gesture
     held = []
     for default in (template_defaults(grasp, command, use_task=True), template_defaults(grasp)):
-        _, action = teacher._action(teacher.targets(clamp, default, target_state=command))
+        _, action = teacher.joint_action(teacher.targets(clamp, default, target_state=command))
         held.append(teacher.score(presented, PLANNING_SEEDS, action, command)[1])
     assert held == [True, False]
 
@@ -290,7 +290,7 @@ def test_the_planner_scores_commanded_triggers_through_the_servo() -> None:
         teacher = Teacher(TeacherConfig(servo=servo), env=ToolGraspEnv(tools="paper"))
         wins = 0
         for gun in guns:
-            _, action = teacher._action(teacher.targets(gun, target_state=0.5))
+            _, action = teacher.joint_action(teacher.targets(gun, target_state=0.5))
             wins += teacher.score(gun, seed=1, action=action, command=0.5)[1]
         held[servo] = wins
     assert held[True] >= held[False] + 3, held  # 7 of 7 against 3

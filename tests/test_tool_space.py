@@ -78,18 +78,18 @@ def unstable_episodes(tool: ToolSpec, seed: int) -> list[str]:
             warnings.simplefilter("error", PhysicsWarning)  # a PhysicsWarning fails the check
             try:
                 obs, _ = env.reset(seed=seed, options={"tool": tool})
-                done = False
+                done, step = False, 0
                 while not done:
                     action = (
                         close_all if policy == "close-all" else rng.uniform(-1, 1, 21)
                     ).astype(np.float32)
                     obs, _, terminated, truncated, info = env.step(action)
-                    done = terminated or truncated
+                    done, step = terminated or truncated, step + 1
                     state_ok = np.all(np.isfinite(env.data.qpos)) and np.all(
                         np.isfinite(env.data.qvel)
                     )
                     if not (state_ok and np.all(np.isfinite(obs))):
-                        problems.append(f"{policy}: non-finite state at step {env._step}")
+                        problems.append(f"{policy}: non-finite state at step {step}")
                         break
             except PhysicsWarning as warning:
                 problems.append(f"{policy} ({task} task): {warning}")

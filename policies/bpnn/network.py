@@ -283,7 +283,7 @@ class BPNNPolicy(PolicyBase):
         self.style_ranges = np.asarray(style_ranges, dtype=np.float64)
         if self.style_ranges.shape != (3, 2, 3):
             raise BPNNError(f"style_ranges of shape {self.style_ranges.shape}: expected (3, 2, 3)")
-        self._weights = self._numpy_weights()
+        self.sync_weights()
 
     # -- data preparation -------------------------------------------------------------------
 
@@ -382,15 +382,18 @@ class BPNNPolicy(PolicyBase):
             "fingertip_error": result_f.error,
             "converged": result_m.converged and result_f.converged,
         }
-        policy._weights = policy._numpy_weights()
+        policy.sync_weights()
         return policy, result_m, result_f
 
     # -- inference ----------------------------------------------------------------------------
 
-    def _numpy_weights(self) -> _Weights:
+    def sync_weights(self) -> None:
+        """Copy the networks' weights into the numpy arrays that inference runs on (done on
+        construction and after training; call it after changing the torch weights in
+        place)."""
         m, f = self.membership, self.fingertip
         with torch.no_grad():
-            return _Weights(
+            self._weights = _Weights(
                 w1=np.concatenate([m.hidden.weight.numpy().T, f.hidden.weight.numpy().T], 1),
                 b1=np.concatenate([m.hidden.bias.numpy(), f.hidden.bias.numpy()]),
                 w2_m=m.output.weight.numpy().T.copy(),

@@ -206,7 +206,9 @@ class Teacher:
         self.use = self.env.config.task == "use"
         self._servo = TriggerServo.for_env(self.env) if self.use and self.config.servo else None
 
-    def _command(self, tool: ToolSpec, target_state: float | None) -> tuple[ToolSpec, float | None]:
+    def presentation_of(
+        self, tool: ToolSpec, target_state: float | None
+    ) -> tuple[ToolSpec, float | None]:
         """The tool as presented and the commanded state (None: the hold task, or a tool
         without a commanded state)."""
         if not self.use or not commanded_states(tool):
@@ -224,7 +226,7 @@ class Teacher:
     ) -> np.ndarray:
         """The template's (5, 3) targets for ``tool`` (default parameters unless given;
         ``target_state``: the use task's command)."""
-        tool, command = self._command(tool, target_state)
+        tool, command = self.presentation_of(tool, target_state)
         gesture = self.gesture(tool, command)
         layout = self._scored_tools(tool, gesture)[1]
         geometry = TemplateGeometry(layout, self.presentation.clearance, command=command)
@@ -255,7 +257,7 @@ class Teacher:
         family = [tool, *siblings.tools]
         return family, min(family, key=palm_side_extent), siblings.skipped
 
-    def _action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def joint_action(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = self.ik.solve_command(targets).qpos
         return q, self.env.codec.joints_to_action(q)
 
@@ -315,7 +317,7 @@ class Teacher:
         that holds the hand open, the reason in its ``notes``."""
         t0 = time.perf_counter()
         base_seed = self.config.seed if seed is None else seed
-        tool, command = self._command(tool, target_state)
+        tool, command = self.presentation_of(tool, target_state)
         gesture = self.gesture(tool, command)
         try:
             return self._search(tool, command, gesture, base_seed, t0)
@@ -425,7 +427,7 @@ class Teacher:
             use_variant(gesture),
             self.straight_tips,
         )
-        q, action = self._action(targets)
+        q, action = self.joint_action(targets)
         results = []
         for shown_tool, seed in presentations:
             results.append(self.score(shown_tool, seed, action=action, command=command))

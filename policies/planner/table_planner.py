@@ -240,7 +240,7 @@ class TablePlanner:
         self.home = home_wrist_rotation()
         self.site = self.env.world.hand.grasp_site_position  # (m, wrist frame)
 
-    def _grasp(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
+    def grasp_of(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
         """The grasp of ``params`` (:data:`PARAMETERS`) for a tool lying in ``rest``: the
         palm down, the hand turned by ``yaw`` from the tool's heading, the grasp site above
         the tool's centre of mass (offset) at the tool's top (offset), expressed in the tool
@@ -341,7 +341,7 @@ class TablePlanner:
 
         def evaluate(params: np.ndarray, on: list[int]) -> tuple[float, bool, TableGrasp]:
             nonlocal episodes
-            grasp = self._grasp(rest, hand_plan, params)
+            grasp = self.grasp_of(rest, hand_plan, params)
             results = []
             for s in on:
                 results.append(self.score(tool, target_state, grasp, s))

@@ -71,7 +71,7 @@ def probe(
     index, tool_json, command, name, params, noise = job
     assert _teacher is not None
     teacher, tool = _teacher, from_dict(json.loads(tool_json))
-    presented, command = teacher._command(tool, command)
+    presented, command = teacher.presentation_of(tool, command)
     gesture = teacher.gesture(presented, command)
     if params is not None:
         p = np.array(params)
@@ -84,7 +84,7 @@ def probe(
     outcomes = []
     for k in range(2):
         targets = base if k == 0 else base + rng.normal(0.0, noise, base.shape)
-        _, action = teacher._action(targets)
+        _, action = teacher.joint_action(targets)
         options: dict[str, Any] = {"tool": presented}
         if command is not None:
             options["target_state"] = command
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     jobs = []
     for index, tool in enumerate(tool_split("train", n=args.tools)):
         for command in knowledge_base_commands(tool, "use"):
-            presented, c = _teacher._command(tool, command)
+            presented, c = _teacher.presentation_of(tool, command)
             if _teacher.gesture(presented, c).name not in args.gesture:
                 continue
             for name, params in args.params:

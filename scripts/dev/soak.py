@@ -55,13 +55,13 @@ def _empty() -> dict[str, int]:
     return dict.fromkeys(_COUNTS, 0)
 
 
-def _make_env(task: str, tools: str | list[ToolSpec]) -> ToolGraspEnv:
+def make_env(task: str, tools: str | list[ToolSpec]) -> ToolGraspEnv:
     if task == "table":
         return ToolGraspEnv(task="table", tools=tools)
     return ToolGraspEnv(tools=tools, task=task)
 
 
-def _table_depth(env: ToolGraspEnv) -> tuple[float, int]:
+def table_depth(env: ToolGraspEnv) -> tuple[float, int]:
     """(m) the deepest contact with the table now, measured from where the table's contacts
     act (``TABLE_CONTACT_MARGIN`` above its face: a contact's ``includemargin``), 0 without a
     table or a contact, and its index in ``env.data.contact`` (-1 without one). The depth
@@ -108,7 +108,7 @@ class _PhysicsStepDepths:
         if data is not self.env.data or self._error is not None:  # another world; or failed
             return
         try:
-            depth, which = _table_depth(self.env)
+            depth, which = table_depth(self.env)
             if depth > self._deepest[0]:
                 self._deepest = (depth, _describe_table_contact(self.env, which))
         except Exception as err:  # raised again by take()
@@ -197,7 +197,7 @@ def _episode(
 
 def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
     task, split, steps, seed = job
-    env = _make_env(task, split)
+    env = make_env(task, split)
     rng = np.random.default_rng(seed)
     totals, problems, deepest = _empty(), [], (0.0, "")
     while totals["steps"] < steps:
@@ -218,7 +218,7 @@ def _deepest_entries(deepest: Deepest) -> dict[str, Any]:
 
 def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
     task, kind, tools, seed = job
-    env = _make_env(task, tools[:1])
+    env = make_env(task, tools[:1])
     rng = np.random.default_rng(seed)
     totals, problems, deepest = _empty(), [], (0.0, "")
     for tool in tools:
