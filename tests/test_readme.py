@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.test_bpnn import synthetic
+from tests.policies.test_bpnn import synthetic
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

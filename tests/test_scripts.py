@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.test_bpnn import synthetic
+from tests.policies.test_bpnn import synthetic
 
 ROOT = Path(__file__).resolve().parents[1]
 

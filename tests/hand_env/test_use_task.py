@@ -16,7 +16,7 @@ from hand_env.tools import CLAMP_MAX_OPEN, tool_split
 from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
 from policies.benchmark.evaluation import evaluate
 from policies.planner.grasp_planner import Teacher
-from tests.test_env import run_episode
+from tests.hand_env.test_env import run_episode
 
 FLASHLIGHT = Stick(variant="flashlight")
 

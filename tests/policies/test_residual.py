@@ -10,7 +10,7 @@ from hand_env import Cylinder, ToolGraspEnv
 from hand_env.control.controllers import FingertipController
 from policies.bpnn.network import BPNNPolicy
 from policies.rl.residual import BPNNResidualWrapper
-from tests.test_bpnn import synthetic
+from tests.policies.test_bpnn import synthetic
 
 
 @pytest.fixture(scope="module")

@@ -4,11 +4,12 @@ For each id of :data:`hand_env.registration.ENV_IDS` and each action mode, a few
 episodes run under two fixed action streams (seeded uniform actions, and every action at
 +1, which closes the hand in joint mode); each episode's success flag, return, length, use
 condition and final tool pose (the last observation's ``tool_pos`` and ``tool_quat``, and on
-the table ``tool_table_pos``) are its fingerprint. ``tests/test_fingerprint.py`` compares them
-with the committed ``tests/fingerprint.json``: a change of what an id simulates,
-observes, rewards or counts as success shows there, and calls for a new version of the id.
+the table ``tool_table_pos``) are its fingerprint. ``tests/hand_env/test_fingerprint.py``
+compares them with the committed ``tests/hand_env/fingerprint.json``: a change of what an id
+simulates, observes, rewards or counts as success shows there, and calls for a new version of
+the id.
 
-    python -m tests.fingerprint --write   # after bumping the ids whose behaviour changed
+    python -m tests.hand_env.fingerprint --write   # after bumping the ids whose behaviour changed
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Every benchmark policy acts on every tool the API accepts: property tests over the policies.
 
-As ``tests/test_tool_space.py`` does for the env, each policy, built as the benchmark builds
-it (:func:`policies.registry.build_policy`), runs episodes on tools drawn from each class's
+As ``tests/hand_env/test_tool_space.py`` does for the env, each policy, built as the benchmark
+builds it (:func:`policies.registry.build_policy`), runs episodes on tools drawn from each class's
 ``BOUNDS`` in each task, and none may raise. The BPNN is fitted to the planner's templates
 (no search) over the training tools, and the agents are untrained SB3 models: what is checked
 is that every policy acts, not how well. The planners search with a short budget (the same
@@ -37,7 +37,7 @@ from policies.planner.grasp_planner import Teacher
 from policies.planner.knowledge_base import knowledge_base_commands
 from policies.planner.siblings import feature_siblings
 from policies.registry import PolicySpec, build_policy
-from tests.test_tool_space import _FAST, tools
+from tests.hand_env.test_tool_space import _FAST, tools
 
 POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
 TASKS = ("hold", "use", "table")

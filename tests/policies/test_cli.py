@@ -16,7 +16,7 @@ from policies.benchmark.cli import add_config_arguments, config_from_arguments, 
 from policies.bpnn.network import TrainConfig
 from policies.rl.training import RunConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import pytest
 from hand_env import Stick, ToolGraspEnv
 from policies.bpnn.network import BPNNPolicy
 from policies.bpnn.table import BPNNTablePolicy, HeadError, WristHead, head_source
-from tests.test_bpnn import synthetic
+from tests.policies.test_bpnn import synthetic
 
 HANDLE = Stick(variant="handle", radius=0.015, length=0.14)
 

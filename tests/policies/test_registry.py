@@ -27,7 +27,7 @@ def test_the_table_specs_build_the_table_policies_in_joint_mode() -> None:
 
 
 def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> None:
-    from tests.test_table_bpnn import _policy_and_head
+    from tests.policies.test_table_bpnn import _policy_and_head
 
     env = ToolGraspEnv(task="table", tools=[HANDLE])
     with pytest.raises(PolicyError, match="needs a BPNN checkpoint and its wrist head"):

@@ -13,7 +13,7 @@ from policies.bpnn.network import BPNNPolicy
 from policies.planner.grasp_planner import Teacher
 from policies.planner.servo import ServoConfig, ServoedPolicy, TriggerServo
 from policies.rl.residual import BPNNResidualWrapper
-from tests.test_bpnn import synthetic
+from tests.policies.test_bpnn import synthetic
 
 
 def gun_observation(

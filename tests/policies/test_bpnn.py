@@ -15,7 +15,7 @@ from hand_env.tasks import OBSERVATION_STRUCTURE
 from policies.bpnn.network import BPNN, BPNNError, BPNNPolicy, TrainConfig, train_network
 from policies.planner.knowledge_base import FORMAT_VERSION, GraspDataset
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def synthetic(n: int = 60, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

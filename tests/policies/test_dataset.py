@@ -21,7 +21,7 @@ from policies.planner.knowledge_base import (
     knowledge_base_commands,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_schema_and_resume(tmp_path: Path) -> None:

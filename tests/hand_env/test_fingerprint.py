@@ -1,11 +1,11 @@
-"""Each registered id behaves as it did when its version was set (``tests/fingerprint.py``)."""
+"""Each registered id behaves as it did when its version was set (``fingerprint.py``)."""
 
 from __future__ import annotations
 
 import json
 import math
 
-from tests.fingerprint import FINGERPRINT_PATH, fingerprint
+from tests.hand_env.fingerprint import FINGERPRINT_PATH, fingerprint
 
 RETURN_TOLERANCE = 1e-6
 POSE_TOLERANCE = 2e-6  # (m, unit quaternion) two steps of the committed rounding
@@ -33,7 +33,7 @@ def test_every_registered_id_behaves_as_its_version_says() -> None:
     got = fingerprint()
     assert sorted(got) == sorted(expected), (
         "the registered ids, action modes or fingerprint episodes changed: run "
-        "`python -m tests.fingerprint --write` once the ids are versioned"
+        "`python -m tests.hand_env.fingerprint --write` once the ids are versioned"
     )
     changed: dict[str, list[str]] = {}
     for key, values in expected.items():
@@ -45,6 +45,6 @@ def test_every_registered_id_behaves_as_its_version_says() -> None:
         f"the behaviour of {', '.join(ids)} changed ({len(changed)} of {len(expected)} "
         "fingerprint episodes). A change of what an id simulates, observes, rewards or counts "
         "as success needs a new version of that id (ToolGrasp-v0 -> ToolGrasp-v1) and a "
-        "CHANGELOG entry saying what changed; then `python -m tests.fingerprint --write`. "
+        "CHANGELOG entry saying what changed; then `python -m tests.hand_env.fingerprint --write`. "
         + "; ".join(f"{k}: {', '.join(v)}" for k, v in sorted(changed.items())[:6])
     )

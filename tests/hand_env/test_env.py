@@ -22,7 +22,7 @@ from policies.baselines.fist import ScriptedClosePolicy, closed_hand_action
 
 def make(**kwargs: object) -> ToolGraspEnv:
     """An env of the hold task unless told (these tests are the hold task's and the env's
-    shared ones; tests/test_use_task.py has the use task's)."""
+    shared ones; tests/hand_env/test_use_task.py has the use task's)."""
     return ToolGraspEnv(**{"task": "hold", **kwargs})  # type: ignore[arg-type]
 
 

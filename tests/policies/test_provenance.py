@@ -10,7 +10,7 @@ import numpy as np
 
 from policies.benchmark.provenance import git_state, markdown_footer, provenance
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_record_names_the_commit_packages_machine_and_command() -> None:
