@@ -155,6 +155,8 @@ def residual_base(spec: PolicySpec, env: gym.Env) -> ResidualBase:
     if not isinstance(base, ToolGraspEnv) or base.config.task != spec.task:
         raise PolicyError(f"{env!r}: expected a ToolGrasp env of the {spec.task!r} task")
     bpnn = _load_bpnn(spec)
+    if spec.task != "table":  # the network reads its inputs where this env puts them
+        bpnn.observation_structure = base.observation_structure
     if spec.task == "table":
         if not spec.head:
             raise PolicyError(
