@@ -64,19 +64,34 @@ def test_constraints_pin_every_dependency_the_readme_installs() -> None:
     assert all(pins.values()), "constraints.txt: expected name==version lines"
 
 
-def test_the_readme_names_the_run_its_tables_come_from() -> None:
-    """The commit the README names for its tables is the one ``docs/benchmark.json`` was
+LEADERBOARD = README.parent / "docs" / "leaderboard.md"
+
+
+def test_the_leaderboard_names_the_run_its_tables_come_from() -> None:
+    """The commit the leaderboard names for its tables is the one ``docs/benchmark.json`` was
     produced at, and that run's packages are the ones ``constraints.txt`` pins (so a reader
     who installs the README's way reruns the published numbers)."""
     import json
 
     report = json.loads((README.parent / "docs" / "benchmark.json").read_text())
-    named = re.search(r"fresh clone of commit `([0-9a-f]{7,40})`", README.read_text())
-    assert named, "the README names no commit for its tables"
+    named = re.search(r"fresh clone of commit `([0-9a-f]{7,40})`", LEADERBOARD.read_text())
+    assert named, "the leaderboard names no commit for its tables"
     assert report["provenance"]["git"]["commit"].startswith(named[1])
     pins = constraint_pins()
     for package in ("mujoco", "gymnasium", "numpy"):
         assert report["provenance"]["packages"][package] == pins[package], package
+
+
+def test_the_readme_is_a_user_document() -> None:
+    """At most 200 lines, no commit hash, every registered id in its table with its card."""
+    from hand_env.registration import ENV_IDS
+
+    text = README.read_text()
+    assert len(text.splitlines()) <= 200
+    hashes = [h for h in re.findall(r"\b[0-9a-f]{7,40}\b", text) if re.search("[a-f]", h)]
+    assert not hashes, f"the README cites commits {hashes}"
+    for env_id in ENV_IDS:
+        assert f"| `{env_id}` |" in text and f"docs/envs/{env_id}.md" in text, env_id
 
 
 @pytest.mark.parametrize("index", range(len(python_blocks())))
@@ -91,7 +106,12 @@ def test_readme_example_runs(index: int, tmp_path: Path, monkeypatch: pytest.Mon
     exec(compile(code, f"README.md python block {index}", "exec"), {"__name__": "readme"})
 
 
-def test_the_readmes_result_tables_are_what_their_json_renders() -> None:
+@pytest.mark.parametrize(
+    ("page", "expected"),
+    [(README, {"headline"}), (LEADERBOARD, {"headline", "test", "seeds"})],
+    ids=["README", "leaderboard"],
+)
+def test_the_result_tables_are_what_their_json_renders(page: Path, expected: set[str]) -> None:
     """Every marked table (``<!-- table: docs/benchmark.json test -->``) equals the table that
     policies.benchmark.reporting renders from that committed run, so a table cannot drift
     from it."""
@@ -99,8 +119,8 @@ def test_the_readmes_result_tables_are_what_their_json_renders() -> None:
 
     from policies.benchmark.reporting import readme_tables, render
 
-    tables = readme_tables(README.read_text())
-    assert {which for _, which, _ in tables} >= {"test", "seeds"}
+    tables = readme_tables(page.read_text())
+    assert {which for _, which, _ in tables} >= expected
     for source, which, body in tables:
         report = json.loads((README.parent / source).read_text())
-        assert body == render(report, which), f"README table {which} differs from {source}"
+        assert body == render(report, which), f"{page.name} table {which} differs from {source}"

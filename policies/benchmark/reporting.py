@@ -1,7 +1,7 @@
 """Tables of a benchmark run, rendered from its ``benchmark.json``.
 
-The README's result tables are rendered by these functions from the committed
-``docs/benchmark.json`` (a test checks that they are), so a table cannot drift from the run
+The README's and the leaderboard's tables are rendered by these functions from the committed
+``docs/benchmark*.json`` (a test checks that they are), so a table cannot drift from the run
 that produced it.
 """
 
@@ -15,6 +15,7 @@ import numpy as np
 __all__ = [
     "TABLE_MARKER",
     "condition_table",
+    "headline_table",
     "readme_tables",
     "render",
     "seed_spread",
@@ -29,7 +30,11 @@ TABLE_MARKER = re.compile(
 """A rendered table in a Markdown file: ``<!-- table: docs/benchmark.json test -->``, the
 table, ``<!-- end table -->``; ``which`` is a split name (per tool kind), ``use-`` and a split
 name (per use condition), or ``seeds``, after the env's id and a colon where the file holds
-several envs (``ToolGraspTable-v0:use-test``)."""
+several envs (``ToolGraspTable-v0:use-test``); ``headline`` is every env's headline."""
+
+SMOKE_STEPS = 20_000
+"""The main job's default RL budget: a smoke test of the training, labelled so wherever its
+numbers appear."""
 
 
 def _cell(summary: dict[str, Any], kind: str) -> str:
@@ -125,9 +130,46 @@ def condition_table(conditions: dict[str, Any], split: str) -> str:
     return "\n".join(lines)
 
 
+def _budget(policy: str, steps: int, n_seeds: int) -> str:
+    if policy == "bpnn":
+        return f"the knowledge base, {n_seeds} seeds"
+    if policy in ("bpnn+ppo", "ppo"):
+        label = " (smoke)" if steps <= SMOKE_STEPS else ""
+        return f"{steps // 1000}k steps{label}, {n_seeds} seeds"
+    return "none"
+
+
+def headline_table(report: dict[str, Any], split: str = "test") -> str:
+    """Each policy's headline on ``split`` in every env of a ``benchmark.json`` with ``envs``:
+    the mean over use conditions with its interval (the pooled rate for an env without
+    conditions), and what each learned row was trained with."""
+    envs = report["envs"]
+    lines = [
+        "| policy | " + " | ".join(f"{env_id} {split}" for env_id in envs) + " | training |",
+        "|---|" + "---|" * len(envs) + "---|",
+    ]
+    first = next(iter(envs.values()))
+    for policy in first["policies"]:
+        cells = []
+        for part in envs.values():
+            conditions = part["conditions"].get(policy, {}).get(split)
+            if conditions:
+                lo, hi = conditions["mean_over_conditions_ci95"]
+                mean = conditions["mean_over_conditions"]
+                cells.append(f"**{100 * mean:.1f}%** ({100 * lo:.0f}-{100 * hi:.0f})")
+            else:
+                cells.append(_cell(part["policies"][policy][split], "all"))
+        spread = first["seeds"].get(policy, {}).get(split, {})
+        budget = _budget(policy, int(report["steps"]), len(spread.get("seeds", [])))
+        lines.append(f"| {policy} | " + " | ".join(cells) + f" | {budget} |")
+    return "\n".join(lines)
+
+
 def render(report: dict[str, Any], which: str) -> str:
     """The table ``which`` (a split, ``use-`` and a split, or ``seeds``; ``ENV_ID:`` before
     it for one env of a file with ``envs``) of a ``benchmark.json`` dict."""
+    if which == "headline":
+        return headline_table(report)
     env_id, _, which = which.rpartition(":")
     if "envs" in report:
         if env_id not in report["envs"]:
