@@ -11,6 +11,7 @@ __all__ = [
     "MAX_EPISODE_STEPS",
     "TABLE_ENV_ID",
     "TABLE_MAX_EPISODE_STEPS",
+    "VERSION_HISTORY",
     "register_envs",
 ]
 
@@ -30,6 +31,20 @@ ENV_IDS: dict[str, dict[str, str]] = {
 }
 """Each registered id and the keywords it fixes."""
 _MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS}
+
+VERSION_HISTORY: dict[str, tuple[str, ...]] = {
+    ENV_ID: (
+        "v0: the use task (commanded states, use loads, contact gates); before ToolGrasp 1.0 "
+        "the id meant the hold task, and changed behaviour without a new version "
+        "(CHANGELOG.md says when and how)",
+    ),
+    HOLD_ENV_ID: ("v0: the hold task, the default of ToolGrasp 0.1.0",),
+    TABLE_ENV_ID: (
+        "v0: the table task; before ToolGrasp 1.0 it changed behaviour without a new version "
+        "(CHANGELOG.md says when and how)",
+    ),
+}
+"""Each registered id's versions, oldest first: what each version is."""
 
 
 def register_envs() -> None:
