@@ -101,6 +101,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", type=Path, required=True, help="training dataset (.npz)")
     parser.add_argument("--test", type=Path, help="test dataset (.npz), for the test error")
     parser.add_argument("--out", type=Path, required=True, help="checkpoint path (.pt)")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when the paper's convergence rule does not hold (the checkpoint is "
+        "written either way)",
+    )
     add_config_arguments(parser, TrainConfig, choices={"optimizer": ("gdx", "adam")})
     args = parser.parse_args(argv)
     try:
@@ -136,15 +142,26 @@ def main(argv: list[str] | None = None) -> int:
         curve,
     )
     print(f"wrote {args.out} and {curve}")
-    if not (result_m.converged and result_f.converged):
-        print(
-            f"error: training failed: E above its goal (membership {config.goal}, fingertip "
-            f"{config.fingertip_goal}) after {config.max_iters} iterations (the paper's "
-            "failure rule)",
-            file=sys.stderr,
+    if result_m.converged and result_f.converged:
+        print("the paper's convergence rule held: both networks reached their error goals")
+        return 0
+    missed = [
+        f"{name} E = {r.error:.4f} against its goal {goal}"
+        for name, r, goal in (
+            ("membership", result_m, config.goal),
+            ("fingertip", result_f, config.fingertip_goal),
         )
-        return 1
-    return 0
+        if not r.converged
+    ]
+    print(
+        f"{'error' if args.strict else 'warning'}: the paper's convergence rule did not hold "
+        f"({'; '.join(missed)} after {config.max_iters} iterations: the paper counts this as "
+        f"training failed). {args.out} is written and loads like any checkpoint; its errors "
+        "and the 0.6 rule's report above say how well it fits. More plans "
+        "(scripts/make_dataset.py --n) or --max-iters usually meet the goal.",
+        file=sys.stderr,
+    )
+    return 1 if args.strict else 0
 
 
 if __name__ == "__main__":

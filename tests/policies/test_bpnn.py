@@ -212,11 +212,13 @@ def test_train_script_fails_clearly(tmp_path: Path) -> None:
             str(out),
             "--max-iters",
             "3",
+            "--strict",
         ],
         capture_output=True,
         text=True,
     )
-    assert result.returncode == 1 and "training failed" in result.stderr
+    assert result.returncode == 1 and "convergence rule did not hold" in result.stderr
+    assert out.is_file() and "loads like any checkpoint" in result.stderr
     # the 0.6 rule's report on the test and ood tools comes before the verdict
     for split in ("test", "ood"):
         line = next(s for s in result.stdout.splitlines() if s.startswith(f"0.6 rule on {split}"))
