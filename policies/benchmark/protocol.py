@@ -1,0 +1,187 @@
+"""The benchmark's protocol for any policy: ``toolgrasp-eval`` and :func:`evaluate_protocol`.
+
+The protocol is the main job's: the test split's 60 tools (seeded by ``seed``), the ood split's
+30 and the paper's 5; ``episodes_per_tool`` presentations of each (3 in the hand, 1 on the
+table), presentation ``j`` of tool ``i`` on seed ``seed + i * k + j``, each tool's commands
+balanced over its use conditions. A policy is a name the registry builds (``random``,
+``scripted``, ``planner``; ``bpnn`` with ``--bpnn``), an SB3 model ``.zip`` of any algorithm,
+or ``module:factory``, a callable that takes the env and returns an object with SB3's
+``predict``. The result is one row of ``benchmark.json``'s schema and the leaderboard's line.
+
+    toolgrasp-eval --env ToolGrasp-v0 --policy runs/sac/best_model.zip --json row.json
+    toolgrasp-eval --env ToolGrasp-v0 --policy mypackage.agents:make_policy --splits test
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from hand_env.registration import ENV_IDS
+from hand_env.tools import tool_split
+from policies.base import Policy
+from policies.benchmark.evaluation import (
+    evaluate,
+    mean_over_groups,
+    mean_over_groups_interval,
+    summarise,
+)
+from policies.benchmark.files import write_json
+from policies.benchmark.provenance import provenance
+from policies.registry import PolicyError, PolicySpec, build_policy
+
+__all__ = ["Protocol", "evaluate_protocol", "load_policy", "main"]
+
+SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+"""The SB3 algorithms a ``.zip`` may hold (its own metadata names the policy class only)."""
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """Which tools and presentations a policy is evaluated on (the main job's by default)."""
+
+    env_id: str = "ToolGrasp-v0"
+    splits: tuple[str, ...] = ("test", "ood", "paper")
+    episodes_per_tool: int | None = None  # None: 3 in the hand, 1 on the table
+    seed: int = 0
+    split_sizes: tuple[tuple[str, int | None], ...] = (("test", None), ("ood", 30), ("paper", None))
+
+    def __post_init__(self) -> None:
+        if self.env_id not in ENV_IDS:
+            raise ValueError(f"env_id = {self.env_id!r}: expected one of {list(ENV_IDS)}")
+        sizes = dict(self.split_sizes)
+        unknown = [s for s in self.splits if s not in sizes]
+        if unknown:
+            raise ValueError(f"splits {unknown}: expected any of {list(sizes)}")
+
+    @property
+    def task(self) -> str:
+        return ENV_IDS[self.env_id].get("task", "use")
+
+    @property
+    def presentations(self) -> int:
+        if self.episodes_per_tool is not None:
+            return self.episodes_per_tool
+        return 1 if self.task == "table" else 3
+
+
+def _load_sb3(path: Path) -> Any:
+    import stable_baselines3
+
+    errors = []
+    for name in SB3_ALGORITHMS:
+        try:
+            return getattr(stable_baselines3, name).load(str(path), device="cpu")
+        except Exception as err:  # noqa: BLE001  (each algorithm refuses another's zip)
+            errors.append(f"{name}: {type(err).__name__}")
+    raise PolicyError(f"{path}: not an SB3 model of {SB3_ALGORITHMS} ({'; '.join(errors)})")
+
+
+def load_policy(
+    ref: str, protocol: Protocol, bpnn: str = "", head: str = ""
+) -> tuple[Any, gym.Env]:
+    """The policy ``ref`` names and the env it acts in (see the module docstring)."""
+    task = protocol.task
+    if ref.endswith(".zip"):
+        path = Path(ref)
+        if not path.is_file():
+            raise PolicyError(f"--policy {ref}: no such file (an SB3 model .zip)")
+        agent = _load_sb3(path)
+        shape = agent.action_space.shape
+        fingertip = shape is not None and shape[-1] == (21 if task == "table" else 15)
+        env = gym.make(protocol.env_id, action_mode="fingertip" if fingertip else "joint")
+        if agent.observation_space.shape != env.observation_space.shape:
+            raise PolicyError(
+                f"{ref} observes {agent.observation_space.shape}; {protocol.env_id} gives "
+                f"{env.observation_space.shape}"
+            )
+        return agent, env
+    if ":" in ref:
+        module_name, _, factory_name = ref.partition(":")
+        try:
+            factory = getattr(importlib.import_module(module_name), factory_name)
+        except (ImportError, AttributeError) as err:
+            raise PolicyError(f"--policy {ref}: {err}") from None
+        env = gym.make(protocol.env_id)
+        policy = factory(env)
+        if not callable(getattr(policy, "predict", None)):
+            raise PolicyError(f"--policy {ref}: {factory_name}(env) has no predict method")
+        return policy, env
+    try:
+        return build_policy(PolicySpec(ref, bpnn=bpnn, head=head, task=task))
+    except ValueError as err:  # PolicyError, or an unknown kind
+        raise PolicyError(f"--policy {ref}: {err}") from None
+
+
+def evaluate_protocol(
+    policy: Policy, env: gym.Env, protocol: Protocol, name: str
+) -> dict[str, Any]:
+    """``policy`` on every split of ``protocol``: its row of ``benchmark.json``'s schema
+    (``policies`` per split and tool kind, ``conditions`` per split and use condition)."""
+    sizes = dict(protocol.split_sizes)
+    per_kind: dict[str, Any] = {}
+    conditions: dict[str, Any] = {}
+    for split in protocol.splits:
+        seed = protocol.seed if split == "test" else 0
+        tools = tool_split(split, n=sizes[split], seed=seed)
+        results = evaluate(policy, env, tools, protocol.seed, protocol.presentations)
+        per_kind[split] = {k: v.as_dict() for k, v in summarise(results).items()}
+        groups = summarise(results, by="use_condition")
+        conditions[split] = {
+            "mean_over_conditions": mean_over_groups(groups),
+            "mean_over_conditions_ci95": list(mean_over_groups_interval(groups)),
+            "groups": {k: v.as_dict() for k, v in groups.items()},
+        }
+    return {"policies": {name: per_kind}, "conditions": {name: conditions}}
+
+
+def leaderboard_line(row: dict[str, Any], name: str, split: str = "test") -> str:
+    """The leaderboard's line of ``name`` on ``split``: the mean over use conditions, its
+    interval and the pooled rate."""
+    c = row["conditions"][name][split]
+    lo, hi = c["mean_over_conditions_ci95"]
+    pooled = row["policies"][name][split]["all"]["success_rate"]
+    return (
+        f"| {name} | **{100 * c['mean_over_conditions']:.1f}%** ({100 * lo:.0f}-{100 * hi:.0f}) "
+        f"| {100 * pooled:.0f}% pooled |"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="ToolGrasp-v0", choices=list(ENV_IDS))
+    parser.add_argument("--policy", required=True, help="a name, an SB3 .zip or module:factory")
+    parser.add_argument("--name", help="the row's name (default: --policy)")
+    parser.add_argument("--bpnn", default="", help="BPNN checkpoint (--policy bpnn)")
+    parser.add_argument("--head", default="", help="the BPNN's wrist head (the table)")
+    parser.add_argument("--splits", nargs="+", default=["test", "ood", "paper"])
+    parser.add_argument("--episodes-per-tool", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, help="write the row (and provenance) here")
+    args = parser.parse_args(argv)
+    import hand_env  # noqa: F401  (registers the ids)
+
+    try:
+        protocol = Protocol(args.env, tuple(args.splits), args.episodes_per_tool, args.seed)
+        policy, env = load_policy(args.policy, protocol, args.bpnn, args.head)
+    except (ValueError, PolicyError) as err:
+        parser.error(str(err))
+    name = args.name or args.policy
+    row = evaluate_protocol(policy, env, protocol, name)
+    for split in protocol.splits:
+        print(f"{args.env} {split}: {leaderboard_line(row, name, split)}")
+    if args.json is not None:
+        record = provenance(seeds={"seed": args.seed, "evaluation": "seed + i * k + j"})
+        write_json(args.json, {"envs": {args.env: row}, "provenance": record})
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
