@@ -156,7 +156,13 @@ def leaderboard_line(row: dict[str, Any], name: str, split: str = "test") -> str
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="ToolGrasp-v0", choices=list(ENV_IDS))
-    parser.add_argument("--policy", required=True, help="a name, an SB3 .zip or module:factory")
+    parser.add_argument("--policy", help="a name, an SB3 .zip or module:factory")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="evaluate the shipped baselines on a few tools and compare with the shipped "
+        "reference: the way to know an install works",
+    )
     parser.add_argument("--name", help="the row's name (default: --policy)")
     parser.add_argument("--bpnn", default="", help="BPNN checkpoint (--policy bpnn)")
     parser.add_argument("--head", default="", help="the BPNN's wrist head (the table)")
@@ -167,6 +173,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     import hand_env  # noqa: F401  (registers the ids)
 
+    if args.quick:
+        return _quick()
+    if args.policy is None:
+        parser.error("--policy is required (or --quick)")
     try:
         protocol = Protocol(args.env, tuple(args.splits), args.episodes_per_tool, args.seed)
         policy, env = load_policy(args.policy, protocol, args.bpnn, args.head)
@@ -180,6 +190,22 @@ def main(argv: list[str] | None = None) -> int:
         record = provenance(seeds={"seed": args.seed, "evaluation": "seed + i * k + j"})
         write_json(args.json, {"envs": {args.env: row}, "provenance": record})
         print(f"wrote {args.json}")
+    return 0
+
+
+def _quick() -> int:
+    from policies import shipped
+
+    got = shipped.quick_check()
+    for key, value in got.items():
+        print(
+            f"{key}: {value['successes']}/{value['episodes']}, mean return {value['mean_return']}"
+        )
+    problems = shipped.compare_quick(got)
+    if problems:
+        print("the install differs from the shipped run:\n  " + "\n  ".join(problems))
+        return 1
+    print("the install reproduces the shipped baselines' quick check")
     return 0
 
 

@@ -22,11 +22,14 @@ from policies.base import Policy
 
 __all__ = [
     "BASELINE_NAMES",
+    "QUICK_TOOLS",
     "SHIPPED",
     "BaselineError",
     "baseline_file",
+    "compare_quick",
     "load_baseline",
     "manifest",
+    "quick_check",
 ]
 
 SHIPPED = Path(__file__).resolve().parent
@@ -106,3 +109,53 @@ def load_baseline(name: str, env_id: str = "ToolGrasp-v0", seed: int = 0) -> tup
         scale = float(entry.get("residual_scale", 0.0))
     spec = PolicySpec(name, bpnn=bpnn, head=head, agent=agent, residual_scale=scale, task=task)
     return build_policy(spec)
+
+
+QUICK_TOOLS = {"test": 4, "ood": 2, "paper": 2}
+"""The quick check's tools per split: the first of each split as the benchmark draws it."""
+QUICK_RUNS = (
+    ("bpnn", "ToolGrasp-v0"),
+    ("bpnn+ppo", "ToolGrasp-v0"),
+    ("ppo", "ToolGrasp-v0"),
+    ("bpnn", "ToolGraspTable-v0"),
+)
+"""The shipped policies (seed 0) the quick check evaluates."""
+
+
+def quick_check() -> dict[str, dict[str, Any]]:
+    """Each of :data:`QUICK_RUNS` on :data:`QUICK_TOOLS` (one presentation of each, seed 0,
+    the benchmark's protocol): ``"policy env"`` -> successes, episodes, mean return."""
+    from hand_env.tools import tool_split
+    from policies.benchmark.evaluation import evaluate
+
+    out: dict[str, dict[str, Any]] = {}
+    for name, env_id in QUICK_RUNS:
+        policy, env = load_baseline(name, env_id, seed=0)
+        results = []
+        for split, n in QUICK_TOOLS.items():
+            tools = tool_split(split, n=30 if split == "ood" else None, seed=0)  # the benchmark's
+            results += evaluate(policy, env, tools[:n], seed=0, episodes_per_tool=1)
+        out[f"{name} {env_id}"] = {
+            "successes": sum(r.success for r in results),
+            "episodes": len(results),
+            "mean_return": round(sum(r.episode_return for r in results) / len(results), 6),
+        }
+    return out
+
+
+def compare_quick(got: dict[str, dict[str, Any]]) -> list[str]:
+    """How ``got`` (:func:`quick_check`) differs from the manifest's reference (empty: the
+    same successes and episodes, and returns within 1e-4)."""
+    reference = manifest().get("quick")
+    if reference is None:
+        raise BaselineError("the manifest has no quick-check reference")
+    problems = []
+    for key, ref in reference.items():
+        mine = got.get(key)
+        if mine is None:
+            problems.append(f"{key}: not evaluated")
+        elif (mine["successes"], mine["episodes"]) != (ref["successes"], ref["episodes"]) or abs(
+            mine["mean_return"] - ref["mean_return"]
+        ) > 1e-4:
+            problems.append(f"{key}: {mine} where the shipped run gave {ref}")
+    return problems

@@ -90,6 +90,11 @@ def main(argv: list[str] | None = None) -> int:
         "files": files,
     }
     (SHIPPED / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    from policies import shipped
+
+    shipped.manifest.cache_clear()
+    manifest["quick"] = shipped.quick_check()  # the reference of toolgrasp-eval --quick
+    (SHIPPED / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
     print(f"shipped {len(files)} files, {total / 2**20:.1f} MB, into {SHIPPED}")
     return 0
 
