@@ -34,14 +34,14 @@ _MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS}
 
 VERSION_HISTORY: dict[str, tuple[str, ...]] = {
     ENV_ID: (
-        "v0: the use task (commanded states, use loads, contact gates); before ToolGrasp 1.0 "
-        "the id meant the hold task, and changed behaviour without a new version "
+        "v0 (ToolGrasp 1.0.0): the use task (commanded states, use loads, contact gates); "
+        "before 1.0.0 the id meant the hold task, and changed behaviour without a new version "
         "(CHANGELOG.md says when and how)",
     ),
-    HOLD_ENV_ID: ("v0: the hold task, the default of ToolGrasp 0.1.0",),
+    HOLD_ENV_ID: ("v0 (ToolGrasp 1.0.0): the hold task, the default of ToolGrasp 0.1.0",),
     TABLE_ENV_ID: (
-        "v0: the table task; before ToolGrasp 1.0 it changed behaviour without a new version "
-        "(CHANGELOG.md says when and how)",
+        "v0 (ToolGrasp 1.0.0): the table task; before 1.0.0 it changed behaviour without a "
+        "new version (CHANGELOG.md says when and how)",
     ),
 }
 """Each registered id's versions, oldest first: what each version is."""
