@@ -4,7 +4,8 @@ The protocol is the main job's: the test split's 60 tools (seeded by ``seed``), 
 30 and the paper's 5; ``episodes_per_tool`` presentations of each (3 in the hand, 1 on the
 table), presentation ``j`` of tool ``i`` on seed ``seed + i * k + j``, each tool's commands
 balanced over its use conditions. A policy is a name the registry builds (``random``,
-``scripted``, ``planner``; ``bpnn`` with ``--bpnn``), an SB3 model ``.zip`` of any algorithm,
+``scripted``, ``planner``; ``bpnn``, ``bpnn+ppo`` and ``ppo`` are the shipped baselines of
+seed 0, or ``bpnn`` with ``--bpnn`` a checkpoint of yours), an SB3 model ``.zip`` of any algorithm,
 or ``module:factory``, a callable that takes the env and returns an object with SB3's
 ``predict``. The result is one row of ``benchmark.json``'s schema and the leaderboard's line.
 
@@ -35,6 +36,7 @@ from policies.benchmark.evaluation import (
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.registry import PolicyError, PolicySpec, build_policy
+from policies.shipped import BASELINE_NAMES, load_baseline
 
 __all__ = ["Protocol", "evaluate_protocol", "load_policy", "main"]
 
@@ -113,6 +115,8 @@ def load_policy(
         if not callable(getattr(policy, "predict", None)):
             raise PolicyError(f"--policy {ref}: {factory_name}(env) has no predict method")
         return policy, env
+    if ref in BASELINE_NAMES and not bpnn:  # the shipped baseline (seed 0)
+        return load_baseline(ref, protocol.env_id, seed=0)
     try:
         return build_policy(PolicySpec(ref, bpnn=bpnn, head=head, task=task))
     except ValueError as err:  # PolicyError, or an unknown kind

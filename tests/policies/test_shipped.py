@@ -63,3 +63,12 @@ def test_a_file_of_another_version_of_the_id_is_refused_naming_the_version(
     shipped.manifest.cache_clear()
     with pytest.raises(shipped.BaselineError, match=r"were made on \['ToolGrasp-v1'\]"):
         shipped.baseline_file("bpnn", "ToolGrasp-v0")
+
+
+def test_the_shipped_baselines_reproduce_their_quick_check() -> None:
+    """The shipped networks and agents, loaded and evaluated here, give the successes and
+    returns the run that made them recorded (``toolgrasp-eval --quick``)."""
+    shipped.manifest.cache_clear()
+    got = shipped.quick_check()
+    assert set(got) == set(shipped.manifest()["quick"])
+    assert shipped.compare_quick(got) == []
