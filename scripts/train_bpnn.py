@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         print("the paper's convergence rule held: both networks reached their error goals")
         return 0
     missed = [
-        f"{name} E = {r.error:.4f} against its goal {goal}"
+        f"{name} E = {r.error:.5f} against its goal {goal}"
         for name, r, goal in (
             ("membership", result_m, config.goal),
             ("fingertip", result_f, config.fingertip_goal),
