@@ -23,8 +23,9 @@ import gymnasium as gym
 import numpy as np
 
 import hand_env  # noqa: F401  (registers the ids)
-from hand_env.registration import ENV_IDS
+from hand_env.registration import ENV_IDS, TABLE_ENV_ID
 from hand_env.tasks import ACTION_MODES
+from policies.baselines.centre_grasp import CentreGraspPolicy
 
 FINGERPRINT_PATH = Path(__file__).parent / "fingerprint.json"
 SEEDS = (0, 1, 2, 3, 4)
@@ -39,9 +40,12 @@ def episode_fingerprint(env_id: str, action_mode: str, seed: int, actions: str) 
     rng = np.random.default_rng(seed)
     shape = env.action_space.shape
     obs, _ = env.reset(seed=seed)
+    centre = CentreGraspPolicy.for_env(env) if actions == "centre" else None
     total, steps = 0.0, 0
     while True:
-        if actions == "uniform":
+        if centre is not None:
+            action = centre.predict(obs, episode_start=np.array([steps == 0]))[0]
+        elif actions == "uniform":
             action = rng.uniform(-1.0, 1.0, shape).astype(np.float32)
         else:
             action = np.ones(shape, dtype=np.float32)
@@ -68,14 +72,17 @@ def episode_key(env_id: str, action_mode: str, seed: int, actions: str) -> str:
 
 
 def fingerprint() -> dict[str, dict[str, Any]]:
-    """Every id's episodes, by :func:`episode_key`."""
-    return {
-        episode_key(env_id, mode, seed, actions): episode_fingerprint(env_id, mode, seed, actions)
+    """Every id's episodes, by :func:`episode_key`; the table's also under the centre grasp
+    (fixed actions never bring its hand to the tool, so they alone would miss a change of
+    what touching it does)."""
+    cases = [
+        (env_id, mode, seed, actions)
         for env_id in ENV_IDS
         for mode in ACTION_MODES
         for seed in SEEDS
         for actions in ACTIONS
-    }
+    ] + [(TABLE_ENV_ID, "joint", seed, "centre") for seed in SEEDS]
+    return {episode_key(*case): episode_fingerprint(*case) for case in cases}
 
 
 def main(argv: list[str] | None = None) -> int:
