@@ -97,6 +97,57 @@ def _phase_table(env: ToolGraspEnv) -> str:
     return "\n".join(lines)
 
 
+_UNITS = {
+    "open_angle": ("deg", 180 / np.pi),
+    "barrel_angle": ("deg", 180 / np.pi),
+    "head_density": ("kg/m^3", 1.0),
+    "hinge_friction": ("N m", 1.0),
+    "spring_torque": ("N m", 1.0),
+    "switch_force": ("N", 1.0),
+    "trigger_force": ("N", 1.0),
+    "trigger": ("of its travel", 1.0),
+}
+_MOVING = {
+    "clamp": "the hinge (its opening)",
+    "gun": "the trigger",
+    "flashlight": "the push switch",
+}
+
+
+def render_tools() -> str:
+    """The tool gallery: each kind, its style, the range of each size, its moving and gated
+    parts and what the use task commands of it."""
+    from hand_env.tasks import commanded_states, use_condition
+    from hand_env.tools import KINDS, Stick
+    from hand_env.tools.stick import STICK_VARIANTS
+
+    lines = [
+        "# The tools",
+        "",
+        "Every tool is procedural: a kind, its sizes drawn within these bounds (the splits draw "
+        "from them: `hand_env.tools.tool_split`), in the hand's `tools=` or a reset's "
+        '`options["tool"]`. `docs/tools.png` shows each kind in the hand.',
+        "",
+        "| kind | style | sizes (range) | moving part | gated parts | the use task commands |",
+        "|---|---|---|---|---|---|",
+    ]
+    tools = [(name, cls()) for name, cls in KINDS.items() if name != "stick"]
+    tools += [(f"stick/{v}", Stick(variant=v)) for v in STICK_VARIANTS]
+    for name, tool in tools:
+        sizes = []
+        for field_name, (lo, hi) in type(tool).BOUNDS.items():
+            unit, scale = _UNITS.get(field_name, ("mm", 1000.0))
+            sizes.append(f"`{field_name}` {lo * scale:g}-{hi * scale:g} {unit}")
+        moving = _MOVING.get(tool.kind) or _MOVING.get(getattr(tool, "variant", ""), "none")
+        parts = ", ".join(f"`{p}`" for p in tool.part_geoms()) or "none"
+        command = commanded_states(tool) or f"no state ({use_condition(tool, 0.0)})"
+        style = tool.features().tool_type.name.lower()
+        lines.append(
+            f"| `{name}` | {style} | {'; '.join(sizes)} | {moving} | {parts} | {command} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def render_card(env_id: str) -> str:
     """The card of registered ``env_id``."""
     env = ToolGraspEnv(**ENV_IDS[env_id], tools="paper")
@@ -128,6 +179,7 @@ def render_card(env_id: str) -> str:
         f"| observation | `Box({float(np.min(low)):g}, {float(np.max(high)):g}, "
         f"{space.shape}, float32)` |",
         f"| control | {env.task.length} steps of {env.dt:.2f} s |",
+        "| tools | [the gallery](tools.md) |",
         "",
         "## Description",
         "",
@@ -179,6 +231,13 @@ def main(argv: list[str] | None = None) -> int:
         else:
             path.write_text(card)
             print(f"wrote {path}")
+    gallery = CARDS / "tools.md"
+    if args.check:
+        if not gallery.is_file() or gallery.read_text() != render_tools():
+            stale.append(str(gallery))
+    else:
+        gallery.write_text(render_tools())
+        print(f"wrote {gallery}")
     if stale:
         print(f"not current: {stale} (python scripts/make_cards.py writes them)")
         return 1

@@ -29,3 +29,13 @@ def test_each_registered_id_has_a_current_card(env_id: str) -> None:
     assert card.read_text() == rendered, f"{card} is not current: python scripts/make_cards.py"
     for section in ("## Action space", "## Observation space", "## Version History"):
         assert section in rendered
+
+
+def test_the_tool_gallery_is_current_and_names_every_kind() -> None:
+    gallery = ROOT / "docs" / "envs" / "tools.md"
+    rendered = _cards_module().render_tools()
+    assert gallery.is_file() and gallery.read_text() == rendered, (
+        f"{gallery} is not current: python scripts/make_cards.py"
+    )
+    for kind in ("clamp", "gun", "cylinder", "box", "plate", "stick/flashlight", "stick/hammer"):
+        assert f"| `{kind}` |" in rendered
