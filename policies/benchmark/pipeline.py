@@ -76,6 +76,12 @@ class Stages:
             self._current = None
 
 
+def _so_far(done: int, total: int, seconds: float, what: str) -> str:
+    """`` (3/12 runs, 40 s, about 120 s left)``: the rest estimated at the rate so far."""
+    left = f", about {seconds / done * (total - done):.0f} s left" if 0 < done < total else ""
+    return f" ({done}/{total} {what}, {seconds:.0f} s{left})"
+
+
 def build_knowledge_base(
     config: BenchmarkConfig, executor: Executor
 ) -> tuple[dict[str, Path], GraspDataset]:
@@ -206,9 +212,12 @@ def train_agents(
         if isinstance(executor, LocalExecutor)
         else executor
     )
+    t0, done = time.perf_counter(), 0
     try:
         for run_out, summary in trainer.map_unordered(train_run, list(todo.values()), no_setup):
-            print(f"  {run_out}: {summary['steps_per_s'] or 0:.0f} steps/s", flush=True)
+            done += 1
+            so_far = _so_far(done, len(todo), time.perf_counter() - t0, "runs")
+            print(f"  {run_out}: {summary['steps_per_s'] or 0:.0f} steps/s{so_far}", flush=True)
     except TrainingError as refusal:  # a saved run that this one cannot resume
         raise BenchmarkError(
             f"{refusal}\n(benchmark: --use-saved evaluates the saved agents as they are; or "
@@ -289,7 +298,7 @@ def evaluate_policies(
             f"  {key[0]:17s} {key[1]:9s} seed {key[2]} {key[3]:5s} part {key[4]}: "
             f"{100 * rate:5.1f}% of {len(results)}"
             + (f", {100 * headline:5.1f}% over conditions" if key[0] != HOLD_ENV_ID else "")
-            + f" ({time.perf_counter() - t0:.0f} s)",
+            + _so_far(len(parts_done), len(jobs), time.perf_counter() - t0, "jobs"),
             flush=True,
         )
     evaluated: dict[tuple[str, ...], list[EpisodeResult]] = {}

@@ -1,9 +1,10 @@
 """Progress output that fits where it goes: a live bar on a terminal, sparse lines in a log.
 
-On a terminal, :class:`Progress` draws one line that it updates in place. Piped to a file (CI,
-nohup, a cluster job), where ``\\r`` would pile hundreds of updates onto one line, it prints a
-whole line only when the work has advanced by ``every_fraction`` of the total or
-``every_seconds`` have passed since the last line, and always at the end.
+Each line gives the work done, the time it took and, from the rate so far, about how long the
+rest will take. On a terminal, :class:`Progress` draws one line that it updates in place.
+Piped to a file (CI, nohup, a cluster job), where ``\\r`` would pile hundreds of updates onto
+one line, it prints a whole line only when the work has advanced by ``every_fraction`` of the
+total or ``every_seconds`` have passed since the last line, and always at the end.
 """
 
 from __future__ import annotations
@@ -52,19 +53,29 @@ class Progress:
         finished = total > 0 and done >= total
         if self.live:
             end = "\n" if finished else ""
-            self.stream.write(f"\r  {self.label} {done}/{total}{self._elapsed(done, now)}{end}")
+            self.stream.write(
+                f"\r  {self.label} {done}/{total}{self._timing(done, total, now)}{end}"
+            )
             self.stream.flush()
         else:
             step = max(1, round(self.every_fraction * total))
             crossed = self._last_done < 0 or done // step > self._last_done // step
             late = now - self._last_time >= self.every_seconds and done != self._last_done
             if (crossed or late or finished) and not self._finished:
-                self.stream.write(f"  {self.label} {done}/{total}{self._elapsed(done, now)}\n")
+                self.stream.write(
+                    f"  {self.label} {done}/{total}{self._timing(done, total, now)}\n"
+                )
                 self.stream.flush()
                 self._last_time = now
         self._last_done = done
         self._finished = self._finished or finished
 
-    def _elapsed(self, done: int, now: float) -> str:
+    def _timing(self, done: int, total: int, now: float) -> str:
+        """`` (elapsed s, about N s left)``: the rest estimated at the rate so far."""
+        if not done:
+            return ""
         elapsed = now - self._start
-        return f" ({elapsed:.0f} s)" if done else ""
+        if done >= total:
+            return f" ({elapsed:.0f} s)"
+        left = elapsed / done * (total - done)
+        return f" ({elapsed:.0f} s, about {left:.0f} s left)"

@@ -33,7 +33,9 @@ def test_a_log_gets_a_line_when_time_passes(monkeypatch: pytest.MonkeyPatch) -> 
     progress = Progress("x", stream=log, every_fraction=1.0, every_seconds=30.0)
     for done in (0, 1, 2, 3):  # at 0, 1, 31 and 32 s
         progress(done, 1000)
-    assert [line.split()[1] for line in log.getvalue().splitlines()] == ["0/1000", "2/1000"]
+    lines = log.getvalue().splitlines()
+    assert [line.split()[1] for line in lines] == ["0/1000", "2/1000"]
+    assert lines[1].endswith("(31 s, about 15469 s left)")  # 998 more at 15.5 s each
 
 
 def test_a_terminal_gets_one_line_updated_in_place() -> None:
