@@ -125,17 +125,11 @@ from hand_env.sim.readouts import Readouts
 from hand_env.sim.rest import rest_pose
 from hand_env.sim.scene import ToolWorld, WorldCache
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
-from hand_env.tasks.commands import (
-    balanced_commands,
-    choose_command,
-    is_operable,
-    presented_for_use,
-    use_features,
-)
+from hand_env.tasks.commands import is_operable, presented_for_use, use_features
 from hand_env.tasks.config import TableConfig
 from hand_env.tasks.rules import PalmPose, Pulses
 from hand_env.tasks.schedule import PhaseSchedule, TablePhase, TableSchedule
-from hand_env.tasks.tool_use import ToolUse
+from hand_env.tasks.tool_use import ToolUse, UsesTool
 from hand_env.tools.base import ToolFeatures, ToolSpec
 from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
 
@@ -198,7 +192,7 @@ class TableRewardTerms(RewardTerms):
         info["reward_lift"] = self.lift
 
 
-class TableTask(Task):
+class TableTask(UsesTool, Task):
     """Reach, grasp, lift, hold, use (see the module docstring)."""
 
     name = "table"
@@ -231,23 +225,6 @@ class TableTask(Task):
         """The wrist's motion (six values), then ``fingers``' action."""
         c, dt = self.config, self.dt
         return ArmController(fingers, WristController(c.wrist_speed * dt, c.wrist_turn_speed * dt))
-
-    @property
-    def state_tolerance(self) -> float:
-        """The accepted error of this episode's commanded state (0..1 units)."""
-        return self.use.state_tolerance
-
-    def target_state(
-        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
-    ) -> float:
-        return choose_command(tool, requested, rng)
-
-    def evaluation_commands(
-        self, tool: ToolSpec, ordinal: int, presentations: int, seed: int
-    ) -> list[float | None]:
-        """Commands balanced over the use conditions
-        (:func:`~hand_env.tasks.commands.balanced_commands`)."""
-        return balanced_commands(tool, ordinal, presentations, seed)
 
     def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
         """A clamp lies open as its return spring holds it (at its widest); the hand must

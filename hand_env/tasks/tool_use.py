@@ -24,7 +24,12 @@ import numpy as np
 from hand_env.sim.readouts import N_CONTACT_GROUPS, Readouts
 from hand_env.sim.scene import ToolWorld
 from hand_env.tasks.base import RewardTerms
-from hand_env.tasks.commands import commanded_states, use_condition
+from hand_env.tasks.commands import (
+    balanced_commands,
+    choose_command,
+    commanded_states,
+    use_condition,
+)
 from hand_env.tasks.config import TableConfig, UseConfig
 from hand_env.tasks.schedule import PhaseSchedule
 from hand_env.tools.base import ToolSpec
@@ -32,7 +37,7 @@ from hand_env.tools.clamp import CLAMP_MAX_OPEN, Clamp
 from hand_env.tools.gun import Gun
 from hand_env.tools.stick import Stick
 
-__all__ = ["ToolUse"]
+__all__ = ["ToolUse", "UsesTool"]
 
 _THUMB, _INDEX, _PALM = 0, 1, 5  # columns of Readouts.part_contacts
 
@@ -202,3 +207,33 @@ class ToolUse:
             self._gate_kind = "switch" if on else "free"
             if on:
                 self._switch_row = row["switch"]
+
+
+class UsesTool:
+    """What a task that composes :class:`ToolUse` (``self.use``) answers through it: the
+    episode's command, the evaluation's balanced commands, the state's tolerance and the load.
+    Listed before the task base, so that these take the place of its defaults."""
+
+    use: ToolUse
+
+    @property
+    def state_tolerance(self) -> float:
+        """The accepted error of this episode's commanded state (0..1 units)."""
+        return self.use.state_tolerance
+
+    @property
+    def load_size(self) -> float:
+        """This episode's use load: the twist's torque (N m) or the strike's impulse (N s)."""
+        return self.use.load_size
+
+    def target_state(
+        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
+    ) -> float:
+        return choose_command(tool, requested, rng)
+
+    def evaluation_commands(
+        self, tool: ToolSpec, ordinal: int, presentations: int, seed: int
+    ) -> list[float | None]:
+        """Commands balanced over the use conditions
+        (:func:`~hand_env.tasks.commands.balanced_commands`)."""
+        return balanced_commands(tool, ordinal, presentations, seed)

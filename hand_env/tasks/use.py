@@ -43,24 +43,18 @@ import numpy as np
 from hand_env.sim.readouts import Readouts
 from hand_env.sim.scene import ToolWorld
 from hand_env.tasks.base import StepOutcome
-from hand_env.tasks.commands import (
-    balanced_commands,
-    choose_command,
-    is_operable,
-    presented_for_use,
-    use_features,
-)
+from hand_env.tasks.commands import is_operable, presented_for_use, use_features
 from hand_env.tasks.config import UseConfig
 from hand_env.tasks.hold import InHandEpisode
 from hand_env.tasks.rules import in_hand_terms
 from hand_env.tasks.schedule import Phase
-from hand_env.tasks.tool_use import ToolUse
+from hand_env.tasks.tool_use import ToolUse, UsesTool
 from hand_env.tools.base import ToolFeatures, ToolSpec
 
 __all__ = ["UseTask"]
 
 
-class UseTask(InHandEpisode):
+class UseTask(UsesTool, InHandEpisode):
     """Commanded states, use loads and contact gates (see the module docstring)."""
 
     name = "use"
@@ -72,28 +66,6 @@ class UseTask(InHandEpisode):
     def __init__(self, config: UseConfig, dt: float) -> None:
         super().__init__(config, dt)
         self.use = ToolUse(config, self.schedule, dt)
-
-    @property
-    def load_size(self) -> float:
-        """This episode's use load: the twist's torque (N m) or the strike's impulse (N s)."""
-        return self.use.load_size
-
-    @property
-    def state_tolerance(self) -> float:
-        """The accepted error of this episode's commanded state (0..1 units)."""
-        return self.use.state_tolerance
-
-    def target_state(
-        self, tool: ToolSpec, requested: float | None, rng: np.random.Generator
-    ) -> float:
-        return choose_command(tool, requested, rng)
-
-    def evaluation_commands(
-        self, tool: ToolSpec, ordinal: int, presentations: int, seed: int
-    ) -> list[float | None]:
-        """Commands balanced over the use conditions
-        (:func:`~hand_env.tasks.commands.balanced_commands`)."""
-        return balanced_commands(tool, ordinal, presentations, seed)
 
     def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
         return presented_for_use(tool, target_state, self.config.clamp_spring_torque)

@@ -25,6 +25,7 @@ from policies.base import Policy
 
 __all__ = [
     "EpisodeResult",
+    "condition_summary",
     "command_offsets",
     "KindSummary",
     "evaluate",
@@ -228,3 +229,14 @@ def mean_rate_interval(successes: Sequence[int], episodes: Sequence[int]) -> tup
     lower = total - math.sqrt(float(np.sum((rates - bounds[:, 0]) ** 2)))
     upper = total + math.sqrt(float(np.sum((bounds[:, 1] - rates) ** 2)))
     return (max(0.0, lower / len(rates)), min(1.0, upper / len(rates)))
+
+
+def condition_summary(results: Sequence[EpisodeResult]) -> dict[str, Any]:
+    """The use-condition entry of ``benchmark.json`` for ``results``: the mean over the
+    conditions (the headline), its interval and each condition's summary."""
+    groups = summarise(results, by="use_condition")
+    return {
+        "mean_over_conditions": mean_over_groups(groups),
+        "mean_over_conditions_ci95": list(mean_over_groups_interval(groups)),
+        "groups": {k: v.as_dict() for k, v in groups.items()},
+    }

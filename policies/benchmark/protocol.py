@@ -27,14 +27,10 @@ import gymnasium as gym
 from hand_env.registration import ENV_IDS
 from hand_env.tools import tool_split
 from policies.base import Policy
-from policies.benchmark.evaluation import (
-    evaluate,
-    mean_over_groups,
-    mean_over_groups_interval,
-    summarise,
-)
+from policies.benchmark.evaluation import condition_summary, evaluate, summarise
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
+from policies.benchmark.reporting import headline_cell
 from policies.registry import PolicyError, PolicySpec, build_policy
 from policies.shipped import BASELINE_NAMES, load_baseline
 
@@ -136,24 +132,16 @@ def evaluate_protocol(
         tools = tool_split(split, n=sizes[split], seed=seed)
         results = evaluate(policy, env, tools, protocol.seed, protocol.presentations)
         per_kind[split] = {k: v.as_dict() for k, v in summarise(results).items()}
-        groups = summarise(results, by="use_condition")
-        conditions[split] = {
-            "mean_over_conditions": mean_over_groups(groups),
-            "mean_over_conditions_ci95": list(mean_over_groups_interval(groups)),
-            "groups": {k: v.as_dict() for k, v in groups.items()},
-        }
+        conditions[split] = condition_summary(results)
     return {"policies": {name: per_kind}, "conditions": {name: conditions}}
 
 
 def leaderboard_line(row: dict[str, Any], name: str, split: str = "test") -> str:
     """The leaderboard's line of ``name`` on ``split``: the mean over use conditions, its
     interval and the pooled rate."""
-    c = row["conditions"][name][split]
-    lo, hi = c["mean_over_conditions_ci95"]
     pooled = row["policies"][name][split]["all"]["success_rate"]
     return (
-        f"| {name} | **{100 * c['mean_over_conditions']:.1f}%** ({100 * lo:.0f}-{100 * hi:.0f}) "
-        f"| {100 * pooled:.0f}% pooled |"
+        f"| {name} | {headline_cell(row['conditions'][name][split])} | {100 * pooled:.0f}% pooled |"
     )
 
 

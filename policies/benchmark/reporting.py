@@ -15,6 +15,7 @@ import numpy as np
 __all__ = [
     "TABLE_MARKER",
     "condition_table",
+    "headline_cell",
     "headline_table",
     "readme_tables",
     "render",
@@ -130,6 +131,13 @@ def condition_table(conditions: dict[str, Any], split: str) -> str:
     return "\n".join(lines)
 
 
+def headline_cell(entry: dict[str, Any]) -> str:
+    """``**91.2%** (87-94)``: the mean over use conditions of a ``conditions`` entry, and its
+    interval."""
+    lo, hi = entry["mean_over_conditions_ci95"]
+    return f"**{100 * entry['mean_over_conditions']:.1f}%** ({100 * lo:.0f}-{100 * hi:.0f})"
+
+
 def _budget(policy: str, steps: int, n_seeds: int) -> str:
     if policy == "bpnn":
         return f"the knowledge base, {n_seeds} seeds"
@@ -154,9 +162,7 @@ def headline_table(report: dict[str, Any], split: str = "test") -> str:
         for part in envs.values():
             conditions = part["conditions"].get(policy, {}).get(split)
             if conditions:
-                lo, hi = conditions["mean_over_conditions_ci95"]
-                mean = conditions["mean_over_conditions"]
-                cells.append(f"**{100 * mean:.1f}%** ({100 * lo:.0f}-{100 * hi:.0f})")
+                cells.append(headline_cell(conditions))
             else:
                 cells.append(_cell(part["policies"][policy][split], "all"))
         spread = first["seeds"].get(policy, {}).get(split, {})

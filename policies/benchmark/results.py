@@ -12,8 +12,8 @@ import numpy as np
 from hand_env.registration import TABLE_ENV_ID
 from policies.benchmark.evaluation import (
     EpisodeResult,
+    condition_summary,
     mean_over_groups,
-    mean_over_groups_interval,
     summarise,
 )
 from policies.benchmark.files import save_figure, write_json, write_text
@@ -114,12 +114,7 @@ def summarise_env(
             pooled = [r for results in per_seed for r in results]
             report[name][split] = {k: v.as_dict() for k, v in summarise(pooled).items()}
             if by_condition:
-                groups = summarise(pooled, by="use_condition")
-                conditions.setdefault(name, {})[split] = {
-                    "mean_over_conditions": mean_over_groups(groups),
-                    "mean_over_conditions_ci95": list(mean_over_groups_interval(groups)),
-                    "groups": {k: v.as_dict() for k, v in groups.items()},
-                }
+                conditions.setdefault(name, {})[split] = condition_summary(pooled)
             if name in SEEDED_POLICIES:
                 rates = [
                     mean_over_groups(summarise(results, by="use_condition"))
