@@ -366,28 +366,34 @@ class Teacher:
                 np.clip(rng.normal(mean, std), PARAMETER_LOW, PARAMETER_HIGH)
                 for _ in range(population - 1)
             ]
-            scored = []
-            for params in samples:
-                candidate, spent = self._candidate(
-                    params, gesture, geometry, shown[: c.search_seeds], command, default
-                )
-                scored.append(candidate)
-                episodes += spent
-            # successes first, the least deviation from the template first among them (so
-            # the template itself is kept wherever it works), then the rest by score
-            scored.sort(key=lambda k: (not k.success, k.deviation if k.success else -k.score))
+            # the kept candidate is the least deviating from the template (so the template
+            # itself wherever it works) of those that succeed and pass validation: trying
+            # them in that order, the search stops at the first such, and scores the rest
+            # (for the next distribution) only when none is
             validated = None
-            for candidate in scored:
-                if not candidate.success:
-                    break  # successes are sorted first
-                passed, spent = self._validated(candidate, shown[c.search_seeds :], command)
+            tried: dict[int, Candidate] = {}
+            order = sorted(range(len(samples)), key=lambda k: _deviation(samples[k], default))
+            for k in order:
+                candidate, spent = self._candidate(
+                    samples[k], gesture, geometry, shown[: c.search_seeds], command, default
+                )
+                tried[k] = candidate
                 episodes += spent
-                if passed:
-                    validated = candidate
-                    break
+                if candidate.success:
+                    passed, spent = self._validated(candidate, shown[c.search_seeds :], command)
+                    episodes += spent
+                    if passed:
+                        validated = candidate
+                        break
             if validated is not None:
                 best = validated
                 break
+            # successes (none passed validation) first, the least deviation first among
+            # them, then the rest by score
+            scored = sorted(
+                (tried[k] for k in range(len(samples))),
+                key=lambda k: (not k.success, k.deviation if k.success else -k.score),
+            )
             if best is None or scored[0].score > best.score:
                 best = dataclasses.replace(scored[0], success=False)
             elites = np.array([k.params for k in scored[: c.elites]])
@@ -437,7 +443,7 @@ class Teacher:
         score = float(np.mean([r[0] for r in results])) - 10.0 * missed
         # stay near the template: the knowledge base then varies smoothly with the tool,
         # which is what the network can learn (0.5 per squared sigma)
-        deviation = 0.5 * float(np.sum(((params - default) / SEARCH_STD) ** 2))
+        deviation = _deviation(params, default)
         success = not missed and all(r[1] for r in results)
         return Candidate(params, targets, q, action, score - deviation, success, deviation), len(
             results
@@ -452,6 +458,12 @@ class Teacher:
             if not self.score(shown_tool, seed, action=candidate.action, command=command)[1]:
                 return False, spent
         return True, len(presentations)
+
+
+def _deviation(params: np.ndarray, default: np.ndarray) -> float:
+    """How far ``params`` stray from the template's ``default``: half the sum of squared
+    steps in SEARCH_STD."""
+    return 0.5 * float(np.sum(((params - default) / SEARCH_STD) ** 2))
 
 
 def can_still_succeed(info: dict[str, object]) -> bool:
