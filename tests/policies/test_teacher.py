@@ -213,6 +213,19 @@ def test_planner_policy_plans_once_per_tool(teacher: Teacher) -> None:
     ]
 
 
+def test_planner_policy_reuses_the_plan_of_a_command_it_comes_back_to() -> None:
+    env = ToolGraspEnv(tools="paper", task="use")
+    policy = PlannerPolicy(Teacher(env=env), env)
+    flashlight = Stick(variant="flashlight")
+    for command in (1.0, 0.0, 1.0):
+        obs, _ = env.reset(seed=0, options={"tool": flashlight, "target_state": command})
+        action, _ = policy.predict(obs, episode_start=True)
+        assert np.array_equal(action, policy.plans[-1 if command == 0.0 else 0].action)
+    assert len(policy.plans) == 2  # switched on, then off; on again reuses the first
+    on, off, on_again = policy.episode_plan_seconds
+    assert on_again == on != off
+
+
 def test_the_use_tasks_planner_carries_a_gun_with_the_trigger_finger_off() -> None:
     from hand_env.tasks import UseTask
 
