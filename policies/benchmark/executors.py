@@ -42,6 +42,11 @@ class ExecutorError(RuntimeError):
 class Executor:
     """Runs ``fn(job)`` for every job; ``initializer()`` once in each worker process first."""
 
+    @property
+    def slots(self) -> int:
+        """How many jobs run at once."""
+        return 1
+
     def map_unordered(
         self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
     ) -> Iterator[Any]:
@@ -55,6 +60,10 @@ class LocalExecutor(Executor):
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ExecutorError(f"workers = {workers!r}: expected a positive integer")
         self.workers = workers
+
+    @property
+    def slots(self) -> int:
+        return self.workers
 
     def map_unordered(
         self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
@@ -124,14 +133,17 @@ class RayExecutor(Executor):
                 ray.init(log_to_driver=False)  # no cluster running: a local one
         self._task = ray.remote(num_cpus=1, max_retries=max_retries)(_run_batch)
 
+    @property
+    def slots(self) -> int:
+        return max(1, int(self._ray.cluster_resources().get("CPU", 1)))
+
     def map_unordered(
         self, fn: Callable[[Any], Any], jobs: Sequence[Any], initializer: Callable[[], None]
     ) -> Iterator[Any]:
         ray = self._ray
         size = self.batch_size
         if size is None:
-            cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-            size = max(1, -(-len(jobs) // (4 * cpus)))  # ceil: about four batches per CPU
+            size = max(1, -(-len(jobs) // (4 * self.slots)))  # ceil: about four batches per CPU
         batches = [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
         pending = [self._task.remote(fn, initializer, batch) for batch in batches]
         while pending:

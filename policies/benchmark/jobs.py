@@ -11,6 +11,7 @@ same episodes in the same order wherever it runs.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -28,6 +29,7 @@ __all__ = [
     "evaluation_part",
     "no_setup",
     "run_evaluation",
+    "run_timed_evaluation",
     "train_run",
     "with_plan_times",
 ]
@@ -117,6 +119,16 @@ def run_evaluation(job: EvaluationJob) -> tuple[tuple[str, ...], list[EpisodeRes
 
         results = with_plan_times(results, GraspDataset.load(job.spec.dataset)["seconds"])
     return job.key, results
+
+
+def run_timed_evaluation(
+    job: EvaluationJob,
+) -> tuple[tuple[str, ...], list[EpisodeResult], float]:
+    """:func:`run_evaluation`, and the seconds it took where it ran (for the estimate of
+    what is left)."""
+    start = time.perf_counter()
+    key, results = run_evaluation(job)
+    return key, results, time.perf_counter() - start
 
 
 def no_setup() -> None:

@@ -19,9 +19,9 @@ from hand_env import tool_split
 from hand_env.registration import HOLD_ENV_ID
 from policies.benchmark.evaluation import EpisodeResult, mean_over_groups, summarise
 from policies.benchmark.executors import Executor, LocalExecutor
-from policies.benchmark.jobs import evaluation_part, no_setup, run_evaluation, train_run
+from policies.benchmark.jobs import evaluation_part, no_setup, run_timed_evaluation, train_run
 from policies.benchmark.plan import BenchmarkConfig, BenchmarkError, EnvPlan, Trained, env_plans
-from policies.benchmark.progress import Progress
+from policies.benchmark.progress import JobEstimate, Progress
 from policies.benchmark.provenance import git_state, provenance
 from policies.benchmark.results import (
     POLICIES,
@@ -76,10 +76,12 @@ class Stages:
             self._current = None
 
 
-def _so_far(done: int, total: int, seconds: float, what: str) -> str:
-    """`` (3/12 runs, 40 s, about 120 s left)``: the rest estimated at the rate so far."""
-    left = f", about {seconds / done * (total - done):.0f} s left" if 0 < done < total else ""
-    return f" ({done}/{total} {what}, {seconds:.0f} s{left})"
+def _so_far(done: int, total: int, seconds: float, what: str, estimate: JobEstimate) -> str:
+    """`` (3/12 runs, 40 s, about 120 s left)``: the rest estimated from the finished jobs'
+    costs (:class:`~policies.benchmark.progress.JobEstimate`)."""
+    left = estimate.seconds_left()
+    rest = f", about {left:.0f} s left" if left is not None and done < total else ""
+    return f" ({done}/{total} {what}, {seconds:.0f} s{rest})"
 
 
 def build_knowledge_base(
@@ -212,11 +214,17 @@ def train_agents(
         if isinstance(executor, LocalExecutor)
         else executor
     )
+    # an agent's cost per step is learnt from its finished runs
+    estimate = JobEstimate(
+        {run.out: ((env_id, name), run.steps) for (env_id, name, _), run in todo.items()},
+        trainer.slots,
+    )
     t0, done = time.perf_counter(), 0
     try:
         for run_out, summary in trainer.map_unordered(train_run, list(todo.values()), no_setup):
             done += 1
-            so_far = _so_far(done, len(todo), time.perf_counter() - t0, "runs")
+            estimate.finished(run_out, summary["seconds"])
+            so_far = _so_far(done, len(todo), time.perf_counter() - t0, "runs", estimate)
             print(f"  {run_out}: {summary['steps_per_s'] or 0:.0f} steps/s{so_far}", flush=True)
     except TrainingError as refusal:  # a saved run that this one cannot resume
         raise BenchmarkError(
@@ -288,17 +296,23 @@ def evaluate_policies(
                         )
     # the live planners' jobs are the longest: started first, they do not finish last alone
     jobs.sort(key=lambda job: job.spec.kind != "planner")
+    # a policy's cost per episode on an env is learnt from its finished jobs
+    estimate = JobEstimate(
+        {job.key: (job.key[:2], len(job.tools) * job.episodes_per_tool) for job in jobs},
+        executor.slots,
+    )
     t0 = time.perf_counter()
     parts_done: dict[tuple[str, ...], list[EpisodeResult]] = {}
-    for key, results in executor.map_unordered(run_evaluation, jobs, no_setup):
+    for key, results, seconds in executor.map_unordered(run_timed_evaluation, jobs, no_setup):
         parts_done[key] = results
+        estimate.finished(key, seconds)
         rate = summarise(results)["all"].success_rate
         headline = mean_over_groups(summarise(results, by="use_condition"))
         print(
             f"  {key[0]:17s} {key[1]:9s} seed {key[2]} {key[3]:5s} part {key[4]}: "
             f"{100 * rate:5.1f}% of {len(results)}"
             + (f", {100 * headline:5.1f}% over conditions" if key[0] != HOLD_ENV_ID else "")
-            + _so_far(len(parts_done), len(jobs), time.perf_counter() - t0, "jobs"),
+            + _so_far(len(parts_done), len(jobs), time.perf_counter() - t0, "jobs", estimate),
             flush=True,
         )
     evaluated: dict[tuple[str, ...], list[EpisodeResult]] = {}

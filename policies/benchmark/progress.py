@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Hashable
 from typing import TextIO
 
-__all__ = ["Progress"]
+__all__ = ["JobEstimate", "Progress"]
 
 
 class Progress:
@@ -79,3 +80,44 @@ class Progress:
             return f" ({elapsed:.0f} s)"
         left = elapsed / done * (total - done)
         return f" ({elapsed:.0f} s, about {left:.0f} s left)"
+
+
+class JobEstimate:
+    """About how long the unfinished jobs of a stage will take, when jobs differ in cost.
+
+    Each job has a kind (a policy on an env, an agent) and a size (its episodes, its steps).
+    A kind's cost per unit of size is learnt from its finished jobs; a kind none of whose
+    jobs has finished is costed at the mean of all finished jobs. The unfinished jobs' cost
+    is shared by ``slots`` jobs at a time (the executor's workers), and takes no less than
+    the longest of them alone.
+    """
+
+    def __init__(self, jobs: dict[Hashable, tuple[Hashable, float]], slots: int) -> None:
+        if slots < 1:
+            raise ValueError(f"slots = {slots!r}: expected a positive number of workers")
+        self._jobs = dict(jobs)  # key -> (kind, size)
+        self._left = set(self._jobs)
+        self._slots = slots
+        self._seconds: dict[Hashable, float] = {}  # kind -> compute seconds of its finished jobs
+        self._size: dict[Hashable, float] = {}  # kind -> their total size
+
+    def finished(self, key: Hashable, seconds: float) -> None:
+        """Job ``key`` took ``seconds`` of compute."""
+        kind, size = self._jobs[key]
+        self._left.discard(key)
+        self._seconds[kind] = self._seconds.get(kind, 0.0) + seconds
+        self._size[kind] = self._size.get(kind, 0.0) + size
+
+    def seconds_left(self) -> float | None:
+        """The unfinished jobs' estimated wall time (s); None before any job has finished."""
+        if not self._seconds:
+            return None
+        overall = sum(self._seconds.values()) / max(sum(self._size.values()), 1e-12)
+        costs = [0.0]
+        for key in self._left:
+            kind, size = self._jobs[key]
+            known = kind in self._size
+            rate = self._seconds[kind] / max(self._size[kind], 1e-12) if known else overall
+            costs.append(rate * size)
+        # shared by the slots, but no sooner than the longest job alone
+        return max(sum(costs) / self._slots, max(costs))

@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from policies.benchmark.progress import Progress
+from policies.benchmark.progress import JobEstimate, Progress
 
 
 class Terminal(io.StringIO):
@@ -50,3 +50,19 @@ def test_a_terminal_gets_one_line_updated_in_place() -> None:
 def test_bad_settings_are_refused() -> None:
     with pytest.raises(ValueError, match="every_fraction = 0"):
         Progress("x", every_fraction=0)
+
+
+def test_the_estimate_costs_each_kind_of_job_at_its_own_rate() -> None:
+    jobs = {"plan0": ("planner", 10), "plan1": ("planner", 10), "net0": ("bpnn", 100)}
+    estimate = JobEstimate(jobs, slots=2)
+    assert estimate.seconds_left() is None  # nothing finished: no rate yet
+    estimate.finished("plan0", 40.0)  # 4 s per episode
+    # unseen kinds are costed at the mean rate: 10 x 4 s and 100 x 4 s, over two slots
+    assert estimate.seconds_left() == pytest.approx(400.0)
+    estimate.finished("net0", 10.0)  # the network: 0.1 s per episode
+    # one planner job left: it runs alone, however many slots there are
+    assert estimate.seconds_left() == pytest.approx(40.0)
+    estimate.finished("plan1", 40.0)
+    assert estimate.seconds_left() == 0.0
+    with pytest.raises(ValueError, match="slots = 0"):
+        JobEstimate(jobs, slots=0)
