@@ -61,7 +61,7 @@ TABLE_CONTACT_MARGIN = 0.002
 """(m) the table's contacts act from this far above its face (MuJoCo's geom ``margin``): a
 finger or a tool closing on the table at 1-2 m/s travels 4-8 mm in one physics step, so a
 contact found only once the part is inside the table lets it in by that much; found up to
-2 mm ahead, the solver stops it in the same step (docs/table_task.md gives the soak's depths).
+2 mm ahead, the solver stops it in the same step (docs/notes/table_task.md gives the soak's depths).
 Tools at rest lie this far above the face."""
 
 _VIEW_TARGET = np.array([0.06, 0.0, 0.255])  # (m, world) a little below the palm

@@ -32,7 +32,7 @@ The loads scale with the tool as a hand's use of it would: the twist is ``twist_
 (12.5 N) tangent to the handle's surface, a torque of 0.2 N m on a 16 mm handle; the strike
 takes ``strike_speed`` (1.2 m/s) off the head, 0.5 N s on a 0.42 kg head. Both are what this
 hand's grasps resist on every screwdriver and hammer of the test split, about half of where
-the planner's grasps start to slip (0.4 N m, 1.0 N s); docs/use_task.md gives the
+the planner's grasps start to slip (0.4 N m, 1.0 N s); docs/notes/use_task.md gives the
 measurements and the real tools' figures.
 """
 
