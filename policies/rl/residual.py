@@ -31,7 +31,7 @@ from policies.bpnn.network import BPNNPolicy
 from policies.bpnn.table import BPNNTablePolicy
 from policies.planner.servo import ServoedPolicy
 
-__all__ = ["BPNNResidualWrapper"]
+__all__ = ["BPNNResidualWrapper", "ResidualPenalty"]
 
 
 class BPNNResidualWrapper(gym.Wrapper):
@@ -119,3 +119,22 @@ class BPNNResidualWrapper(gym.Wrapper):
         if self._per_step:
             self._base = self.policy.predict(obs)[0]
         return self._observe(obs), float(reward), terminated, truncated, info
+
+
+class ResidualPenalty(gym.Wrapper):
+    """A training reward less ``weight`` times the residual action's mean square (each value
+    clipped to [-1, 1]), over a :class:`BPNNResidualWrapper`: moving off the BPNN's action
+    then has to pay for itself. The info's ``residual_penalty`` is what was taken off."""
+
+    def __init__(self, env: gym.Env, weight: float) -> None:
+        super().__init__(env)
+        if not (np.isfinite(weight) and weight >= 0):
+            raise ValueError(f"weight = {weight!r}: expected a number >= 0")
+        self.weight = float(weight)
+
+    def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        residual = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        penalty = self.weight * float(np.mean(residual**2))
+        info["residual_penalty"] = penalty
+        return obs, float(reward) - penalty, terminated, truncated, info

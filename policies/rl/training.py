@@ -95,6 +95,21 @@ class RunConfig:
     learning_rate: float | None = None
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
+    gamma: float = 0.99
+    """the discount (SB3's default)."""
+    normalize_reward: bool = False
+    """scale the training rewards by a running estimate of the discounted return's spread
+    (SB3's ``VecNormalize`` on rewards only: the observations, the evaluations and the saved
+    model are unchanged; its statistics are checkpointed with the model)."""
+    critic_warmup_steps: int = 0
+    """PPO: for this many first steps only the value function learns, the actor's
+    parameters held (in residual mode the rollouts are then the BPNN's, with the residual's
+    initial noise), so that the actor's first updates follow a critic that knows the base
+    policy's returns."""
+    residual_penalty: float = 0.0
+    """residual mode: each training step's reward less this times the residual action's mean
+    square (in [-1, 1] units), which keeps the agent near the BPNN unless moving off it pays;
+    the evaluations are not penalized."""
     task: str = "use"
     """the env's task (:data:`hand_env.tasks.TASK_NAMES`: ``use`` or ``hold`` in
     ToolGrasp-v0, ``table`` in ToolGraspTable-v0, where residual mode acts on the BPNN's
@@ -143,6 +158,27 @@ class RunConfig:
             raise TrainingError(
                 f"RunConfig.residual_scale = {self.residual_scale!r}: expected a positive number"
             )
+        if not (math.isfinite(self.gamma) and 0.0 < self.gamma <= 1.0):
+            raise TrainingError(f"RunConfig.gamma = {self.gamma!r}: expected a number in (0, 1]")
+        if not (math.isfinite(self.residual_penalty) and self.residual_penalty >= 0.0):
+            raise TrainingError(
+                f"RunConfig.residual_penalty = {self.residual_penalty!r}: expected a number >= 0"
+            )
+        if self.residual_penalty > 0 and self.mode != "residual":
+            raise TrainingError(
+                f"RunConfig.residual_penalty = {self.residual_penalty!r} with mode = "
+                f"{self.mode!r}: the penalty is on a residual's size (mode = 'residual')"
+            )
+        warmup = self.critic_warmup_steps
+        if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
+            raise TrainingError(
+                f"RunConfig.critic_warmup_steps = {warmup!r}: expected an integer >= 0"
+            )
+        if warmup and self.algo != "ppo":
+            raise TrainingError(
+                f"RunConfig.critic_warmup_steps = {warmup} with algo = {self.algo!r}: the "
+                "warm-up holds PPO's actor (SAC's actor learns from its critic from the start)"
+            )
 
 
 RESUMABLE_SETTINGS = (
@@ -163,10 +199,12 @@ def check_resumable(saved: dict[str, Any], config: RunConfig, done_steps: int) -
     equal, and ``config.steps`` must not be below both the saved run's ``steps`` and
     ``done_steps`` (PPO trains whole rollouts, so a run may end past its ``steps``)."""
     current = dataclasses.asdict(config)
+    # a run saved before a field existed ran at that field's default
+    defaults = {f.name: f.default for f in dataclasses.fields(RunConfig)}
     changed = [
-        f"{key} {saved.get(key)!r} -> {value!r}"
+        f"{key} {saved.get(key, defaults[key])!r} -> {value!r}"
         for key, value in current.items()
-        if key not in RESUMABLE_SETTINGS and saved.get(key) != value
+        if key not in RESUMABLE_SETTINGS and saved.get(key, defaults[key]) != value
     ]
     if changed:
         raise TrainingError(
@@ -217,16 +255,22 @@ def ppo_settings(n_envs: int) -> dict[str, Any]:
 
 
 def make_env(
-    config: RunConfig, tools: str, rank: int, monitor_dir: Path | None, append: bool = False
+    config: RunConfig,
+    tools: str,
+    rank: int,
+    monitor_dir: Path | None,
+    append: bool = False,
+    training: bool = False,
 ) -> Callable[[], gym.Env]:
-    """A thunk building one env: ToolGrasp-v0 -> Monitor -> (residual wrapper). The monitor
-    writes ``monitor_dir/env{rank}.monitor.csv`` (appending with ``append``)."""
+    """A thunk building one env: ToolGrasp-v0 -> Monitor -> (residual wrapper) -> (with
+    ``training``, the residual's penalty). The monitor writes
+    ``monitor_dir/env{rank}.monitor.csv`` (appending with ``append``)."""
 
     def thunk() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
 
         import hand_env  # noqa: F401  (a fresh subprocess registers the env here)
-        from policies.rl.residual import BPNNResidualWrapper
+        from policies.rl.residual import BPNNResidualWrapper, ResidualPenalty
 
         table = config.task == "table"
         # the table residual acts on the BPNN's table policy, which commands joint targets
@@ -249,6 +293,8 @@ def make_env(
                 residual_scale=config.residual_scale,
             )
             env = BPNNResidualWrapper(env, residual_base(spec, env), config.residual_scale)
+            if training and config.residual_penalty > 0:
+                env = ResidualPenalty(env, config.residual_penalty)
         env.reset(seed=config.seed + rank)
         return env
 
@@ -348,12 +394,14 @@ def best_evaluation(run: str | os.PathLike[str]) -> tuple[Path, int, float]:
 class AtomicCheckpoint:
     """Saves the model to ``folder/latest.zip`` atomically (``every``: the steps between
     saves, for :class:`Checkpointing`). An off-policy model's replay buffer goes beside it,
-    ``latest_replay_buffer.pkl``, so that a resumed SAC run keeps its experience."""
+    ``latest_replay_buffer.pkl``, so that a resumed SAC run keeps its experience, and so do
+    the reward normalizer's statistics, ``latest_vecnormalize.pkl``."""
 
     def __init__(self, folder: Path, every: int) -> None:
         self.folder, self.every = folder, every
         self.model_path = folder / "latest.zip"
         self.buffer_path = folder / "latest_replay_buffer.pkl"
+        self.normalizer_path = folder / "latest_vecnormalize.pkl"
         folder.mkdir(parents=True, exist_ok=True)
 
     def save(self, model: Any) -> None:
@@ -361,6 +409,11 @@ class AtomicCheckpoint:
             tmp_buffer = self.folder / "latest_replay_buffer.tmp.pkl"
             model.save_replay_buffer(tmp_buffer)
             os.replace(tmp_buffer, self.buffer_path)
+        normalizer = model.get_vec_normalize_env()
+        if normalizer is not None:
+            tmp_stats = self.folder / "latest_vecnormalize.tmp.pkl"
+            normalizer.save(str(tmp_stats))
+            os.replace(tmp_stats, self.normalizer_path)
         tmp = self.folder / "latest.tmp.zip"
         model.save(tmp)
         os.replace(tmp, self.model_path)
@@ -389,6 +442,36 @@ class Checkpointing(BaseCallback):
         if self.num_timesteps >= self._next_save:
             self._next_save = _next_multiple(self.num_timesteps, self.checkpoints.every)
             self.checkpoints.save(self.model)
+        return True
+
+
+class CriticWarmup(BaseCallback):
+    """Holds a PPO actor's parameters (its hidden layers, its action layer, its log standard
+    deviation) for the updates of the rollouts that end within the first ``steps`` steps:
+    those update the value function alone."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+
+    def _actor_parameters(self) -> list[Any]:
+        policy: Any = self.model.policy
+        held = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+        log_std = getattr(policy, "log_std", None)
+        return held + ([log_std] if log_std is not None else [])
+
+    def _on_rollout_end(self) -> None:
+        if self.steps:
+            learning = self.num_timesteps > self.steps
+            for parameter in self._actor_parameters():
+                parameter.requires_grad_(learning)
+
+    def _on_training_end(self) -> None:
+        if self.steps:
+            for parameter in self._actor_parameters():
+                parameter.requires_grad_(True)
+
+    def _on_step(self) -> bool:
         return True
 
 
@@ -444,20 +527,34 @@ def train(config: RunConfig) -> dict[str, Any]:
     configure_torch(config.torch_threads)
 
     thunks = [
-        make_env(config, config.train_tools, i, out / "monitor", append=resuming)
+        make_env(config, config.train_tools, i, out / "monitor", append=resuming, training=True)
         for i in range(config.n_envs)
     ]
-    venv = SubprocVecEnv(thunks) if config.n_envs > 1 else DummyVecEnv(thunks)
-    eval_env = DummyVecEnv([make_env(config, config.eval_tools, EVAL_SEED_OFFSET, None)])
+    venv: Any = SubprocVecEnv(thunks) if config.n_envs > 1 else DummyVecEnv(thunks)
+    eval_env: Any = DummyVecEnv([make_env(config, config.eval_tools, EVAL_SEED_OFFSET, None)])
     algo: type[PPO] | type[SAC] = PPO if config.algo == "ppo" else SAC
     checkpoints = AtomicCheckpoint(out / "checkpoints", config.checkpoint_every)
+    if config.normalize_reward:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        if resuming and checkpoints.normalizer_path.is_file():
+            venv = VecNormalize.load(str(checkpoints.normalizer_path), venv)
+        else:
+            venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=config.gamma)
+        # the evaluations see the env's own rewards
+        eval_env = VecNormalize(eval_env, norm_obs=False, norm_reward=False, training=False)
     tb = str(out / "tb") if config.tensorboard else None
     if resuming:
         model = algo.load(latest, env=venv, device="cpu", tensorboard_log=tb)
         checkpoints.restore_replay_buffer(model)
         print(f"resuming from {latest} at step {model.num_timesteps}")
     else:
-        kwargs: dict[str, Any] = {"seed": config.seed, "device": "cpu", "tensorboard_log": tb}
+        kwargs: dict[str, Any] = {
+            "seed": config.seed,
+            "device": "cpu",
+            "tensorboard_log": tb,
+            "gamma": config.gamma,
+        }
         if config.algo == "ppo":
             kwargs.update(ppo_settings(config.n_envs))
             residual = config.mode == "residual"
@@ -484,7 +581,9 @@ def train(config: RunConfig) -> dict[str, Any]:
     if remaining > 0:
         model.learn(
             total_timesteps=remaining,
-            callback=CallbackList([evaluation, Checkpointing(checkpoints)]),
+            callback=CallbackList(
+                [evaluation, Checkpointing(checkpoints), CriticWarmup(config.critic_warmup_steps)]
+            ),
             reset_num_timesteps=False,
             progress_bar=config.progress_bar,
             tb_log_name=f"{config.algo}_{config.mode}",

@@ -9,7 +9,7 @@ import pytest
 from hand_env import Cylinder, ToolGraspEnv
 from hand_env.control.controllers import FingertipController
 from policies.bpnn.network import BPNNPolicy
-from policies.rl.residual import BPNNResidualWrapper
+from policies.rl.residual import BPNNResidualWrapper, ResidualPenalty
 from tests.policies.test_bpnn import synthetic
 
 
@@ -65,3 +65,22 @@ def test_wrapper_contract(bpnn: BPNNPolicy) -> None:
     wrapped.reset(seed=0)
     with pytest.raises(ValueError, match="residual action of shape"):
         wrapped.step(np.zeros(3))
+
+
+def test_the_penalty_takes_the_residuals_mean_square_off_the_reward(bpnn: BPNNPolicy) -> None:
+    def make() -> BPNNResidualWrapper:
+        return BPNNResidualWrapper(
+            ToolGraspEnv(tools=[Cylinder(radius=0.014)], action_mode="fingertip"), bpnn
+        )
+
+    plain, penalized = make(), ResidualPenalty(make(), weight=0.5)
+    plain.reset(seed=1)
+    penalized.reset(seed=1)
+    residual = np.linspace(-2.0, 1.0, 15).astype(np.float32)  # clipped to [-1, 1] as it acts
+    _, reward, *_ = plain.step(residual)
+    _, penalized_reward, *_, info = penalized.step(residual)
+    expected = 0.5 * float(np.mean(np.clip(residual, -1.0, 1.0) ** 2))
+    assert info["residual_penalty"] == pytest.approx(expected)
+    assert penalized_reward == pytest.approx(reward - expected)
+    with pytest.raises(ValueError, match="weight = -1.0: expected a number >= 0"):
+        ResidualPenalty(make(), weight=-1.0)

@@ -23,11 +23,21 @@ from policies.rl.training import RunConfig, TrainingError, best_evaluation, chec
         ("residual_scale", 0.0, "RunConfig.residual_scale = 0.0: expected a positive number"),
         ("torch_threads", 0, "RunConfig.torch_threads = 0"),
         ("eval_tools", "validation", "RunConfig.eval_tools = 'validation': expected a split"),
+        ("gamma", 1.5, "RunConfig.gamma = 1.5: expected a number in (0, 1]"),
+        ("residual_penalty", -0.1, "RunConfig.residual_penalty = -0.1: expected a number >= 0"),
+        ("critic_warmup_steps", -5, "RunConfig.critic_warmup_steps = -5: expected an integer"),
     ],
 )
 def test_bad_settings_are_refused_naming_the_field(field: str, value: object, message: str) -> None:
     with pytest.raises(TrainingError, match=message.replace("(", r"\(").replace(".", r"\.")):
         RunConfig(**{field: value})  # type: ignore[arg-type]
+
+
+def test_settings_that_do_not_fit_the_mode_or_algorithm_are_refused() -> None:
+    with pytest.raises(TrainingError, match="the penalty is on a residual's size"):
+        RunConfig(mode="fingertip", residual_penalty=0.1)
+    with pytest.raises(TrainingError, match="the warm-up holds PPO's actor"):
+        RunConfig(algo="sac", critic_warmup_steps=1000)
 
 
 def test_residual_runs_need_a_readable_bpnn_before_any_env_starts(tmp_path: Path) -> None:
@@ -54,6 +64,14 @@ def test_resuming_allows_only_the_resumable_settings_to_change() -> None:
     check_resumable(saved, RunConfig(mode="joint", steps=6_000, seed=3), 4_096)
 
 
+def test_a_run_saved_before_a_setting_existed_resumes_at_its_default() -> None:
+    saved = dataclasses.asdict(RunConfig(mode="joint", steps=10_000))
+    del saved["normalize_reward"], saved["gamma"]
+    check_resumable(saved, RunConfig(mode="joint", steps=20_000), 10_240)
+    with pytest.raises(TrainingError, match="normalize_reward False -> True"):
+        check_resumable(saved, RunConfig(mode="joint", steps=20_000, normalize_reward=True), 10)
+
+
 def test_the_model_kept_is_the_evaluated_one_of_highest_success_then_return(
     tmp_path: Path,
 ) -> None:
@@ -75,3 +93,48 @@ def test_the_model_kept_is_the_evaluated_one_of_highest_success_then_return(
     assert best_evaluation(tmp_path) == (evaluations / "models" / "1024.zip", 1024, 0.75)
     (evaluations / "models" / "1024.zip").unlink()  # an evaluation whose model was not saved
     assert best_evaluation(tmp_path)[1:] == (2048, 0.75)
+
+
+@pytest.mark.integration
+def test_the_warm_up_holds_the_actor_and_the_reward_normalizer_resumes(tmp_path: Path) -> None:
+    import pickle
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from policies.bpnn.network import BPNNPolicy
+    from tests.policies.test_bpnn import synthetic
+
+    BPNNPolicy.fit(*synthetic())[0].save(tmp_path / "bpnn.pt")
+    out = tmp_path / "run"
+    settings = {
+        "mode": "residual",
+        "bpnn": str(tmp_path / "bpnn.pt"),
+        "out": str(out),
+        "eval_every": 1024,
+        "eval_episodes": 1,
+        "checkpoint_every": 1024,
+        "progress_bar": False,
+        "tensorboard": False,
+        "critic_warmup_steps": 1024,
+        "normalize_reward": True,
+        "residual_penalty": 0.1,
+    }
+
+    def weights(path: Path) -> dict[str, torch.Tensor]:
+        return PPO.load(path, device="cpu").policy.state_dict()
+
+    train(RunConfig(steps=1024, **settings))  # type: ignore[arg-type]  # one rollout, warm-up
+    start, warmed = weights(out / "eval" / "models" / "0.zip"), weights(out / "model.zip")
+    actor = [k for k in start if k.startswith(("mlp_extractor.policy_net", "action_net"))]
+    critic = [k for k in start if k.startswith(("mlp_extractor.value_net", "value_net"))]
+    assert actor and critic
+    assert all(torch.equal(start[k], warmed[k]) for k in [*actor, "log_std"])
+    assert not all(torch.equal(start[k], warmed[k]) for k in critic)
+    normalizer = out / "checkpoints" / "latest_vecnormalize.pkl"
+    assert normalizer.is_file()
+
+    train(RunConfig(steps=2048, **settings))  # type: ignore[arg-type]  # resumed, past the warm-up
+    assert not all(torch.equal(warmed[k], weights(out / "model.zip")[k]) for k in actor)
+    with normalizer.open("rb") as f:  # its statistics went on from the checkpoint's
+        assert pickle.load(f).ret_rms.count > 1.5 * 1024
