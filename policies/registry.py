@@ -34,6 +34,7 @@ __all__ = [
     "build_policy",
     "build_table_policy",
     "policy_action_mode",
+    "load_sb3",
     "residual_base",
 ]
 
@@ -99,15 +100,33 @@ class PolicySpec:
             )
 
 
-def _load_agent(spec: PolicySpec, env: gym.Env) -> Any:
-    """The SB3 agent of ``spec.agent``, refused when it acts on other spaces than ``env``."""
-    from pathlib import Path
+SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+"""The SB3 algorithms an agent's ``.zip`` may hold (its own metadata names the policy class
+only)."""
 
-    from stable_baselines3 import PPO
+
+def load_sb3(path: str) -> Any:
+    """The SB3 model in the ``.zip`` at ``path``, whichever of :data:`SB3_ALGORITHMS` made it
+    (each refuses another's), on the CPU."""
+    import stable_baselines3
+
+    errors = []
+    for name in SB3_ALGORITHMS:
+        try:
+            return getattr(stable_baselines3, name).load(path, device="cpu")
+        except Exception as err:  # noqa: BLE001  (each algorithm refuses another's zip)
+            errors.append(f"{name}: {type(err).__name__}")
+    raise PolicyError(f"{path}: not an SB3 model of {SB3_ALGORITHMS} ({'; '.join(errors)})")
+
+
+def _load_agent(spec: PolicySpec, env: gym.Env) -> Any:
+    """The SB3 agent of ``spec.agent`` (any of :data:`SB3_ALGORITHMS`), refused when it acts
+    on other spaces than ``env``."""
+    from pathlib import Path
 
     if not Path(spec.agent).is_file():
         raise PolicyError(f"{spec.kind}: agent {spec.agent!r} is not a file (an SB3 model zip)")
-    agent = PPO.load(spec.agent, device="cpu")
+    agent = load_sb3(spec.agent)
     spaces = [
         (agent.observation_space, env.observation_space),
         (agent.action_space, env.action_space),

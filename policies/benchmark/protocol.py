@@ -5,7 +5,8 @@ The protocol is the main job's: the test split's 60 tools (seeded by ``seed``), 
 table), presentation ``j`` of tool ``i`` on seed ``seed + i * k + j``, each tool's commands
 balanced over its use conditions. A policy is a name the registry builds (``random``,
 ``scripted``, ``planner``; ``bpnn``, ``bpnn+ppo`` and ``ppo`` are the shipped baselines of
-seed 0, or ``bpnn`` with ``--bpnn`` a checkpoint of yours), an SB3 model ``.zip`` of any algorithm,
+seed 0, or ``bpnn`` with ``--bpnn`` a checkpoint of yours), an SB3 model ``.zip`` of any algorithm
+(a residual run's, found by the run's ``config.json``, acts on the network it was trained on),
 or ``module:factory``, a callable that takes the env and returns an object with SB3's
 ``predict``. The result is one row of ``benchmark.json``'s schema and the leaderboard's line.
 
@@ -31,14 +32,10 @@ from policies.benchmark.evaluation import condition_summary, evaluate, summarise
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.benchmark.reporting import headline_cell
-from policies.registry import PolicyError, PolicySpec, build_policy
+from policies.registry import PolicyError, PolicySpec, build_policy, load_sb3
 from policies.shipped import BASELINE_NAMES, load_baseline
 
 __all__ = ["Protocol", "evaluate_protocol", "load_policy", "main"]
-
-SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
-"""The SB3 algorithms a ``.zip`` may hold (its own metadata names the policy class only)."""
-
 
 @dataclass(frozen=True)
 class Protocol:
@@ -69,16 +66,41 @@ class Protocol:
         return 1 if self.task == "table" else 3
 
 
-def _load_sb3(path: Path) -> Any:
-    import stable_baselines3
+def _training_run(model: Path) -> dict[str, Any] | None:
+    """The configuration of the training run a model ``.zip`` comes from: the run's
+    ``config.json`` beside it (``best_model.zip``, ``model.zip``) or above its folder
+    (``eval/models/<steps>.zip``, ``checkpoints/latest.zip``); None for a model of no run."""
+    from policies.rl.training import saved_run_config
 
-    errors = []
-    for name in SB3_ALGORITHMS:
-        try:
-            return getattr(stable_baselines3, name).load(str(path), device="cpu")
-        except Exception as err:  # noqa: BLE001  (each algorithm refuses another's zip)
-            errors.append(f"{name}: {type(err).__name__}")
-    raise PolicyError(f"{path}: not an SB3 model of {SB3_ALGORITHMS} ({'; '.join(errors)})")
+    for folder in (model.parent, model.parent.parent, model.parent.parent.parent):
+        saved = saved_run_config(folder)
+        if saved is not None:
+            return saved
+    return None
+
+
+def _residual_run(
+    path: Path, run: dict[str, Any], protocol: Protocol, bpnn: str, head: str
+) -> tuple[Any, gym.Env]:
+    """A residual run's agent on the network it was trained on (``--bpnn``, ``--head``: on
+    another), at the run's scale."""
+    if run.get("task", "use") != protocol.task:
+        raise PolicyError(
+            f"{path} is a residual run's agent on the {run.get('task')!r} task; "
+            f"{protocol.env_id} runs the {protocol.task!r} task"
+        )
+    spec = PolicySpec(
+        "bpnn+ppo",
+        bpnn=bpnn or str(run.get("bpnn") or ""),
+        head=head or str(run.get("head") or ""),
+        agent=str(path),
+        residual_scale=float(run["residual_scale"]),
+        task=protocol.task,
+    )
+    try:
+        return build_policy(spec)
+    except ValueError as err:
+        raise PolicyError(f"--policy {path} (a residual run's agent): {err}") from None
 
 
 def load_policy(
@@ -90,7 +112,10 @@ def load_policy(
         path = Path(ref)
         if not path.is_file():
             raise PolicyError(f"--policy {ref}: no such file (an SB3 model .zip)")
-        agent = _load_sb3(path)
+        run = _training_run(path)
+        if run is not None and run.get("mode") == "residual":
+            return _residual_run(path, run, protocol, bpnn, head)
+        agent = load_sb3(str(path))
         shape = agent.action_space.shape
         fingertip = shape is not None and shape[-1] == (21 if task == "table" else 15)
         env = gym.make(protocol.env_id, action_mode="fingertip" if fingertip else "joint")

@@ -74,3 +74,33 @@ def test_an_sb3_sac_model_writes_a_valid_row(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr[-2000:]
     row = json.loads(out.read_text())["envs"]["ToolGrasp-v0"]
     assert row["policies"]["sac"]["paper"]["all"]["episodes"] == 5
+
+
+def test_a_residual_runs_agent_acts_on_the_network_its_run_names(tmp_path: Path) -> None:
+    import dataclasses
+
+    import numpy as np
+    from stable_baselines3 import SAC
+
+    from policies.bpnn.network import BPNNPolicy
+    from policies.rl.residual import BPNNResidualWrapper
+    from policies.rl.training import RunConfig
+    from tests.policies.test_bpnn import synthetic
+
+    bpnn = BPNNPolicy.fit(*synthetic())[0]
+    bpnn.save(tmp_path / "bpnn.pt")
+    run = tmp_path / "run"
+    (run / "eval" / "models").mkdir(parents=True)
+    config = RunConfig(algo="sac", bpnn=str(tmp_path / "bpnn.pt"), residual_scale=0.1)
+    (run / "config.json").write_text(json.dumps(dataclasses.asdict(config)))
+    wrapped = BPNNResidualWrapper(gym.make("ToolGrasp-v0", action_mode="fingertip"), bpnn)
+    agent = SAC("MlpPolicy", wrapped, seed=0, device="cpu", buffer_size=100)
+    agent.save(run / "eval" / "models" / "0.zip")  # an evaluated model, two folders down
+
+    policy, env = load_policy(str(run / "eval" / "models" / "0.zip"), Protocol())
+    assert isinstance(env, BPNNResidualWrapper) and env.scale == 0.1
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs, deterministic=True)
+    assert np.asarray(action).shape == (15,)
+    with pytest.raises(Exception, match="a residual run's agent on the 'use' task"):
+        load_policy(str(run / "eval" / "models" / "0.zip"), Protocol("ToolGraspTable-v0"))
