@@ -21,7 +21,7 @@ from policies.benchmark.evaluation import EpisodeResult, mean_over_groups, summa
 from policies.benchmark.executors import Executor, LocalExecutor
 from policies.benchmark.jobs import evaluation_part, no_setup, run_timed_evaluation, train_run
 from policies.benchmark.plan import BenchmarkConfig, BenchmarkError, EnvPlan, Trained, env_plans
-from policies.benchmark.progress import JobEstimate, Progress
+from policies.benchmark.progress import JobEstimate, Progress, each_kind_first
 from policies.benchmark.provenance import git_state, provenance
 from policies.benchmark.results import (
     POLICIES,
@@ -202,9 +202,10 @@ def train_agents(
         for name in RL_POLICIES
         for seed in config.seeds
     }
+    # the seeds in turn: every agent's first run comes early, for the estimate of the rest
     todo = {
         key: run
-        for key, run in runs.items()
+        for key, run in sorted(runs.items(), key=lambda item: (item[0][2], item[0][:2]))
         if not (config.use_saved and (Path(run.out) / "best_model.zip").is_file())
     }
     # each run is one process on one core (SB3 on one torch thread), or one Ray task of one
@@ -294,8 +295,10 @@ def evaluate_policies(
                                 plan.episodes_per_tool,
                             )
                         )
-    # the live planners' jobs are the longest: started first, they do not finish last alone
+    # the live planners' jobs are the longest: started first, they do not finish last alone;
+    # one job of every other policy goes with them, so that the estimate knows its cost
     jobs.sort(key=lambda job: job.spec.kind != "planner")
+    jobs = each_kind_first(jobs, lambda job: job.key[:2])
     # a policy's cost per episode on an env is learnt from its finished jobs
     estimate = JobEstimate(
         {job.key: (job.key[:2], len(job.tools) * job.episodes_per_tool) for job in jobs},

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Hashable
-from typing import TextIO
+from collections.abc import Callable, Hashable, Sequence
+from typing import TextIO, TypeVar
 
-__all__ = ["JobEstimate", "Progress"]
+T = TypeVar("T")
+
+__all__ = ["JobEstimate", "Progress", "each_kind_first"]
 
 
 class Progress:
@@ -121,3 +123,15 @@ class JobEstimate:
             costs.append(rate * size)
         # shared by the slots, but no sooner than the longest job alone
         return max(sum(costs) / self._slots, max(costs))
+
+
+def each_kind_first(jobs: Sequence[T], kind: Callable[[T], Hashable]) -> list[T]:
+    """``jobs`` with the first job of each kind moved to the front (the order otherwise
+    kept), so that a :class:`JobEstimate` soon knows every kind's cost."""
+    seen: set[Hashable] = set()
+    first: list[T] = []
+    rest: list[T] = []
+    for job in jobs:
+        (rest if kind(job) in seen else first).append(job)
+        seen.add(kind(job))
+    return first + rest

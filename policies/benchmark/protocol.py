@@ -37,6 +37,7 @@ from policies.shipped import BASELINE_NAMES, load_baseline
 
 __all__ = ["Protocol", "evaluate_protocol", "load_policy", "main"]
 
+
 @dataclass(frozen=True)
 class Protocol:
     """Which tools and presentations a policy is evaluated on (the main job's by default)."""

@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from policies.benchmark.progress import JobEstimate, Progress
+from policies.benchmark.progress import JobEstimate, Progress, each_kind_first
 
 
 class Terminal(io.StringIO):
@@ -66,3 +66,14 @@ def test_the_estimate_costs_each_kind_of_job_at_its_own_rate() -> None:
     assert estimate.seconds_left() == 0.0
     with pytest.raises(ValueError, match="slots = 0"):
         JobEstimate(jobs, slots=0)
+
+
+def test_the_first_job_of_each_kind_goes_first() -> None:
+    jobs = ["plan0", "plan1", "net0", "net1", "agent0"]
+    assert each_kind_first(jobs, lambda job: job[:-1]) == [
+        "plan0",
+        "net0",
+        "agent0",
+        "plan1",
+        "net1",
+    ]
