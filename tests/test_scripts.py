@@ -557,3 +557,22 @@ def test_headline_coverage_reads_a_run_and_refuses_a_file_without_conditions(
     hold_only.write_text(json.dumps({"envs": {"ToolGrasp-v0": {"policies": {}}}}))
     refused = run(script, "--report", str(hold_only))
     assert refused.returncode == 2 and "no per-condition results of ToolGrasp-v0" in refused.stderr
+
+
+@pytest.mark.integration
+def test_the_residual_ablation_trains_every_variant_and_writes_its_table(tmp_path: Path) -> None:
+    from policies.bpnn.network import BPNNPolicy
+
+    BPNNPolicy.fit(*synthetic())[0].save(tmp_path / "bpnn.pt")
+    out = tmp_path / "ablation"
+    script = str(ROOT / "scripts" / "dev" / "ablate_residual.py")
+    common = ["--bpnn", str(tmp_path / "bpnn.pt"), "--steps", "1024", "--seeds", "0"]
+    result = run(script, *common, "--out", str(out), "--no-test")
+    assert result.returncode == 0, result.stderr[-2000:]
+    rows = json.loads((out / "ablation.json").read_text())["rows"]
+    assert [r["variant"] for r in rows][:2] == ["default", "critic warm-up"]
+    assert rows[-1]["variant"] == "all" and rows[-1]["changes"]["critic_warmup_steps"] == 256
+    assert all(len(r["train_eval_kept"]) == 1 for r in rows)
+    assert "| default |" in result.stdout
+    missing = run(script, "--bpnn", str(tmp_path / "none.pt"), "--out", str(out))
+    assert missing.returncode != 0 and "no such file (a BPNN checkpoint)" in missing.stderr
