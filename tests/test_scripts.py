@@ -570,7 +570,7 @@ def test_the_residual_ablation_trains_every_variant_and_writes_its_table(tmp_pat
     result = run(script, *common, "--out", str(out), "--no-test")
     assert result.returncode == 0, result.stderr[-2000:]
     rows = json.loads((out / "ablation.json").read_text())["rows"]
-    assert [r["variant"] for r in rows][:2] == ["default", "critic warm-up"]
+    assert [r["variant"] for r in rows][:2] == ["default", "zero last layer"]
     assert rows[-1]["variant"] == "all" and rows[-1]["changes"]["critic_warmup_steps"] == 256
     assert all(len(r["train_eval_kept"]) == 1 for r in rows)
     assert "| default |" in result.stdout

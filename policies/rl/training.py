@@ -56,6 +56,7 @@ __all__ = [
     "ppo_settings",
     "saved_run_config",
     "train",
+    "zero_action_layer",
 ]
 
 MODES = ("residual", "fingertip", "joint")
@@ -95,6 +96,10 @@ class RunConfig:
     learning_rate: float | None = None
     """PPO's learning rate; None: 1e-4 in residual mode (fine-tuning a good policy), SB3's
     3e-4 otherwise."""
+    zero_last_layer: bool = False
+    """start the actor's action layer at zero (PPO's mean, SAC's mean before its squashing),
+    so that the untrained agent's deterministic action is 0: in residual mode the BPNN's
+    action exactly (SB3's own initialisation gives small, nonzero residuals)."""
     gamma: float = 0.99
     """the discount (SB3's default)."""
     normalize_reward: bool = False
@@ -445,6 +450,18 @@ class Checkpointing(BaseCallback):
         return True
 
 
+def zero_action_layer(model: Any) -> None:
+    """Set the last layer of ``model``'s actor (PPO's ``action_net``, SAC's ``actor.mu``) to
+    zero, weights and bias: its deterministic action is then 0 for every observation."""
+    import torch
+
+    policy = model.policy
+    layer = policy.action_net if hasattr(policy, "action_net") else policy.actor.mu
+    with torch.no_grad():
+        layer.weight.zero_()
+        layer.bias.zero_()
+
+
 class CriticWarmup(BaseCallback):
     """Holds a PPO actor's parameters (its hidden layers, its action layer, its log standard
     deviation) for the updates of the rollouts that end within the first ``steps`` steps:
@@ -567,6 +584,8 @@ def train(config: RunConfig) -> dict[str, Any]:
         else:  # SAC: a buffer no larger than the run (SB3's default of 1M preallocates ~1 GB)
             kwargs["buffer_size"] = min(1_000_000, config.steps)
         model = algo("MlpPolicy", venv, verbose=0, **kwargs)
+        if config.zero_last_layer:
+            zero_action_layer(model)
 
     evaluation = ResumableEvaluation(
         eval_env,

@@ -35,6 +35,7 @@ from policies.rl.training import RunConfig
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
+    "zero last layer": {"zero_last_layer": True},
     "critic warm-up": {"critic_warmup_steps": "quarter"},
     "reward normalized": {"normalize_reward": True},
     "residual penalty": {"residual_penalty": 1.0},
@@ -79,12 +80,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/ablation"))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-test", action="store_true", help="skip the test-split evaluation")
+    parser.add_argument(
+        "--variants", nargs="+", default=None, help="the variants to run (default: every one)"
+    )
     args = parser.parse_args(argv)
     if not args.bpnn.is_file():
         parser.error(f"--bpnn {args.bpnn}: no such file (a BPNN checkpoint)")
     started = time.time()
     variants = dict(VARIANTS)
     variants["all"] = {k: v for changes in VARIANTS.values() for k, v in changes.items()}
+    unknown = sorted(set(args.variants or ()) - set(variants))
+    if unknown:
+        parser.error(f"--variants {unknown}: expected any of {list(variants)}")
+    if args.variants:
+        variants = {name: variants[name] for name in args.variants}
     runs = {
         (name, seed): run_config(name, changes, seed, args)
         for name, changes in variants.items()

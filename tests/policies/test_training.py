@@ -138,3 +138,21 @@ def test_the_warm_up_holds_the_actor_and_the_reward_normalizer_resumes(tmp_path:
     assert not all(torch.equal(warmed[k], weights(out / "model.zip")[k]) for k in actor)
     with normalizer.open("rb") as f:  # its statistics went on from the checkpoint's
         assert pickle.load(f).ret_rms.count > 1.5 * 1024
+
+
+def test_a_zeroed_action_layer_acts_zero_for_ppo_and_sac() -> None:
+    import gymnasium as gym
+    from stable_baselines3 import PPO, SAC
+
+    from policies.rl.training import zero_action_layer
+
+    env = gym.make("ToolGrasp-v0", action_mode="fingertip", tools="paper")
+    obs, _ = env.reset(seed=0)
+    for model in (
+        PPO("MlpPolicy", env, device="cpu", seed=0),
+        SAC("MlpPolicy", env, device="cpu", seed=0, buffer_size=100),
+    ):
+        before, _ = model.predict(obs, deterministic=True)
+        zero_action_layer(model)
+        after, _ = model.predict(obs, deterministic=True)
+        assert np.any(before != 0) and np.all(after == 0), type(model).__name__
