@@ -23,15 +23,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from policies.benchmark.evaluation import mean_over_groups, summarise
 from policies.benchmark.executors import LocalExecutor
 from policies.benchmark.files import write_json
 from policies.benchmark.jobs import no_setup, train_run
-from policies.benchmark.protocol import Protocol, load_policy
+from policies.benchmark.protocol import Protocol, evaluate_protocol, load_policy
 from policies.benchmark.provenance import provenance
-from policies.rl.training import RunConfig
+from policies.rl.training import RunConfig, learning_curve
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
@@ -62,14 +59,13 @@ def run_config(
     )
 
 
-def test_headline(model: Path, protocol: Protocol) -> float:
-    """The kept model's mean over use conditions on the test split."""
-    from hand_env.tools import tool_split
-    from policies.benchmark.evaluation import evaluate
-
+def headline_on_test(model: Path) -> float:
+    """The kept model's mean over use conditions on the test split, under the benchmark's
+    protocol."""
+    protocol = Protocol("ToolGrasp-v0", splits=("test",))
     policy, env = load_policy(str(model), protocol)
-    results = evaluate(policy, env, tool_split("test", seed=protocol.seed), protocol.seed, 3)
-    return mean_over_groups(summarise(results, by="use_condition"))
+    row = evaluate_protocol(policy, env, protocol, "kept")
+    return float(row["conditions"]["kept"]["test"]["mean_over_conditions"])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -112,12 +108,11 @@ def main(argv: list[str] | None = None) -> int:
         test: list[float] = []
         for seed in args.seeds:
             folder = Path(runs[(name, seed)].out)
-            with np.load(folder / "eval" / "evaluations.npz") as evaluations:
-                at_start.append(float(evaluations["successes"][0].mean()))
+            at_start.append(float(learning_curve(folder)[1][0]))  # the BPNN's, at step 0
             summary = json.loads((folder / "summary.json").read_text())
             kept.append(float(summary["best_model"]["eval_success"]))
             if not args.no_test:
-                test.append(test_headline(folder / "best_model.zip", Protocol("ToolGrasp-v0")))
+                test.append(headline_on_test(folder / "best_model.zip"))
         settings = dataclasses.asdict(runs[(name, args.seeds[0])])
         rows.append(
             {
