@@ -190,7 +190,8 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
     ``options={"tool": ToolSpec or split name, "target_state": float in [0, 1]}``. Hold task:
     the target defaults to 0 for clamps (squeezed shut) and 1 for guns (fully pulled). Use
     task: it is drawn per episode (seeded), and a target for a tool without a commanded state,
-    or a switch target other than 0 or 1, is refused.
+    or a switch target other than 0 or 1, is refused. The table task also takes
+    ``"rest_pose"`` (its docstring says which).
 
     ## Arguments
     ``render_mode`` (None, ``"rgb_array"``, ``"human"``), ``task`` (``"use"``) and every field
@@ -333,9 +334,13 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        requested_tool, requested = parse_reset_options(options)
+        self._needs_reset = True  # until this reset has succeeded
+        requested_tool, requested, task_options = parse_reset_options(
+            options, self.task.reset_options
+        )
         tool = self._pool.pick(requested_tool, self.np_random)
         self._target_state = self.task.target_state(tool, requested, self.np_random)
+        self.task.take_options(task_options)
         presented = self.task.presented_tool(tool, self._target_state)
 
         self._world = world = self._worlds.get(presented)

@@ -115,6 +115,8 @@ class Task:
     """The dataclass of the keywords the task takes."""
     observation: ClassVar[ObservationLayout] = IN_HAND_OBSERVATION
     """The layout of the task's observation."""
+    reset_options: ClassVar[tuple[str, ...]] = ()
+    """The ``reset(options=)`` keys this task takes beyond ``tool`` and ``target_state``."""
 
     def __init__(self, config: EnvConfig, dt: float) -> None:
         if type(config) is not self.config_type:
@@ -162,6 +164,10 @@ class Task:
         with the same kind of command (:func:`~hand_env.tasks.use.commanded_states`) come
         before it in the evaluated split. This task commands nothing."""
         return [None] * presentations
+
+    def take_options(self, options: dict[str, Any]) -> None:
+        """Take the episode's own reset options (keys of :attr:`reset_options`; checked, and
+        the next episode set up by them); this task takes none."""
 
     def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
         """The tool as the episode starts (a use task opens a clamp to its commanded

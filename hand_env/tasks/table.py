@@ -15,10 +15,13 @@ above its face, so that a finger driven fast onto it stops within a physics step
 at rest lies that far above the face. The tool lies on it in a stable rest pose of its own
 (:mod:`hand_env.sim.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
 flashlight along the table, its switch on top; every other tool along the table, its z axis
-down), found by letting it settle once per tool. Each episode turns it by a yaw drawn
-uniformly over the full circle and places its centre of mass uniformly within
-``table_position_range`` (5 cm) of the table's centre per horizontal axis. A clamp lies open,
-at its widest, as its return spring holds it: the hand squeezes it to the command.
+down), found by letting it settle once per tool.
+``reset(options={"rest_pose": "standing"})`` stands a gun on its grip's end or a clamp on its
+handles' ends instead, where the tool stays up (:func:`~hand_env.sim.rest.allowed_rest_poses`;
+``ValueError`` otherwise). Each episode turns it by a yaw drawn uniformly over the full
+circle and places its centre of mass uniformly within ``table_position_range`` (5 cm) of
+the table's centre per horizontal axis. A clamp lies (or stands) open, at its widest, as its
+return spring holds it: the hand squeezes it to the command.
 
 ## The arm
 The wrist is not a mocap body here: it sits on six joints (slides along world x, y, z;
@@ -93,7 +96,8 @@ end of the schedule (180 steps), or on a MuJoCo warning (as in ``ToolGrasp-v0``)
 
 ## Info
 That of ``ToolGrasp-v0``'s use task, plus ``lift`` (m, the tool frame above its rest
-height), ``reach_distance`` (m) and ``reward_reach``, ``reward_lift``. ``displacement`` and
+height), ``reach_distance`` (m), ``rest_pose`` (``"lying"`` or ``"standing"``) and
+``reward_reach``, ``reward_lift``. ``displacement`` and
 ``rotation`` are relative to the pose at the start of the hold phase (0 before).
 
 ## Arguments
@@ -122,7 +126,7 @@ from hand_env.sim.arm import WristController
 from hand_env.sim.hand import HandIndex
 from hand_env.sim.observation import ObservationLayout
 from hand_env.sim.readouts import Readouts
-from hand_env.sim.rest import rest_pose
+from hand_env.sim.rest import REST_POSES, rest_pose
 from hand_env.sim.scene import ToolWorld, WorldCache
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.commands import is_operable, presented_for_use, use_features
@@ -199,6 +203,7 @@ class TableTask(UsesTool, Task):
     config_type = TableConfig
     config: TableConfig
     observation = TABLE_OBSERVATION
+    reset_options = ("rest_pose",)
 
     def __init__(self, config: TableConfig, dt: float) -> None:
         super().__init__(config, dt)
@@ -209,6 +214,9 @@ class TableTask(UsesTool, Task):
         self._held = True
         self._dropped = False
         self._rest_height = 0.0  # (m) the tool frame's origin above the table top, at rest
+        self._requested_pose: str | None = None
+        self.rest_pose = "lying"
+        """The rest pose the tool was presented in this episode (:data:`REST_POSES`)."""
         self._lift = 0.0
         # per control step: whether the pose, the lift and the use are checked (hold on)
         self._checked = [phase >= TablePhase.HOLD for phase in self.phases]
@@ -225,6 +233,14 @@ class TableTask(UsesTool, Task):
         """The wrist's motion (six values), then ``fingers``' action."""
         c, dt = self.config, self.dt
         return ArmController(fingers, WristController(c.wrist_speed * dt, c.wrist_turn_speed * dt))
+
+    def take_options(self, options: dict[str, Any]) -> None:
+        """``rest_pose``: the pose the tool is presented in (:data:`REST_POSES`; default
+        ``"lying"``); ``"standing"`` only for a gun or clamp that stays standing."""
+        pose = options.get("rest_pose")
+        if pose is not None and pose not in REST_POSES:
+            raise ValueError(f"options['rest_pose'] = {pose!r}: expected one of {list(REST_POSES)}")
+        self._requested_pose = pose
 
     def presented_tool(self, tool: ToolSpec, target_state: float) -> ToolSpec:
         """A clamp lies open as its return spring holds it (at its widest); the hand must
@@ -264,11 +280,13 @@ class TableTask(UsesTool, Task):
         info = self.use.add_info(info, True, 0.0)
         info["lift"] = 0.0
         info["reach_distance"] = _reach(world)
+        info["rest_pose"] = self.rest_pose
         return StepOutcome(self.phases[0], info=info, terms=TableRewardTerms())
 
     def _place(self, world: ToolWorld, rng: np.random.Generator) -> None:
         c = self.config
-        rest = rest_pose(world)
+        self.rest_pose = self._requested_pose or "lying"
+        rest = rest_pose(world, self.rest_pose)
         d = world.data
         start = rng.uniform(-1.0, 1.0, 6) * np.array(HAND_START_RANGE)
         # over a tool taller than the usual start clears, the hand starts higher
@@ -350,4 +368,5 @@ class TableTask(UsesTool, Task):
         info = self.use.add_info(info, state_ok, state_error)
         info["lift"] = lift
         info["reach_distance"] = reach
+        info["rest_pose"] = self.rest_pose
         return StepOutcome(phase, success, dropped, terms, info)

@@ -11,6 +11,10 @@ A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' clos
    while the wrist rises ``lift_target`` through the lift phase, without turning;
 5. from the hold phase on the wrist stays where it is.
 
+A grasp of a standing tool (``approach="side"``) comes from the side instead: the wrist first
+goes to its pregrasp pose raised to ``clear_height`` (over the tool's top), then down beside the
+tool, ``approach_distance`` back from the grasp along the palm's normal, then in along it.
+
 The wrist is driven by feedback on the observed wrist pose (``wrist_pos``, ``wrist_quat``):
 each step's wrist action is the pose error in units of the arm's largest step, clipped.
 
@@ -23,7 +27,10 @@ command (its contacts: an index on a trigger, a thumb on a switch) and the close
 runs a coarse pass over eight yaws and the two ends of the blend, then a cross-entropy search about
 the best of them (:data:`PARAMETERS`), scoring each candidate on table episodes of its own seeds
 (never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand turned about 45 deg from a stick's
-axis lifts most sticks; square to it, the closing fingers push a stick off.
+axis lifts most sticks; square to it, the closing fingers push a stick off. A tool presented
+standing (``rest_pose="standing"``: a gun on its grip's end, a clamp on its handles' ends) is
+taken from the side in the pose ``ToolGrasp-v0`` holds it in, palm vertical, searched about it
+(:data:`SIDE_PARAMETERS`).
 """
 
 from __future__ import annotations
@@ -38,7 +45,8 @@ import numpy as np
 from hand_env.env import ToolGraspEnv
 from hand_env.sim.arm import home_wrist_rotation
 from hand_env.sim.readouts import quat_to_matrix
-from hand_env.sim.rest import RestPose, rest_pose
+from hand_env.sim.rest import RestPose
+from hand_env.sim.rest import rest_pose as find_rest_pose
 from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE, TableConfig, commanded_states
 from hand_env.tasks.schedule import TablePhase
 from hand_env.tools.base import ToolSpec, palm_side_extent
@@ -73,6 +81,19 @@ _GRID_YAWS = tuple(k * math.pi / 4.0 for k in range(8))
 _GRID_SQUEEZE = (1.0, 0.0)
 _GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
 
+# the searched parameters of a side grasp of a standing tool: the hand's tilt about its distal
+# axis from the in-hand pose (rad: the arm's roll ends at 90 deg, the palm vertical), the grasp
+# site's offset from the in-hand pose along the wrist's x, y, z (m), the squeeze, when the
+# fingers close
+SIDE_PARAMETERS = ("tilt", "dx", "dy", "dz", "squeeze", "close_at")
+_SIDE_STD = np.array([0.1, 0.01, 0.01, 0.005, 0.2, 0.05])
+_SIDE_LOW = np.array([-0.1, -0.04, -0.04, -0.02, 0.0, 0.6])
+_SIDE_HIGH = np.array([0.45, 0.04, 0.04, 0.02, 1.0, 0.9])
+_SIDE_GRID_TILTS = tuple(math.radians(a) for a in (12.0, 0.0, 20.0))
+_SIDE_GRID_SQUEEZE = (0.0, 0.3, 0.6)
+_SIDE_CLOSE_AT = 0.6
+_OVER_TOP = 0.06  # (m) the side approach's wrist travels this far above the tool's top
+
 
 @dataclass(frozen=True)
 class TableGrasp:
@@ -83,12 +104,18 @@ class TableGrasp:
         wrist_rot: (3, 3) the wrist frame's axes in the tool frame.
         finger_action: (21,) the fingers' closed grasp (normalized joint action).
         close_at: fraction of the grasp phase after which the fingers close.
+        approach: ``"above"`` (down onto the grasp) or ``"side"`` (in along the palm's
+            normal, for a standing tool).
+        clear_height: (m, table frame) a side approach's wrist stays this high until it
+            is above its pregrasp pose.
     """
 
     wrist_pos: np.ndarray
     wrist_rot: np.ndarray
     finger_action: np.ndarray
     close_at: float
+    approach: str = "above"
+    clear_height: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -112,10 +139,16 @@ class MotionExecutor:
         env: the ``ToolGraspEnv`` (joint mode) the actions are for.
         approach_height: (m) how far above the grasp pose the pregrasp waits.
         lift_target: (m) how far the wrist rises through the lift phase.
+        approach_distance: (m) how far back along the palm's normal a side approach's
+            pregrasp waits.
     """
 
     def __init__(
-        self, env: ToolGraspEnv, approach_height: float = 0.06, lift_target: float = 0.18
+        self,
+        env: ToolGraspEnv,
+        approach_height: float = 0.06,
+        lift_target: float = 0.18,
+        approach_distance: float = 0.07,
     ) -> None:
         if (
             not (isinstance(env, ToolGraspEnv) and env.config.task == "table")
@@ -128,6 +161,7 @@ class MotionExecutor:
         self.max_step, self.max_turn = float(wrist.max_step), float(wrist.max_turn)
         self.flat = env.codec.joints_to_action(env.task.start_posture(env.world.hand))
         self.approach_height = approach_height
+        self.approach_distance = approach_distance
         sched = env.task.schedule
         lift_steps = sched.phase_steps(TablePhase.LIFT)  # type: ignore[attr-defined]
         self._lift_action = min(1.0, lift_target / (lift_steps * self.max_step))
@@ -161,12 +195,25 @@ class MotionExecutor:
             pos = tool_pos + tool_rot @ grasp.wrist_pos
             if progress < grasp.close_at:
                 fingers = self.flat
-                if progress < 0.5 * grasp.close_at:  # the first half: above the grasp
+                if grasp.approach == "side":
+                    pos = self._side_waypoint(pos, rot, progress / grasp.close_at, grasp)
+                elif progress < 0.5 * grasp.close_at:  # the first half: above the grasp
                     pos = pos + [0.0, 0.0, self.approach_height]
                 wrist = self.wrist_action(obs, pos, rot)
         elif phase == TablePhase.LIFT:
             wrist[2] = self._lift_action
         return np.concatenate([wrist, fingers]).astype(np.float32)
+
+    def _side_waypoint(
+        self, pos: np.ndarray, rot: np.ndarray, done: float, grasp: TableGrasp
+    ) -> np.ndarray:
+        """Where a side approach's wrist heads, ``done`` of the way to closing: over the
+        pregrasp (the first 35 %), down to it (to 60 %), then in to the grasp."""
+        pregrasp = pos - rot[:, 2] * self.approach_distance  # back along the palm's normal
+        if done < 0.35:
+            pregrasp[2] = max(float(pregrasp[2]), grasp.clear_height)
+            return pregrasp
+        return pregrasp if done < 0.6 else pos
 
 
 @dataclass(frozen=True)
@@ -285,13 +332,48 @@ class TablePlanner:
             ]
         )
 
+    def side_grasp_of(
+        self,
+        tool: ToolSpec,
+        target_state: float | None,
+        rest: RestPose,
+        plan: Plan,
+        params: np.ndarray,
+    ) -> TableGrasp:
+        """The side grasp of ``params`` (:data:`SIDE_PARAMETERS`) for a standing tool: the
+        wrist in the pose ``ToolGrasp-v0`` holds the tool in (its axes the tool's, the grasp
+        site the presentation's clearance from the grip), tilted about the wrist's distal
+        axis and offset, approached along the palm's normal."""
+        tilt, dx, dy, dz, squeeze, close_at = params.tolist()
+        presented = self.teacher.env.task.presented_tool(
+            tool, 0.0 if target_state is None else target_state
+        )
+        clearance = palm_side_extent(presented) + self.teacher.presentation.clearance
+        c, s = math.cos(tilt), math.sin(tilt)
+        rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about the wrist's y
+        site = np.array([0.0, 0.0, -clearance]) + rot @ np.array([dx, dy, dz])
+        fingers = (1.0 - squeeze) * plan.action + squeeze * self.fist
+        return TableGrasp(
+            site - rot @ self.site,
+            rot,
+            fingers.astype(np.float32),
+            close_at,
+            approach="side",
+            clear_height=rest.top + _OVER_TOP,
+        )
+
     def score(
-        self, tool: ToolSpec, command: float | None, grasp: TableGrasp, seed: int
+        self,
+        tool: ToolSpec,
+        command: float | None,
+        grasp: TableGrasp,
+        seed: int,
+        rest_pose: str = "lying",
     ) -> tuple[float, bool]:
-        """One table episode of ``grasp``: (score, success). The score counts the steps the
-        tool was held lifted, plus a large bonus for success."""
+        """One table episode of ``grasp`` with the tool in ``rest_pose``: (score, success).
+        The score counts the steps the tool was held lifted, plus a large bonus for success."""
         env = self.env
-        options: dict[str, object] = {"tool": tool}
+        options: dict[str, object] = {"tool": tool, "rest_pose": rest_pose}
         if command is not None:
             options["target_state"] = command
         obs, _ = env.reset(seed=seed, options=options)
@@ -309,13 +391,18 @@ class TablePlanner:
         return lifted_steps / env.task.length + 10.0 * success, success
 
     def plan(
-        self, tool: ToolSpec, target_state: float | None = None, seed: int | None = None
+        self,
+        tool: ToolSpec,
+        target_state: float | None = None,
+        seed: int | None = None,
+        rest_pose: str = "lying",
     ) -> TablePlan:
-        """Plan a table grasp for ``tool`` under the use task's ``target_state`` (None: a
-        tool without a commanded state): a coarse pass over the hand's yaw and the two finger
-        closures on one planning episode, then a cross-entropy search about the best of it,
-        each candidate scored on ``search_seeds`` episodes, the first that succeeds on all
-        of them and on ``validation_seeds`` more kept."""
+        """Plan a table grasp for ``tool`` lying (or standing: ``rest_pose``) under the use
+        task's ``target_state`` (None: a tool without a commanded state): a coarse pass over
+        the hand's yaw and the two finger closures (standing: the tilt and three squeezes)
+        on one planning episode, then a cross-entropy search about the best of it, each
+        candidate scored on ``search_seeds`` episodes, the first that succeeds on all of
+        them and on ``validation_seeds`` more kept."""
         t0 = time.perf_counter()
         c = self.config
         if (target_state is None) != (not commanded_states(tool)):
@@ -332,19 +419,24 @@ class TablePlanner:
             TABLE_PLANNING_SEEDS + 100 * base + c.search_seeds + k
             for k in range(c.validation_seeds)
         ]
-        options: dict[str, object] = {"tool": tool}
+        options: dict[str, object] = {"tool": tool, "rest_pose": rest_pose}
         if target_state is not None:
             options["target_state"] = target_state
         self.env.reset(seed=seeds[0], options=options)
-        rest = rest_pose(self.env.world)
+        rest = find_rest_pose(self.env.world, rest_pose)
+        side = rest_pose != "lying"
+        low, high, spread = (_SIDE_LOW, _SIDE_HIGH, _SIDE_STD) if side else (_LOW, _HIGH, _STD)
         episodes = 0
 
         def evaluate(params: np.ndarray, on: list[int]) -> tuple[float, bool, TableGrasp]:
             nonlocal episodes
-            grasp = self.grasp_of(rest, hand_plan, params)
+            if side:
+                grasp = self.side_grasp_of(tool, target_state, rest, hand_plan, params)
+            else:
+                grasp = self.grasp_of(rest, hand_plan, params)
             results = []
             for s in on:
-                results.append(self.score(tool, target_state, grasp, s))
+                results.append(self.score(tool, target_state, grasp, s, rest_pose))
                 episodes += 1
                 if not results[-1][1]:
                     break
@@ -352,22 +444,29 @@ class TablePlanner:
             value = float(np.mean([r[0] for r in results])) - 10.0 * (len(results) < len(on))
             return value, ok, grasp
 
-        grid = [
-            np.array([yaw, 0.0, 0.0, 0.0, squeeze, 0.6])
-            for squeeze in _GRID_SQUEEZE
-            for yaw in _GRID_YAWS
-        ]
-        in_hand = self._in_hand_params(tool, target_state, rest)
-        if in_hand is not None:
-            grid.append(in_hand)
+        if side:
+            grid = [
+                np.array([tilt, 0.0, 0.0, 0.0, squeeze, _SIDE_CLOSE_AT])
+                for squeeze in _SIDE_GRID_SQUEEZE
+                for tilt in _SIDE_GRID_TILTS
+            ]
+        else:
+            grid = [
+                np.array([yaw, 0.0, 0.0, 0.0, squeeze, 0.6])
+                for squeeze in _GRID_SQUEEZE
+                for yaw in _GRID_YAWS
+            ]
+            in_hand = self._in_hand_params(tool, target_state, rest)
+            if in_hand is not None:
+                grid.append(in_hand)
         coarse = sorted(
             ((evaluate(p, seeds[:1])[0], k) for k, p in enumerate(grid)), key=lambda v: -v[0]
         )
-        mean, std = grid[coarse[0][1]].copy(), _STD.copy()
+        mean, std = grid[coarse[0][1]].copy(), spread.copy()
         best: tuple[float, bool, np.ndarray, TableGrasp] | None = None
         for _ in range(c.iterations):
             samples = [mean] + [
-                np.clip(rng.normal(mean, std), _LOW, _HIGH) for _ in range(c.population - 1)
+                np.clip(rng.normal(mean, std), low, high) for _ in range(c.population - 1)
             ]
             scored = [(*evaluate(p, seeds), p) for p in samples]
             scored.sort(key=lambda item: -item[0])
@@ -381,7 +480,7 @@ class TablePlanner:
                 best = (scored[0][0], False, scored[0][3], scored[0][2])
             elites = np.array([item[3] for item in scored[: c.elites]])
             mean = elites.mean(axis=0)
-            std = np.maximum(elites.std(axis=0), 0.3 * _STD)
+            std = np.maximum(elites.std(axis=0), 0.3 * spread)
         assert best is not None
         value, success, params, grasp = best
         return TablePlan(
@@ -407,14 +506,15 @@ class TablePlannerPolicy(PolicyBase):
         self.executor = MotionExecutor(env)
         self.plans: list[TablePlan] = []
         self.episode_plan_seconds: list[float] = []
-        self._planned_for: tuple[ToolSpec, float | None] | None = None
+        self._planned_for: tuple[ToolSpec, float | None, str] | None = None
 
     def compute_action(self, observation: np.ndarray, first: bool) -> np.ndarray:
         tool = self.env.tool
         command = self.env.target_state if commanded_states(tool) else None
-        if not self.plans or (tool, command) != self._planned_for:
-            self._planned_for = (tool, command)
-            self.plans.append(self.planner.plan(tool, target_state=command))
+        pose = str(self.env.task.rest_pose)  # type: ignore[attr-defined]
+        if not self.plans or (tool, command, pose) != self._planned_for:
+            self._planned_for = (tool, command, pose)
+            self.plans.append(self.planner.plan(tool, target_state=command, rest_pose=pose))
         if first:
             self.episode_plan_seconds.append(self.plans[-1].seconds)
         return self.executor.act(observation, self.plans[-1].grasp)

@@ -313,9 +313,9 @@ def test_the_table_planner_searches_on_its_own_seeds_and_plans_once_per_command(
     seen: list[int] = []
     score = planner.score
 
-    def spy(tool, command, grasp, seed):  # type: ignore[no-untyped-def]
+    def spy(tool, command, grasp, seed, rest_pose="lying"):  # type: ignore[no-untyped-def]
         seen.append(seed)
-        return score(tool, command, grasp, seed)
+        return score(tool, command, grasp, seed, rest_pose)
 
     planner.score = spy  # type: ignore[method-assign]
     plan = planner.plan(Gun(), target_state=1.0)
@@ -399,3 +399,57 @@ def test_the_table_planner_ends_a_scoring_episode_once_it_cannot_succeed() -> No
     # too (the tool was held up to the end)
     unrun = env.task.length - (hold_start + 1)
     assert full - stopped == pytest.approx(unrun / env.task.length)
+
+
+def test_a_gun_or_clamp_can_be_presented_standing() -> None:
+    from hand_env.sim.readouts import quat_to_matrix
+    from hand_env.sim.rest import allowed_rest_poses
+
+    gun, clamp = Gun(), Clamp(size_x=0.01, size_y=0.014, handle_length=0.12)
+    env = table_env(gun, clamp, HAMMER)
+    s = env.observation_structure
+    for tool in (gun, clamp):
+        obs, info = env.reset(seed=3, options={"tool": tool, "rest_pose": "standing"})
+        assert info["rest_pose"] == "standing"
+        assert allowed_rest_poses(env.world) == ("lying", "standing")
+        long_axis = quat_to_matrix(obs[s["tool_table_quat"]])[:, 0]  # grip / handles (x)
+        assert long_axis[2] > math.cos(math.radians(25.0))
+        for _ in range(10):
+            obs, _, terminated, truncated, info = env.step(still(env))
+        assert not (terminated or truncated) and info["rest_pose"] == "standing"
+        assert quat_to_matrix(obs[s["tool_table_quat"]])[2, 0] > math.cos(math.radians(25.0))
+        _, info = env.reset(seed=3, options={"tool": tool})
+        assert info["rest_pose"] == "lying"
+
+
+def test_a_rest_pose_a_tool_cannot_take_is_refused_clearly() -> None:
+    env = table_env(HAMMER)
+    with pytest.raises(
+        ValueError, match=r"does not stay standing on the table: expected one of \['lying'\]"
+    ):
+        env.reset(seed=0, options={"tool": HAMMER, "rest_pose": "standing"})
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(still(env))  # a failed reset leaves no episode to step
+    with pytest.raises(ValueError, match=r"options\['rest_pose'\] = 'upright': expected one of"):
+        env.reset(seed=0, options={"rest_pose": "upright"})
+    with pytest.raises(ValueError, match=r"unknown reset option\(s\) \['rest_pose'\]"):
+        ToolGraspEnv(task="use", tools="paper").reset(options={"rest_pose": "lying"})
+
+
+def test_the_table_planner_takes_a_standing_gun_from_the_side() -> None:
+    from policies.planner.table_planner import TablePlanner, TablePlannerConfig, TablePlannerPolicy
+
+    planner = TablePlanner(TablePlannerConfig(population=2, elites=1, iterations=1, search_seeds=1))
+    plan = planner.plan(Gun(), target_state=1.0, rest_pose="standing")
+    assert plan.grasp.approach == "side" and plan.episodes >= 1
+    rest = rest_pose(planner.env.world, "standing")
+    assert plan.grasp.clear_height > rest.top
+    # the palm's normal (the wrist's z) is horizontal within the searched tilt
+    assert abs(plan.grasp.wrist_rot[:, 2] @ np.array([1.0, 0.0, 0.0])) < math.sin(0.46)
+
+    env = table_env(Gun())
+    policy = TablePlannerPolicy(planner, env)
+    for pose in ("standing", "lying", "lying"):
+        obs, _ = env.reset(seed=1, options={"tool": Gun(), "target_state": 1.0, "rest_pose": pose})
+        obs, *_ = env.step(policy.predict(obs)[0])
+    assert [p.grasp.approach for p in policy.plans] == ["side", "above"]
