@@ -576,3 +576,17 @@ def test_the_residual_ablation_trains_every_variant_and_writes_its_table(tmp_pat
     assert "| default |" in result.stdout
     missing = run(script, "--bpnn", str(tmp_path / "none.pt"), "--out", str(out))
     assert missing.returncode != 0 and "no such file (a BPNN checkpoint)" in missing.stderr
+
+
+@pytest.mark.integration
+def test_standing_tools_plans_a_gun_lying_and_standing(tmp_path: Path) -> None:
+    script = str(ROOT / "scripts" / "dev" / "standing_tools.py")
+    out = tmp_path / "rows.json"
+    args = ("--kinds", "gun", "--commands", "1", "--tools", "1", "--episodes", "1")
+    result = run(script, *args, "--workers", "1", "--json", str(out))
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "trigger full" in result.stdout and "guns standing: 1 of 1" in result.stdout
+    rows = json.loads(out.read_text())["rows"]
+    assert [(r["rest_pose"], r["episodes"]) for r in rows] == [("lying", 1), ("standing", 1)]
+    bad = run(script, "--kinds", "hammer")
+    assert bad.returncode == 2 and "expected gun and/or clamp" in bad.stderr

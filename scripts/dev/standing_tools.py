@@ -1,7 +1,7 @@
 """The table planner on guns and clamps lying and standing (``rest_pose``), per use condition.
 
     python scripts/dev/standing_tools.py --split test --episodes 4 --workers 2
-    python scripts/dev/standing_tools.py --kinds gun --commands 0.5,1.0 --json out.json
+    python scripts/dev/standing_tools.py --kinds gun --commands 0.5,1.0 --tools 3 --json out.json
 
 For every gun and clamp of ``--split``, and every command of ``--commands`` (a clamp's
 opening, a gun's trigger), the table planner plans once for the tool lying and once for it
@@ -73,6 +73,7 @@ def main() -> None:
     parser.add_argument("--split", default="test")
     parser.add_argument("--kinds", default="gun,clamp", help="comma-separated: gun, clamp")
     parser.add_argument("--commands", default="0,0.5,1", help="comma-separated, in [0, 1]")
+    parser.add_argument("--tools", type=int, default=None, help="the first N guns and clamps")
     parser.add_argument("--episodes", type=int, default=4, help="evaluation episodes per plan")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=None, help="write every row here")
@@ -83,7 +84,7 @@ def main() -> None:
     commands = [float(c) for c in args.commands.split(",")]
     if not all(0.0 <= c <= 1.0 for c in commands) or args.episodes < 1 or args.workers < 1:
         parser.error("expected --commands in [0, 1], --episodes >= 1 and --workers >= 1")
-    tools = [t for t in tool_split(args.split) if t.kind in kinds]
+    tools = [t for t in tool_split(args.split) if t.kind in kinds][: args.tools]
     jobs = [(i, t, commands, args.episodes) for i, t in enumerate(tools)]
 
     t0 = time.perf_counter()
