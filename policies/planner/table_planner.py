@@ -82,14 +82,15 @@ _GRID_SQUEEZE = (1.0, 0.0)
 _GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
 
 # the searched parameters of a side grasp of a standing tool: the hand's tilt about its distal
-# axis from the in-hand pose (rad: the arm's roll ends at 90 deg, the palm vertical), the grasp
+# axis from the in-hand pose (rad, at most 0: the arm's roll ends at 90 deg, where the palm is
+# vertical, so the hand can only tilt its palm toward the table from there), the grasp
 # site's offset from the in-hand pose along the wrist's x, y, z (m), the squeeze, when the
 # fingers close
 SIDE_PARAMETERS = ("tilt", "dx", "dy", "dz", "squeeze", "close_at")
 _SIDE_STD = np.array([0.1, 0.01, 0.01, 0.005, 0.2, 0.05])
-_SIDE_LOW = np.array([-0.1, -0.04, -0.04, -0.02, 0.0, 0.6])
-_SIDE_HIGH = np.array([0.45, 0.04, 0.04, 0.02, 1.0, 0.9])
-_SIDE_GRID_TILTS = tuple(math.radians(a) for a in (12.0, 0.0, 20.0))
+_SIDE_LOW = np.array([-0.45, -0.04, -0.04, -0.02, 0.0, 0.6])
+_SIDE_HIGH = np.array([0.0, 0.04, 0.04, 0.02, 1.0, 0.9])
+_SIDE_GRID_TILTS = tuple(math.radians(a) for a in (-12.0, 0.0, -20.0))
 _SIDE_GRID_SQUEEZE = (0.0, 0.3, 0.6)
 _SIDE_CLOSE_AT = 0.6
 _OVER_TOP = 0.06  # (m) the side approach's wrist travels this far above the tool's top
