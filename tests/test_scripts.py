@@ -590,3 +590,17 @@ def test_standing_tools_plans_a_gun_lying_and_standing(tmp_path: Path) -> None:
     assert [(r["rest_pose"], r["episodes"]) for r in rows] == [("lying", 1), ("standing", 1)]
     bad = run(script, "--kinds", "hammer")
     assert bad.returncode == 2 and "expected gun and/or clamp" in bad.stderr
+
+
+@pytest.mark.integration
+def test_table_rest_poses_reports_each_condition_by_pose() -> None:
+    script = str(ROOT / "scripts" / "dev" / "table_rest_poses.py")
+    result = run(script, "--policy", "scripted", "--splits", "paper")
+    assert result.returncode == 0, result.stderr[-2000:]
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("paper: ") and "pooled" in lines[0]
+    cells = [line.split() for line in lines[1:-1]]
+    assert cells and all(c[-2] in ("lying", "standing") and "/" in c[-1] for c in cells)
+    assert any(c[0] == "clamp" for c in cells) and any(c[0] == "hold" for c in cells)
+    bad = run(script, "--rest-poses", "standing")
+    assert bad.returncode == 2 and "that includes 'lying'" in bad.stderr

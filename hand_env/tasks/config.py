@@ -259,9 +259,26 @@ class TableConfig(_UseFields, EnvConfig):
     lift_reward_weight: float = _non_negative(0.5)
     """per step while the hand touches the tool with at least two of its fingers and palm,
     times the lift as a fraction of ``lift_height`` (capped at 1)."""
+    rest_poses: tuple[str, ...] = ("lying",)
+    """the rest poses an episode presents its tool in, drawn uniformly among those the tool
+    stays in (``hand_env.sim.rest.REST_POSES``: ``"lying"``, which every tool takes, and
+    ``"standing"``, a gun or clamp upright); ``reset(options={"rest_pose": ...})`` picks one."""
 
     def _check(self) -> None:
         _check_spring(self)
+        if isinstance(self.rest_poses, list):
+            object.__setattr__(self, "rest_poses", tuple(self.rest_poses))
+        poses = self.rest_poses
+        if (
+            not isinstance(poses, tuple)
+            or "lying" not in poses
+            or len(set(poses)) != len(poses)
+            or not set(poses) <= {"lying", "standing"}
+        ):
+            raise TaskConfigError(
+                f"rest_poses = {poses!r}: expected a tuple of distinct names from "
+                "('lying', 'standing') that includes 'lying'"
+            )
         if self.table_position_range > 0.15 or self.lift_height > 0.25:
             raise TaskConfigError(
                 f"table_position_range = {self.table_position_range!r} (at most 0.15 m) and "

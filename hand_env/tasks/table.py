@@ -15,11 +15,14 @@ above its face, so that a finger driven fast onto it stops within a physics step
 at rest lies that far above the face. The tool lies on it in a stable rest pose of its own
 (:mod:`hand_env.sim.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
 flashlight along the table, its switch on top; every other tool along the table, its z axis
-down), found by letting it settle once per tool.
-``reset(options={"rest_pose": "standing"})`` stands a gun on its grip's end or a clamp on its
-handles' ends instead, where the tool stays up (:func:`~hand_env.sim.rest.allowed_rest_poses`;
-``ValueError`` otherwise). Each episode turns it by a yaw drawn uniformly over the full
-circle and places its centre of mass uniformly within ``table_position_range`` (5 cm) of
+down), found by letting it settle once per tool; or standing, a gun on its grip's end and a
+clamp on its handles' ends, where the tool stays up
+(:func:`~hand_env.sim.rest.allowed_rest_poses`). ``rest_poses`` lists the poses an episode
+draws among, uniformly over those the tool stays in (default ``("lying",)``;
+``gym.make("ToolGraspTable-v0", rest_poses=("lying", "standing"))`` draws each gun and clamp
+lying or standing); ``reset(options={"rest_pose": ...})`` picks one (``ValueError`` for a
+pose the tool does not stay in). Each episode turns the tool by a yaw drawn uniformly over the
+full circle and places its centre of mass uniformly within ``table_position_range`` (5 cm) of
 the table's centre per horizontal axis. A clamp lies (or stands) open, at its widest, as its
 return spring holds it: the hand squeezes it to the command.
 
@@ -107,7 +110,7 @@ Those every task takes (:class:`~hand_env.tasks.config.EnvConfig`), the use's
 ``grasp_time`` (3.0 s), ``lift_time`` (1.0 s), ``hold_time`` (1.0 s), ``lift_height``
 (0.10 m), ``table_position_range`` (0.05 m), ``table_position_tolerance`` (0.05 m),
 ``wrist_speed`` (0.25 m/s), ``wrist_turn_speed`` (2.5 rad/s), ``reach_reward_weight`` (0.2),
-``lift_reward_weight`` (0.5).
+``lift_reward_weight`` (0.5), ``rest_poses`` (``("lying",)``).
 """
 
 from __future__ import annotations
@@ -126,7 +129,7 @@ from hand_env.sim.arm import WristController
 from hand_env.sim.hand import HandIndex
 from hand_env.sim.observation import ObservationLayout
 from hand_env.sim.readouts import Readouts
-from hand_env.sim.rest import REST_POSES, rest_pose
+from hand_env.sim.rest import REST_POSES, allowed_rest_poses, rest_pose
 from hand_env.sim.scene import ToolWorld, WorldCache
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.commands import is_operable, presented_for_use, use_features
@@ -285,8 +288,15 @@ class TableTask(UsesTool, Task):
 
     def _place(self, world: ToolWorld, rng: np.random.Generator) -> None:
         c = self.config
-        self.rest_pose = self._requested_pose or "lying"
-        rest = rest_pose(world, self.rest_pose)
+        pose = self._requested_pose
+        if pose is None:
+            pose = "lying"
+            if len(c.rest_poses) > 1:  # drawn only where there is a choice
+                allowed = allowed_rest_poses(world)
+                poses = [p for p in c.rest_poses if p in allowed]
+                pose = poses[int(rng.integers(len(poses)))] if len(poses) > 1 else poses[0]
+        self.rest_pose = pose
+        rest = rest_pose(world, pose)
         d = world.data
         start = rng.uniform(-1.0, 1.0, 6) * np.array(HAND_START_RANGE)
         # over a tool taller than the usual start clears, the hand starts higher

@@ -94,6 +94,8 @@ def _parser_of(annotation: Any) -> tuple[Any, bool]:
         return simple[0], optional
     if annotation in (int, float, str, bool):
         return annotation, False
+    if origin is tuple and args == (str, Ellipsis):  # names: one or more words
+        return tuple, False
     raise TypeError(f"no command-line type for {annotation!r}")
 
 
@@ -128,6 +130,16 @@ def add_config_arguments(
                 action=argparse.BooleanOptionalAction,
                 default=default,
                 help=f"{doc} (default: {default})",
+            )
+            continue
+        if kind is tuple:
+            parser.add_argument(
+                flag,
+                dest=prefix + f.name,
+                nargs="+",
+                default=default,
+                choices=list(choices[f.name]) if f.name in choices else None,
+                help=f"{doc} (default: {' '.join(default)})".replace("%", "%%"),
             )
             continue
 

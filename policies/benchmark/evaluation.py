@@ -46,6 +46,7 @@ class EpisodeResult:
     dropped: bool
     seconds_per_plan: float  # wall time of the episode's first predict() call (s)
     use_condition: str = "hold"  # the use task's condition (info["use_condition"])
+    rest_pose: str = ""  # the table task's (info["rest_pose"]); "" in the hand
 
 
 @dataclass(frozen=True)
@@ -158,6 +159,7 @@ def evaluate(
                     dropped=bool(terminated),
                     seconds_per_plan=plan_time,
                     use_condition=str(info.get("use_condition", "hold")),
+                    rest_pose=str(info.get("rest_pose", "")),
                 )
             )
     return results

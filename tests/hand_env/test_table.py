@@ -453,3 +453,23 @@ def test_the_table_planner_takes_a_standing_gun_from_the_side() -> None:
         obs, _ = env.reset(seed=1, options={"tool": Gun(), "target_state": 1.0, "rest_pose": pose})
         obs, *_ = env.step(policy.predict(obs)[0])
     assert [p.grasp.approach for p in policy.plans] == ["side", "above"]
+
+
+def test_rest_poses_draws_a_gun_lying_or_standing_and_the_default_never_stands() -> None:
+    drawn = table_env(Gun(), HAMMER, rest_poses=("lying", "standing"))
+    poses = {
+        drawn.reset(seed=seed, options={"tool": Gun(), "target_state": 1.0})[1]["rest_pose"]
+        for seed in range(12)
+    }
+    assert poses == {"lying", "standing"}
+    for seed in range(3):  # a hammer cannot stand: it always lies
+        _, info = drawn.reset(seed=seed, options={"tool": HAMMER})
+        assert info["rest_pose"] == "lying"
+    default = table_env(Gun())
+    for seed in range(6):
+        _, info = default.reset(seed=seed, options={"tool": Gun(), "target_state": 1.0})
+        assert info["rest_pose"] == "lying"
+    assert TableConfig(rest_poses=["lying", "standing"]).rest_poses == ("lying", "standing")
+    for bad in (("standing",), ("lying", "lying"), ("lying", "upright"), "lying"):
+        with pytest.raises(TaskConfigError, match="rest_poses = .*: expected a tuple of distinct"):
+            TableConfig(rest_poses=bad)  # type: ignore[arg-type]
