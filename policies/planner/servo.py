@@ -19,6 +19,10 @@ mode (joint targets, or fingertip targets) and ``index`` the index finger's flex
 action unchanged. The planner scores its candidates through it (``TeacherConfig.servo``),
 so the knowledge base's plans are searched and validated as the benchmark executes them.
 
+On the table (:meth:`TriggerServo.for_table`) the same law corrects the fingers' part of the
+27-value action, reading the table's observation, from ``start`` of the grasp phase on: the
+table planner's side grasps of a standing gun go through it.
+
 Clamps are left alone: acting on the fingers of a clamp's moving handle in the same way (the
 opening against its command) lost more clamps than it saved (``docs/notes/measurements.md``).
 """
@@ -41,7 +45,6 @@ from policies.baselines.fist import closed_hand_action
 __all__ = ["ServoConfig", "ServoedPolicy", "TriggerServo"]
 
 _S = OBSERVATION_STRUCTURE
-_SIZE = _S["phase_progress"].stop
 _GUN = int(ToolType.GUN)
 
 
@@ -84,6 +87,7 @@ class TriggerServo:
         open_hand: np.ndarray,
         index_mask: np.ndarray,
         config: ServoConfig | None = None,
+        structure: dict[str, slice] | None = None,
     ) -> None:
         closed = np.asarray(closed, dtype=np.float64)
         open_hand = np.asarray(open_hand, dtype=np.float64)
@@ -96,6 +100,37 @@ class TriggerServo:
         self.config = config or ServoConfig()
         self._direction = np.where(mask, closed - open_hand, 0.0)  # per unit of u
         self._u = 0.0
+        s = _S if structure is None else structure  # the observation's slices
+        self._size = s["phase_progress"].stop
+        self._target, self._state = s["target_state"].start, s["tool_state"].start
+        self._gun, self._phase = s["tool_type"].start + _GUN - 1, s["phase"].start
+        self._progress = s["phase_progress"].start
+
+    @classmethod
+    def for_table(cls, env: Any, config: ServoConfig | None = None) -> TriggerServo:
+        """The servo of a ``ToolGraspTable-v0`` env in joint mode: the index's flexion
+        targets of the fingers' part of the action (the wrist's six values untouched)."""
+        from hand_env.env import ToolGraspEnv
+        from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE
+
+        base = getattr(env, "unwrapped", env)
+        if (
+            not isinstance(base, ToolGraspEnv)
+            or base.config.task != "table"
+            or base.config.action_mode != "joint"
+        ):
+            raise ValueError(
+                f"the table's trigger servo acts in ToolGraspTable-v0 in joint mode, got {base!r}"
+            )
+        hand = HandIndex(load_hand_model())
+        wrist = np.zeros(6)
+        closed = np.concatenate([wrist, closed_hand_action(hand.joint_names)])
+        open_hand = np.concatenate([wrist, base.codec.joints_to_action(hand.open_posture)])
+        mask = np.array(
+            [False] * 6
+            + [n.startswith("rh_index_") and not n.endswith("_abd") for n in hand.joint_names]
+        )
+        return cls(closed, open_hand, mask, config, TABLE_OBSERVATION_STRUCTURE)
 
     @classmethod
     def for_env(cls, env: Any, config: ServoConfig | None = None) -> TriggerServo:
@@ -131,10 +166,10 @@ class TriggerServo:
         """The action corrected for this step's observation (float32, in [-1, 1]); updates
         the servo's state. Call once per control step, with the step's observation."""
         obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape != (_SIZE,):
+        if obs.shape != (self._size,):
             raise ValueError(
-                f"observation of shape {obs.shape}: the trigger servo reads one ToolGrasp-v0 "
-                f"observation, shape ({_SIZE},)"
+                f"observation of shape {obs.shape}: the trigger servo reads one observation "
+                f"of the env it was made for, shape ({self._size},)"
             )
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._direction.shape:
@@ -142,13 +177,13 @@ class TriggerServo:
                 f"action of shape {a.shape}: expected {self._direction.shape} (the env's "
                 "action mode the servo was made for)"
             )
-        target = float(obs[_S["target_state"].start])
-        is_gun = obs[_S["tool_type"].start + _GUN - 1] == 1.0
+        target = float(obs[self._target])
+        is_gun = obs[self._gun] == 1.0
         if not is_gun or target < CARRY_BELOW:
             return np.clip(a, -1.0, 1.0).astype(np.float32)
-        closing = obs[_S["phase"].start] == 1.0
-        if not closing or obs[_S["phase_progress"].start] > self.config.start:
-            error = target - float(obs[_S["tool_state"].start])
+        closing = obs[self._phase] == 1.0
+        if not closing or obs[self._progress] > self.config.start:
+            error = target - float(obs[self._state])
             limit = self.config.limit
             self._u = min(limit, max(-limit, self._u + self.config.gain * error))
         return np.clip(a + self._u * self._direction, -1.0, 1.0).astype(np.float32)

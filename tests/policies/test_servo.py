@@ -133,3 +133,24 @@ def test_misuse_is_refused_clearly() -> None:
     policy = ServoedPolicy(None, servo)
     with pytest.raises(ValueError, match="one observation at a time"):
         policy.predict(np.zeros((2, S["phase_progress"].stop)))
+
+
+def test_the_table_servo_bends_only_the_index_of_the_fingers_part() -> None:
+    from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE as T
+
+    env = ToolGraspEnv(task="table", tools="paper")
+    servo = TriggerServo.for_table(env, ServoConfig(gain=0.1, limit=0.3, start=0.5))
+    obs = np.zeros(T["phase_progress"].stop)
+    obs[T["tool_type"].start + 2] = 1.0  # a gun
+    obs[T["phase"].start + 1] = 1.0  # lifting
+    obs[T["target_state"].start] = 1.0  # commanded full, released: the trigger lags
+    action = np.zeros(27, np.float32)
+    corrected = servo.correct(obs, action)
+    index = [6 + env.joint_names.index(n) for n in ("rh_index_mcp", "rh_index_pip")]
+    assert np.all(corrected[:6] == 0.0) and np.all(corrected[index] > 0.0)
+    others = np.delete(np.arange(27), [6 + 6, 6 + 7, 6 + 8])
+    assert np.all(corrected[others] == 0.0)
+    with pytest.raises(ValueError, match="observation of shape"):
+        servo.correct(np.zeros(82), action)
+    with pytest.raises(ValueError, match="acts in ToolGraspTable-v0 in joint mode"):
+        TriggerServo.for_table(ToolGraspEnv(tools="paper"))
