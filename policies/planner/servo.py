@@ -21,7 +21,9 @@ so the knowledge base's plans are searched and validated as the benchmark execut
 
 On the table (:meth:`TriggerServo.for_table`) the same law corrects the fingers' part of the
 27-value action, reading the table's observation, from ``start`` of the grasp phase on: the
-table planner's side grasps of a standing gun go through it.
+table planner's side grasps of a standing gun go through it, and those of a standing clamp
+through :class:`ClampServo`, which squeezes every finger while the clamp is open wider than
+commanded.
 
 Clamps are left alone: acting on the fingers of a clamp's moving handle in the same way (the
 opening against its command) lost more clamps than it saved (``docs/notes/measurements.md``).
@@ -42,7 +44,7 @@ from hand_env.tools.base import ToolType
 from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 
-__all__ = ["ServoConfig", "ServoedPolicy", "TriggerServo"]
+__all__ = ["ClampServo", "ServoConfig", "ServoedPolicy", "TriggerServo"]
 
 _S = OBSERVATION_STRUCTURE
 _GUN = int(ToolType.GUN)
@@ -73,13 +75,16 @@ class ServoConfig:
 
 class TriggerServo:
     """The servo of one env's action mode (see the module docstring); :meth:`for_env` makes
-    it for a ``ToolGrasp-v0`` env.
+    it for a ``ToolGrasp-v0`` env, :meth:`for_table` for a ``ToolGraspTable-v0`` one.
 
     Args:
         closed, open_hand: the closed and the open hand's actions, of the action's shape.
         index_mask: which action coordinates the index finger's flexion is.
         config: gain, limit and start.
     """
+
+    tool_type: int = _GUN
+    """The tool type (``ToolType``) the servo acts on."""
 
     def __init__(
         self,
@@ -103,7 +108,7 @@ class TriggerServo:
         s = _S if structure is None else structure  # the observation's slices
         self._size = s["phase_progress"].stop
         self._target, self._state = s["target_state"].start, s["tool_state"].start
-        self._gun, self._phase = s["tool_type"].start + _GUN - 1, s["phase"].start
+        self._tool, self._phase = s["tool_type"].start + self.tool_type - 1, s["phase"].start
         self._progress = s["phase_progress"].start
 
     @classmethod
@@ -126,10 +131,7 @@ class TriggerServo:
         wrist = np.zeros(6)
         closed = np.concatenate([wrist, closed_hand_action(hand.joint_names)])
         open_hand = np.concatenate([wrist, base.codec.joints_to_action(hand.open_posture)])
-        mask = np.array(
-            [False] * 6
-            + [n.startswith("rh_index_") and not n.endswith("_abd") for n in hand.joint_names]
-        )
+        mask = np.array([False] * 6 + [cls._flexes(n) for n in hand.joint_names])
         return cls(closed, open_hand, mask, config, TABLE_OBSERVATION_STRUCTURE)
 
     @classmethod
@@ -147,9 +149,7 @@ class TriggerServo:
         closed_action = closed_hand_action(hand.joint_names)
         open_action = base.codec.joints_to_action(hand.open_posture)
         if base.config.action_mode == "joint":
-            mask = np.array(
-                [n.startswith("rh_index_") and not n.endswith("_abd") for n in hand.joint_names]
-            )
+            mask = np.array([cls._flexes(n) for n in hand.joint_names])
             return cls(closed_action, open_action, mask, config)
         ik = FingertipIK(model)
         closed_q = base.codec.action_to_joints(closed_action)
@@ -161,6 +161,21 @@ class TriggerServo:
     def reset(self) -> None:
         """Forget the correction (at an episode's start)."""
         self._u = 0.0
+
+    @staticmethod
+    def _flexes(joint: str) -> bool:
+        """Whether the servo bends ``joint`` (the index's flexion joints)."""
+        return joint.startswith("rh_index_") and not joint.endswith("_abd")
+
+    @staticmethod
+    def _acts_on(target: float) -> bool:
+        """Whether a command needs the servo: a pull, not a carry."""
+        return target >= CARRY_BELOW
+
+    @staticmethod
+    def _lag(target: float, state: float) -> float:
+        """How far the tool's state lags the command, in the direction the fingers close."""
+        return target - state
 
     def correct(self, observation: np.ndarray, action: np.ndarray) -> np.ndarray:
         """The action corrected for this step's observation (float32, in [-1, 1]); updates
@@ -178,15 +193,35 @@ class TriggerServo:
                 "action mode the servo was made for)"
             )
         target = float(obs[self._target])
-        is_gun = obs[self._gun] == 1.0
-        if not is_gun or target < CARRY_BELOW:
+        if obs[self._tool] != 1.0 or not self._acts_on(target):
             return np.clip(a, -1.0, 1.0).astype(np.float32)
         closing = obs[self._phase] == 1.0
         if not closing or obs[self._progress] > self.config.start:
-            error = target - float(obs[self._state])
+            error = self._lag(target, float(obs[self._state]))
             limit = self.config.limit
             self._u = min(limit, max(-limit, self._u + self.config.gain * error))
         return np.clip(a + self._u * self._direction, -1.0, 1.0).astype(np.float32)
+
+
+class ClampServo(TriggerServo):
+    """The same law for a clamp's opening: every finger squeezes harder while the clamp is
+    open wider than its command and eases while it is shut tighter. The table planner's side
+    grasps of a standing clamp go through it (:meth:`for_table`); in the hand it is not used
+    (see the module docstring)."""
+
+    tool_type = int(ToolType.CLAMP)
+
+    @staticmethod
+    def _flexes(joint: str) -> bool:
+        return not joint.endswith("_abd")  # every flexion joint, the thumb's included
+
+    @staticmethod
+    def _acts_on(target: float) -> bool:
+        return True
+
+    @staticmethod
+    def _lag(target: float, state: float) -> float:
+        return state - target  # open wider than commanded: squeeze
 
 
 class ServoedPolicy(PolicyBase):

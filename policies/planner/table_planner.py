@@ -14,9 +14,9 @@ A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' clos
 A grasp of a standing tool (``approach="side"``) comes from the side instead: the wrist first
 goes to its pregrasp pose raised to ``clear_height`` (over the tool's top), then down beside the
 tool, ``approach_distance`` back from the grasp along the palm's normal, then in along it. Its
-actions go through the table's trigger servo
-(:meth:`~policies.planner.servo.TriggerServo.for_table`), which pulls a standing gun's
-trigger to its command, closed-loop, once the fingers have closed.
+actions go through the table's trigger and clamp servos (:mod:`policies.planner.servo`),
+which pull a standing gun's trigger and squeeze a standing clamp to its command,
+closed-loop, once the fingers have closed.
 
 The wrist is driven by feedback on the observed wrist pose (``wrist_pos``, ``wrist_quat``):
 each step's wrist action is the pose error in units of the arm's largest step, clipped.
@@ -56,7 +56,7 @@ from hand_env.tools.base import ToolSpec, palm_side_extent
 from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 from policies.planner.grasp_planner import Plan, Teacher, can_still_succeed
-from policies.planner.servo import ServoConfig, TriggerServo
+from policies.planner.servo import ClampServo, ServoConfig, TriggerServo
 
 __all__ = [
     "TABLE_PLANNING_SEEDS",
@@ -168,8 +168,13 @@ class MotionExecutor:
         self.flat = env.codec.joints_to_action(env.task.start_posture(env.world.hand))
         self.approach_height = approach_height
         self.approach_distance = approach_distance
-        # a side grasp's index pulls a standing gun's trigger to its command, closed-loop
-        self.servo = TriggerServo.for_table(env, ServoConfig(start=_SERVO_START))
+        # a side grasp pulls a standing gun's trigger and squeezes a standing clamp to its
+        # command, closed-loop
+        servo = ServoConfig(start=_SERVO_START)
+        self.servos = (
+            TriggerServo.for_table(env, servo),
+            ClampServo.for_table(env, servo),
+        )
         sched = env.task.schedule
         lift_steps = sched.phase_steps(TablePhase.LIFT)  # type: ignore[attr-defined]
         self._lift_action = min(1.0, lift_target / (lift_steps * self.max_step))
@@ -213,9 +218,12 @@ class MotionExecutor:
         action = np.concatenate([wrist, fingers]).astype(np.float32)
         if grasp.approach != "side":
             return action
-        if phase == TablePhase.GRASP and float(obs[S["phase_progress"]][0]) == 0.0:
-            self.servo.reset()  # an episode's first observation
-        return self.servo.correct(obs, action)
+        first = phase == TablePhase.GRASP and float(obs[S["phase_progress"]][0]) == 0.0
+        for servo in self.servos:  # each acts on its own kind of tool alone
+            if first:
+                servo.reset()
+            action = servo.correct(obs, action)
+        return action
 
     def _side_waypoint(
         self, pos: np.ndarray, rot: np.ndarray, done: float, grasp: TableGrasp

@@ -154,3 +154,27 @@ def test_the_table_servo_bends_only_the_index_of_the_fingers_part() -> None:
         servo.correct(np.zeros(82), action)
     with pytest.raises(ValueError, match="acts in ToolGraspTable-v0 in joint mode"):
         TriggerServo.for_table(ToolGraspEnv(tools="paper"))
+
+
+def test_the_table_clamp_servo_squeezes_while_the_clamp_is_open_wider_than_commanded() -> None:
+    from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE as T
+    from policies.planner.servo import ClampServo
+
+    env = ToolGraspEnv(task="table", tools="paper")
+    clamp_servo = ClampServo.for_table(env, ServoConfig(gain=0.1, limit=0.3, start=0.5))
+    trigger_servo = TriggerServo.for_table(env, ServoConfig(gain=0.1, limit=0.3, start=0.5))
+    obs = np.zeros(T["phase_progress"].stop)
+    obs[T["tool_type"].start] = 1.0  # a clamp
+    obs[T["phase"].start + 1] = 1.0  # lifting
+    obs[T["target_state"].start], obs[T["tool_state"].start] = 0.0, 1.0  # shut, open wide
+    action = np.zeros(27, np.float32)
+    assert np.all(trigger_servo.correct(obs, action) == 0.0)  # a clamp: not the trigger's
+    squeezed = clamp_servo.correct(obs, action)
+    flexion = [6 + i for i, n in enumerate(env.joint_names) if not n.endswith("_abd")]
+    abduction = [6 + i for i, n in enumerate(env.joint_names) if n.endswith("_abd")]
+    assert np.all(squeezed[:6] == 0.0) and np.all(squeezed[abduction] == 0.0)
+    assert np.count_nonzero(squeezed[flexion]) >= 12
+    obs[T["tool_state"].start] = -1.0  # shut tighter than commanded for a while: it eases
+    for _ in range(10):
+        eased = clamp_servo.correct(obs, action)
+    assert np.all(eased[flexion] * squeezed[flexion] <= 0.0)
