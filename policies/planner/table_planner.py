@@ -98,6 +98,8 @@ _SIDE_GRID_TILTS = tuple(math.radians(a) for a in (-12.0, 0.0, -20.0))
 _SIDE_GRID_SQUEEZE = (0.0, 0.3, 0.6)
 _SIDE_CLOSE_AT = 0.6
 _OVER_TOP = 0.06  # (m) the side approach's wrist travels this far above the tool's top
+_SIDE_OVER_UNTIL = 0.6  # of the way to closing: the side approach's wrist over the tool
+_SIDE_DOWN_UNTIL = 0.8  # then beside it, then in
 _SERVO_START = 0.95  # of the grasp phase: the trigger servo acts once the fingers have closed
 
 
@@ -229,12 +231,13 @@ class MotionExecutor:
         self, pos: np.ndarray, rot: np.ndarray, done: float, grasp: TableGrasp
     ) -> np.ndarray:
         """Where a side approach's wrist heads, ``done`` of the way to closing: over the
-        pregrasp (the first 35 %), down to it (to 60 %), then in to the grasp."""
+        pregrasp (the first 60 %: time to turn the palm vertical), down to it (to 80 %), then
+        in to the grasp."""
         pregrasp = pos - rot[:, 2] * self.approach_distance  # back along the palm's normal
-        if done < 0.35:
+        if done < _SIDE_OVER_UNTIL:
             pregrasp[2] = max(float(pregrasp[2]), grasp.clear_height)
             return pregrasp
-        return pregrasp if done < 0.6 else pos
+        return pregrasp if done < _SIDE_DOWN_UNTIL else pos
 
 
 @dataclass(frozen=True)
