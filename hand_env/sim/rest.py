@@ -20,6 +20,7 @@ import numpy as np
 
 from hand_env.sim.arena import TABLE_CENTRE, TABLE_TOP
 from hand_env.sim.arm import ARM_SERVO
+from hand_env.sim.readouts import quat_to_matrix
 from hand_env.sim.scene import ToolWorld
 from hand_env.tools.base import ToolSpec
 from hand_env.tools.clamp import Clamp
@@ -201,17 +202,11 @@ def _settled(world: ToolWorld, pose: str) -> RestPose | None:
         if laid is not None:
             rest = settle(world, pose)
             if pose != "lying":
-                now = _quat_matrix(rest.quat)
+                now = quat_to_matrix(rest.quat)
                 lean = math.acos(max(-1.0, min(1.0, float(now[:, 0] @ laid[:, 0]))))
                 rest = rest if lean <= _STANDING_TOLERANCE else None
         _CACHE[key] = rest
     return _CACHE[key]
-
-
-def _quat_matrix(quat: tuple[float, float, float, float]) -> np.ndarray:
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.array(quat))
-    return mat.reshape(3, 3)
 
 
 def allowed_rest_poses(world: ToolWorld) -> tuple[str, ...]:

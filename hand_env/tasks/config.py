@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from hand_env.sim.rest import REST_POSES
 from hand_env.tools.base import ToolSpec
 from hand_env.tools.clamp import Clamp
 
@@ -273,11 +274,11 @@ class TableConfig(_UseFields, EnvConfig):
             not isinstance(poses, tuple)
             or "lying" not in poses
             or len(set(poses)) != len(poses)
-            or not set(poses) <= {"lying", "standing"}
+            or not set(poses) <= set(REST_POSES)
         ):
             raise TaskConfigError(
                 f"rest_poses = {poses!r}: expected a tuple of distinct names from "
-                "('lying', 'standing') that includes 'lying'"
+                f"{REST_POSES} that includes 'lying'"
             )
         if self.table_position_range > 0.15 or self.lift_height > 0.25:
             raise TaskConfigError(

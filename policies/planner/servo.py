@@ -211,6 +211,13 @@ class ClampServo(TriggerServo):
 
     tool_type = int(ToolType.CLAMP)
 
+    @classmethod
+    def for_env(cls, env: Any, config: ServoConfig | None = None) -> TriggerServo:
+        raise ValueError(
+            "the clamp servo acts on the table alone (ClampServo.for_table): in the hand it "
+            "lost more clamps than it saved"
+        )
+
     @staticmethod
     def _flexes(joint: str) -> bool:
         return not joint.endswith("_abd")  # every flexion joint, the thumb's included

@@ -327,6 +327,13 @@ class TablePlanner:
         fingers = (1.0 - squeeze) * plan.action + squeeze * self.fist
         return TableGrasp(wrist_pos, rest_rot.T @ wrist_world, fingers.astype(np.float32), close_at)
 
+    def _in_hand_clearance(self, tool: ToolSpec, target_state: float | None) -> float:
+        """(m) from the palm's grasp site to the tool's origin where ``ToolGrasp-v0``
+        presents the tool in the palm (the in-hand planner's env presents it so)."""
+        state = 0.0 if target_state is None else target_state
+        presented = self.teacher.env.task.presented_tool(tool, state)
+        return palm_side_extent(presented) + self.teacher.presentation.clearance
+
     def _in_hand_params(
         self, tool: ToolSpec, target_state: float | None, rest: RestPose
     ) -> np.ndarray | None:
@@ -338,12 +345,7 @@ class TablePlanner:
         if abs(turn[2, 2] - 1.0) > 1e-6:
             return None
         wrist_world = rest_rot
-        # the in-hand planner's env presents the tool as ToolGrasp-v0 does
-        in_hand = self.teacher.env.task
-        presented = in_hand.presented_tool(tool, 0.0 if target_state is None else target_state)
-        lift = (
-            palm_side_extent(presented) + self.teacher.presentation.clearance
-        )  # site to tool origin
+        lift = self._in_hand_clearance(tool, target_state)  # site to tool origin
         to_origin = -np.array([rest.centre[0], rest.centre[1], 0.0])
         return np.array(
             [
@@ -369,10 +371,7 @@ class TablePlanner:
         site the presentation's clearance from the grip), tilted about the wrist's distal
         axis and offset, approached along the palm's normal."""
         tilt, dx, dy, dz, squeeze, close_at = params.tolist()
-        presented = self.teacher.env.task.presented_tool(
-            tool, 0.0 if target_state is None else target_state
-        )
-        clearance = palm_side_extent(presented) + self.teacher.presentation.clearance
+        clearance = self._in_hand_clearance(tool, target_state)
         c, s = math.cos(tilt), math.sin(tilt)
         rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about the wrist's y
         site = np.array([0.0, 0.0, -clearance]) + rot @ np.array([dx, dy, dz])

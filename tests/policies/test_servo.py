@@ -178,3 +178,10 @@ def test_the_table_clamp_servo_squeezes_while_the_clamp_is_open_wider_than_comma
     for _ in range(10):
         eased = clamp_servo.correct(obs, action)
     assert np.all(eased[flexion] * squeezed[flexion] <= 0.0)
+
+
+def test_the_clamp_servo_is_refused_in_the_hand() -> None:
+    from policies.planner.servo import ClampServo
+
+    with pytest.raises(ValueError, match="acts on the table alone"):
+        ClampServo.for_env(ToolGraspEnv(tools="paper"))
