@@ -181,20 +181,26 @@ class MotionExecutor:
         lift_steps = sched.phase_steps(TablePhase.LIFT)  # type: ignore[attr-defined]
         self._lift_action = min(1.0, lift_target / (lift_steps * self.max_step))
 
-    def wrist_action(self, observation: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        """(6,) the wrist action toward the world pose ``pos`` (m, table frame), ``rot``."""
+    def wrist_action(
+        self, observation: np.ndarray, pos: np.ndarray, rot: np.ndarray, straight: bool = False
+    ) -> np.ndarray:
+        """(6,) the wrist action toward the world pose ``pos`` (m, table frame), ``rot``.
+        ``straight``: a move or turn too large for one step is scaled down as a whole, so the
+        wrist keeps its direction (else each axis is clipped on its own)."""
         now_pos = observation[S["wrist_pos"]].astype(np.float64)
         now_rot = quat_to_matrix(observation[S["wrist_quat"]])
-        action = np.zeros(6)
-        action[:3] = np.clip(_GAIN * (pos - now_pos) / self.max_step, -1.0, 1.0)
         error = np.zeros(4)
         mujoco.mju_mat2Quat(error, (rot @ now_rot.T).reshape(-1))
         if error[0] < 0.0:
             error = -error
         angle = 2.0 * math.acos(min(1.0, float(error[0])))
         axis = error[1:] / max(1e-12, float(np.linalg.norm(error[1:])))
-        action[3:] = np.clip(_GAIN * axis * angle / self.max_turn, -1.0, 1.0)
-        return action
+        move = _GAIN * (pos - now_pos) / self.max_step
+        turn = _GAIN * axis * angle / self.max_turn
+        if straight:
+            move = move / max(1.0, float(np.abs(move).max()))
+            turn = turn / max(1.0, float(np.abs(turn).max()))
+        return np.clip(np.concatenate([move, turn]), -1.0, 1.0)
 
     def act(self, observation: np.ndarray, grasp: TableGrasp) -> np.ndarray:
         """(27,) the action for one table observation."""
@@ -214,7 +220,7 @@ class MotionExecutor:
                     pos = self._side_waypoint(pos, rot, progress / grasp.close_at, grasp)
                 elif progress < 0.5 * grasp.close_at:  # the first half: above the grasp
                     pos = pos + [0.0, 0.0, self.approach_height]
-                wrist = self.wrist_action(obs, pos, rot)
+                wrist = self.wrist_action(obs, pos, rot, straight=grasp.approach == "side")
         elif phase == TablePhase.LIFT:
             wrist[2] = self._lift_action
         action = np.concatenate([wrist, fingers]).astype(np.float32)

@@ -294,6 +294,28 @@ def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
         MotionExecutor(table_env(HAMMER, action_mode="fingertip"))
 
 
+def test_a_straight_wrist_action_keeps_the_direction_of_a_long_move() -> None:
+    from policies.planner.table_planner import MotionExecutor
+
+    env = table_env(HAMMER)
+    executor = MotionExecutor(env)
+    obs, _ = env.reset(seed=0)
+    s = env.observation_structure
+    now = obs[s["wrist_pos"]].astype(np.float64)
+    rot = np.eye(3)
+    goal = now + np.array([0.3, 0.1, 0.0])  # (m) many steps away, mostly along x
+    clipped = executor.wrist_action(obs, goal, rot)
+    straight = executor.wrist_action(obs, goal, rot, straight=True)
+    np.testing.assert_allclose(clipped[:3], [1.0, 1.0, 0.0])  # each axis clipped: 45 deg off
+    np.testing.assert_allclose(straight[:3], [1.0, 1.0 / 3.0, 0.0])  # the goal's direction
+    assert np.abs(straight).max() <= 1.0
+    near = now + np.array([0.002, -0.001, 0.0])  # within a step: the same either way
+    np.testing.assert_allclose(
+        executor.wrist_action(obs, near, rot)[:3],
+        executor.wrist_action(obs, near, rot, straight=True)[:3],
+    )
+
+
 def closed_hand_action_for(env: ToolGraspEnv) -> np.ndarray:
     from policies.baselines.fist import closed_hand_action
 
