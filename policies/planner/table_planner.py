@@ -13,7 +13,8 @@ A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' clos
 
 A grasp of a standing tool (``approach="side"``) comes from the side instead: the wrist first
 goes to its pregrasp pose raised to ``clear_height`` (over the tool's top), then down beside the
-tool, ``approach_distance`` back from the grasp along the palm's normal, then in along it. Its
+tool, ``approach_distance`` back from the grasp along the palm's normal, then in along it, in a
+straight line, the thumb swung partly out of the palm's plane so that it passes the tool. Its
 actions go through the table's trigger and clamp servos (:mod:`policies.planner.servo`),
 which pull a standing gun's trigger and squeeze a standing clamp to its command,
 closed-loop, once the fingers have closed.
@@ -101,6 +102,9 @@ _OVER_TOP = 0.06  # (m) the side approach's wrist travels this far above the too
 _SIDE_OVER_UNTIL = 0.6  # of the way to closing: the side approach's wrist over the tool
 _SIDE_DOWN_UNTIL = 0.8  # then beside it, then in
 _SERVO_START = 0.95  # of the grasp phase: the trigger servo acts once the fingers have closed
+# (deg) the thumb's CMC abduction as a side approach comes in: between the flat hand's (in the
+# palm's plane, where it sweeps into a standing tool) and the open hand's (palmar)
+_SIDE_THUMB_ABDUCTION = 15.0
 
 
 @dataclass(frozen=True)
@@ -167,7 +171,11 @@ class MotionExecutor:
             )
         wrist = env.controller.wrist  # type: ignore[attr-defined]
         self.max_step, self.max_turn = float(wrist.max_step), float(wrist.max_turn)
-        self.flat = env.codec.joints_to_action(env.task.start_posture(env.world.hand))
+        hand = env.world.hand
+        self.flat = env.codec.joints_to_action(env.task.start_posture(hand))
+        side = hand.flat_posture.copy()
+        side[hand.joint_names.index("rh_thumb_cmc_abd")] = math.radians(_SIDE_THUMB_ABDUCTION)
+        self.side_open = env.codec.joints_to_action(side)  # a side approach's open hand
         self.approach_height = approach_height
         self.approach_distance = approach_distance
         # a side grasp pulls a standing gun's trigger and squeezes a standing clamp to its
@@ -217,6 +225,7 @@ class MotionExecutor:
             if progress < grasp.close_at:
                 fingers = self.flat
                 if grasp.approach == "side":
+                    fingers = self.side_open
                     pos = self._side_waypoint(pos, rot, progress / grasp.close_at, grasp)
                 elif progress < 0.5 * grasp.close_at:  # the first half: above the grasp
                     pos = pos + [0.0, 0.0, self.approach_height]
