@@ -3,9 +3,10 @@
     python scripts/make_table_head.py --split train --n 40 --workers 2 --out results/table_head.json
 
 Plans every tool of the split's first ``--n`` (each under each of its use-task commands, as
-the knowledge base does) with :class:`~policies.planner.table_planner.TablePlanner`, and tabulates
-the successful plans by gesture (:class:`~policies.bpnn.table.WristHead`). Prints the plans'
-success per gesture; the head is written atomically.
+the knowledge base does; lying, and standing where it stands) with
+:class:`~policies.planner.table_planner.TablePlanner`, and tabulates the successful plans by
+gesture (:class:`~policies.bpnn.table.WristHead`). Prints the plans' success per rest pose and
+gesture; the head is written atomically.
 """
 
 from __future__ import annotations
@@ -43,10 +44,10 @@ def main(argv: list[str] | None = None) -> int:
         f"\n{int(built.success.sum())} of {len(built.success)} plans succeeded "
         f"({args.split}, {args.n} tools)"
     )
-    print("| gesture | plans | succeeded |\n|---|---|---|")
-    for g in sorted(set(built.gestures.tolist())):
-        mine = built.gestures == g
-        print(f"| {g} | {int(mine.sum())} | {int(built.success[mine].sum())} |")
+    print("| rest pose | gesture | plans | succeeded |\n|---|---|---|---|")
+    for pose, g in sorted(set(zip(built.poses.tolist(), built.gestures.tolist(), strict=True))):
+        mine = (built.gestures == g) & (built.poses == pose)
+        print(f"| {pose} | {g} | {int(mine.sum())} | {int(built.success[mine].sum())} |")
     print(f"\nwrote {args.out} in {time.perf_counter() - t0:.0f} s")
     return 0
 

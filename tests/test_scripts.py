@@ -593,6 +593,29 @@ def test_standing_tools_plans_a_gun_lying_and_standing(tmp_path: Path) -> None:
 
 
 @pytest.mark.integration
+def test_standing_tools_runs_the_bpnn_with_a_head_of_side_rows(tmp_path: Path) -> None:
+    import numpy as np
+
+    from policies.bpnn.table import WristHead
+
+    script = str(ROOT / "scripts" / "dev" / "standing_tools.py")
+    side = np.array([[-0.2, 0.0, 0.0, 0.01, 0.3, 0.6, 0.12]])
+    head = WristHead.fit(np.array([1]), np.array([[0.8, 0.0, 0.0, 0.0, 0.5, 0.6]]), {}, [1], side)
+    path = head.save(tmp_path / "head.json")
+    out = tmp_path / "rows.json"
+    args = ("--kinds", "clamp", "--commands", "0", "--tools", "1", "--episodes", "1")
+    result = run(
+        script, *args, "--workers", "1", "--policy", "bpnn", "--head", str(path), "--json", str(out)
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "clamp shut" in result.stdout and "clamps standing: 1 of 1" in result.stdout
+    rows = json.loads(out.read_text())["rows"]
+    assert [(r["rest_pose"], r["episodes"]) for r in rows] == [("lying", 1), ("standing", 1)]
+    bad = run(script, "--policy", "bpnn")
+    assert bad.returncode == 2 and "--policy bpnn needs --head" in bad.stderr
+
+
+@pytest.mark.integration
 def test_table_rest_poses_reports_each_condition_by_pose() -> None:
     script = str(ROOT / "scripts" / "dev" / "table_rest_poses.py")
     result = run(script, "--policy", "scripted", "--splits", "paper")

@@ -9,8 +9,11 @@ successful plans on the knowledge-base tools: for each gesture, the median over 
 the hand's yaw relative to the tool's heading, the grasp site's offset from the tool frame's
 origin along the hand's x and y axes, the site's height above the origin less the tool's
 envelope radius, how hard the fingers squeeze (a blend toward the fist) and when they close.
-A gesture without plans takes the median over all plans. The grasp then comes from the
-observed tool pose alone, with no access to the tool's specification, and the
+A gesture without plans takes the median over all plans. A tool the observation shows
+standing (its x axis, a gun's grip or a clamp's handles, near vertical) is taken from the side
+by the head's side rows, tabulated the same way from the planner's side grasps of standing
+tools (:data:`SIDE_HEAD_COLUMNS`); a head without side rows takes it palm-down. The grasp then
+comes from the observed tool pose alone, with no access to the tool's specification, and the
 :class:`~policies.planner.table_planner.MotionExecutor` runs it.
 """
 
@@ -33,7 +36,13 @@ from hand_env.sim.arm import home_wrist_rotation
 from hand_env.sim.hand import load_hand_model
 from hand_env.sim.observation import features_from_observation
 from hand_env.sim.readouts import quat_to_matrix
-from hand_env.sim.rest import RestPose, rest_pose
+from hand_env.sim.rest import (
+    REST_POSES,
+    RestPose,
+    allowed_rest_poses,
+    rest_pose,
+    standing_orientation,
+)
 from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE
 from hand_env.tools import from_dict, tool_split
 from policies.base import PolicyBase
@@ -53,22 +62,40 @@ from policies.planner.table_planner import (
 
 __all__ = [
     "HEAD_FORMAT",
+    "SIDE_HEAD_COLUMNS",
     "BPNNTablePolicy",
     "HeadBuild",
     "HeadError",
     "WristHead",
     "build_head",
     "head_row",
+    "side_head_row",
     "head_source",
 ]
 
-HEAD_FORMAT = ("toolgrasp-wrist-head", 2)
-"""The wrist head file's name and version (2: what it was built from, ``source``)."""
+HEAD_FORMAT = ("toolgrasp-wrist-head", 3)
+"""The wrist head file's name and version (2: what it was built from, ``source``; 3: the side
+rows of standing tools). Version 2 files are read, without side rows."""
+_READS = (2, 3)
 HEAD_COLUMNS = ("yaw", "site_x", "site_y", "height_over_radius", "squeeze", "close_at")
 """What a head row holds: the yaw (rad), the site's offset from the tool frame's origin along
 the hand's x and y axes (m), its height above the origin less the envelope radius (m), the
 squeeze (0..1) and the close step (fraction of the grasp phase)."""
+SIDE_HEAD_COLUMNS = (
+    "tilt",
+    "site_x",
+    "site_y",
+    "depth_over_radius",
+    "squeeze",
+    "close_at",
+    "clear_over_origin",
+)
+"""What a side row (a standing tool's grasp) holds: the hand's tilt about its distal axis
+(rad), the grasp site's place in the tool frame along its x and y (m), its depth below the
+tool frame's origin along the tool's -z less the envelope radius (m), the squeeze, the close
+step, and how far above the tool frame's origin the wrist passes over the tool (m)."""
 S = TABLE_OBSERVATION_STRUCTURE
+_STANDS_ABOVE = math.cos(math.radians(45.0))  # the tool's x axis this close to vertical
 
 
 class HeadError(ValueError):
@@ -100,6 +127,27 @@ def head_row(plan: TablePlan, rest: RestPose, envelope_radius: float) -> np.ndar
     )
 
 
+def side_head_row(
+    plan: TablePlan, rest: RestPose, envelope_radius: float, hand_site: np.ndarray
+) -> np.ndarray:
+    """The side row (:data:`SIDE_HEAD_COLUMNS`) of a table plan made for a tool standing in
+    ``rest``; ``hand_site`` is the palm's grasp site (m, wrist frame)."""
+    grasp = plan.grasp
+    tilt, _, _, _, squeeze, close_at = plan.params.tolist()
+    site = grasp.wrist_pos + grasp.wrist_rot @ hand_site  # (m, tool frame)
+    return np.array(
+        [
+            tilt,
+            float(site[0]),
+            float(site[1]),
+            -float(site[2]) - envelope_radius,
+            squeeze,
+            close_at,
+            grasp.clear_height - rest.height,
+        ]
+    )
+
+
 @dataclass(frozen=True)
 class WristHead:
     """The wrist's grasp by gesture (see the module docstring).
@@ -110,37 +158,49 @@ class WristHead:
         plans: plans per gesture it was built from.
         source: what the plans were made for (:func:`head_source`; empty for a head fitted
             from rows given by hand), so that a saved head is reused only for the same.
+        side_rows, side_fallback, side_plans: the same for side grasps of standing tools
+            (:data:`SIDE_HEAD_COLUMNS`); empty and None without them.
     """
 
     rows: dict[int, tuple[float, ...]]
     fallback: tuple[float, ...]
     plans: dict[int, int]
     source: dict[str, Any] = field(default_factory=dict)
+    side_rows: dict[int, tuple[float, ...]] = field(default_factory=dict)
+    side_fallback: tuple[float, ...] | None = None
+    side_plans: dict[int, int] = field(default_factory=dict)
 
     @classmethod
     def fit(
-        cls, gestures: np.ndarray, rows: np.ndarray, source: dict[str, Any] | None = None
+        cls,
+        gestures: np.ndarray,
+        rows: np.ndarray,
+        source: dict[str, Any] | None = None,
+        side_gestures: np.ndarray | None = None,
+        side_rows: np.ndarray | None = None,
     ) -> WristHead:
-        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6), made
-        for ``source``."""
-        g = np.asarray(gestures, dtype=int)
-        r = np.asarray(rows, dtype=np.float64)
-        if r.ndim != 2 or r.shape[1] != len(HEAD_COLUMNS) or len(r) != len(g) or not len(g):
-            raise HeadError(
-                f"gestures of shape {g.shape} and rows of shape {r.shape}: expected (n,) and "
-                f"(n, {len(HEAD_COLUMNS)}) with n >= 1 successful plans"
+        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6), and of
+        successful side plans' ``side_gestures`` (m,) and ``side_rows`` (m, 7) if given,
+        made for ``source``."""
+        by, fallback, counts = _tabulate(gestures, rows, HEAD_COLUMNS, circular=True)
+        side: tuple[dict[int, tuple[float, ...]], tuple[float, ...] | None, dict[int, int]]
+        side = ({}, None, {})
+        if side_rows is not None and len(side_rows):
+            side = _tabulate(
+                np.asarray(side_gestures), side_rows, SIDE_HEAD_COLUMNS, circular=False
             )
-        by: dict[int, tuple[float, ...]] = {}
-        counts: dict[int, int] = {}
-        for gesture in sorted(set(g.tolist())):
-            mine = r[g == gesture]
-            by[gesture] = tuple(float(v) for v in _median_row(mine))
-            counts[gesture] = int(len(mine))
-        return cls(by, tuple(float(v) for v in _median_row(r)), counts, dict(source or {}))
+        return cls(by, fallback, counts, dict(source or {}), *side)
 
     def row(self, gesture: int) -> np.ndarray:
         """The row for ``gesture`` (the fallback when no plan had it)."""
         return np.array(self.rows.get(int(gesture), self.fallback))
+
+    def side_row(self, gesture: int) -> np.ndarray | None:
+        """The side row for ``gesture`` (the side fallback when no side plan had it); None
+        for a head without side rows."""
+        if self.side_fallback is None:
+            return None
+        return np.array(self.side_rows.get(int(gesture), self.side_fallback))
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the head atomically (JSON)."""
@@ -154,6 +214,10 @@ class WristHead:
                 "fallback": list(self.fallback),
                 "plans": {str(k): v for k, v in self.plans.items()},
                 "source": self.source,
+                "side_columns": list(SIDE_HEAD_COLUMNS),
+                "side_rows": {str(k): list(v) for k, v in self.side_rows.items()},
+                "side_fallback": None if self.side_fallback is None else list(self.side_fallback),
+                "side_plans": {str(k): v for k, v in self.side_plans.items()},
             },
         )
 
@@ -165,28 +229,34 @@ class WristHead:
             raise HeadError(f"{path}: not a readable wrist head ({err})") from None
         if not isinstance(data, dict) or data.get("format") != HEAD_FORMAT[0]:
             raise HeadError(f"{path}: not a ToolGrasp wrist head (format {HEAD_FORMAT[0]!r})")
-        if data.get("version") != HEAD_FORMAT[1]:
+        if data.get("version") not in _READS:
             raise HeadError(
                 f"{path} has wrist head version {data.get('version')!r}; this ToolGrasp reads "
-                f"version {HEAD_FORMAT[1]} (build it again with scripts/make_table_head.py)"
+                f"versions {list(_READS)} (build it again with scripts/make_table_head.py)"
             )
+        side_fallback = data.get("side_fallback")
         return cls(
             {int(k): tuple(v) for k, v in data["rows"].items()},
             tuple(data["fallback"]),
             {int(k): int(v) for k, v in data["plans"].items()},
             dict(data["source"]),
+            {int(k): tuple(v) for k, v in data.get("side_rows", {}).items()},
+            None if side_fallback is None else tuple(side_fallback),
+            {int(k): int(v) for k, v in data.get("side_plans", {}).items()},
         )
 
 
 @dataclass(frozen=True)
 class HeadBuild:
-    """What :func:`build_head` planned: the head (None when no plan succeeded), and each
-    plan's gesture, success and seconds, in job order (tool by tool, command by command)."""
+    """What :func:`build_head` planned: the head (None when no plan of a lying tool
+    succeeded), and each plan's gesture, success, seconds and rest pose, in job order (tool by
+    tool, command by command, pose by pose)."""
 
     head: WristHead | None
     gestures: np.ndarray
     success: np.ndarray
     seconds: np.ndarray
+    poses: np.ndarray
 
 
 _HEAD_PLANNER: TablePlanner | None = None
@@ -198,20 +268,32 @@ def _start_head_planner() -> None:
 
 
 def _plan_head_row(
-    job: tuple[int, dict[str, Any], float | None],
-) -> tuple[int, int, bool, list[float], float]:
-    """One knowledge-base (tool, command) planned on the table: (job index, gesture,
-    success, head row, seconds)."""
-    index, tool_dict, command = job
+    job: tuple[int, dict[str, Any], float | None, str],
+) -> tuple[int, str, int, bool, list[float], float] | None:
+    """One knowledge-base (tool, command) planned on the table in a rest pose: (job index,
+    pose, gesture, success, head or side row, seconds); None for a pose the tool does not
+    stay in."""
+    index, tool_dict, command, pose = job
     planner = _HEAD_PLANNER
     assert planner is not None, "the worker's table planner was not started"
     tool = from_dict(tool_dict)
-    plan = planner.plan(tool, target_state=command)
     env = planner.env
-    rest = rest_pose(env.world)  # the planner's env holds the tool as it lay
+    if pose != "lying":
+        options: dict[str, Any] = {"tool": tool}
+        if command is not None:
+            options["target_state"] = command
+        env.reset(seed=0, options=options)
+        if pose not in allowed_rest_poses(env.world):
+            return None
+    plan = planner.plan(tool, target_state=command, rest_pose=pose)
+    rest = rest_pose(env.world, pose)  # the planner's env holds the tool as it lay
     radius = env.task.observed_features(tool, command).envelope_radius
-    row = head_row(plan, rest, radius)
-    return index, plan.hand_plan.gesture.number, plan.success, row.tolist(), plan.seconds
+    if pose == "lying":
+        row = head_row(plan, rest, radius)
+    else:
+        row = side_head_row(plan, rest, radius, planner.site)
+    gesture = plan.hand_plan.gesture.number
+    return index, pose, gesture, plan.success, row.tolist(), plan.seconds
 
 
 def head_source(split: str, n: int) -> dict[str, Any]:
@@ -222,6 +304,7 @@ def head_source(split: str, n: int) -> dict[str, Any]:
     return {
         "split": split,
         "tools": n,
+        "rest_poses": list(REST_POSES),
         "planner": dataclasses.asdict(TablePlannerConfig()),
         "hand_planner": dataclasses.asdict(TeacherConfig()),
         "hand_planner_version": FORMAT_VERSION,
@@ -236,34 +319,74 @@ def build_head(
 ) -> HeadBuild:
     """Plan the first ``n`` tools of ``split``, each under each of its use-task
     knowledge-base commands, with the :class:`~policies.planner.table_planner.TablePlanner` (jobs on
-    ``executor``) and tabulate the successful plans by gesture. ``progress(done, total)`` is
-    called after each plan."""
+    ``executor``), lying and, where the tool stands, standing, and tabulate the successful
+    plans by gesture (the standing ones as side rows). ``progress(done, total)`` is called
+    after each job."""
     tools = tool_split(split, n=n)
+    pairs = [(tool, command) for tool in tools for command in knowledge_base_commands(tool, "use")]
     jobs = [
-        (k, tool.to_dict(), command)
-        for k, (tool, command) in enumerate(
-            (tool, command) for tool in tools for command in knowledge_base_commands(tool, "use")
+        (k, tool.to_dict(), command, pose)
+        for k, (tool, command, pose) in enumerate(
+            (tool, command, pose)
+            for tool, command in pairs
+            for pose in REST_POSES
+            if pose == "lying" or standing_orientation(tool) is not None
         )
     ]
     results = []
-    for result in executor.map_unordered(_plan_head_row, jobs, _start_head_planner):
-        results.append(result)
+    for done, result in enumerate(
+        executor.map_unordered(_plan_head_row, jobs, _start_head_planner), start=1
+    ):
+        if result is not None:
+            results.append(result)
         if progress is not None:
-            progress(len(results), len(jobs))
+            progress(done, len(jobs))
     results.sort()
-    gestures = np.array([r[1] for r in results], dtype=int)
-    success = np.array([r[2] for r in results], dtype=bool)
-    rows = np.array([r[3] for r in results], dtype=np.float64)
-    seconds = np.array([r[4] for r in results], dtype=np.float64)
+    poses = np.array([r[1] for r in results], dtype=object)
+    gestures = np.array([r[2] for r in results], dtype=int)
+    success = np.array([r[3] for r in results], dtype=bool)
+    seconds = np.array([r[5] for r in results], dtype=np.float64)
+    lying = success & (poses == "lying")
+    side = success & (poses != "lying")
     head = None
-    if success.any():
-        head = WristHead.fit(gestures[success], rows[success], head_source(split, n))
-    return HeadBuild(head, gestures, success, seconds)
+    if lying.any():
+        head = WristHead.fit(
+            gestures[lying],
+            np.array([r[4] for r, ok in zip(results, lying, strict=True) if ok]),
+            head_source(split, n),
+            gestures[side],
+            np.array([r[4] for r, ok in zip(results, side, strict=True) if ok]),
+        )
+    return HeadBuild(head, gestures, success, seconds, poses)
 
 
-def _median_row(rows: np.ndarray) -> np.ndarray:
-    """The per-column median; the yaw's as a circular median (about the circular mean)."""
+def _tabulate(
+    gestures: np.ndarray, rows: np.ndarray, columns: tuple[str, ...], circular: bool
+) -> tuple[dict[int, tuple[float, ...]], tuple[float, ...], dict[int, int]]:
+    """Per gesture the median row and its plans, and the median over all rows (the first
+    column's median ``circular``: a yaw)."""
+    g = np.asarray(gestures, dtype=int)
+    r = np.asarray(rows, dtype=np.float64)
+    if r.ndim != 2 or r.shape[1] != len(columns) or len(r) != len(g) or not len(g):
+        raise HeadError(
+            f"gestures of shape {g.shape} and rows of shape {r.shape}: expected (n,) and "
+            f"(n, {len(columns)}) with n >= 1 successful plans"
+        )
+    by: dict[int, tuple[float, ...]] = {}
+    counts: dict[int, int] = {}
+    for gesture in sorted(set(g.tolist())):
+        mine = r[g == gesture]
+        by[gesture] = tuple(float(v) for v in _median_row(mine, circular))
+        counts[gesture] = int(len(mine))
+    return by, tuple(float(v) for v in _median_row(r, circular)), counts
+
+
+def _median_row(rows: np.ndarray, circular: bool = True) -> np.ndarray:
+    """The per-column median; the yaw's (``circular``) as a circular median (about the
+    circular mean)."""
     out = np.median(rows, axis=0)
+    if not circular:
+        return out
     yaw = rows[:, 0]
     mean = math.atan2(float(np.sin(yaw).mean()), float(np.cos(yaw).mean()))
     out[0] = mean + float(np.median((yaw - mean + math.pi) % (2.0 * math.pi) - math.pi))
@@ -294,11 +417,15 @@ class BPNNTablePolicy(PolicyBase):
         features = features_from_observation(obs, self.env.observation_structure)
         plan = self.bpnn.plan(features)
         self.last_gesture = plan.gesture
-        yaw, site_x, site_y, height, squeeze, close_at = self.head.row(plan.gesture).tolist()
         fingers_q = self.ik.solve_command(plan.fingertips).qpos
-        fingers = (1.0 - squeeze) * self.codec.joints_to_action(fingers_q) + squeeze * self.fist
+        bpnn_fingers = self.codec.joints_to_action(fingers_q)
         tool_rot = quat_to_matrix(obs[S["tool_table_quat"]])
         tool_pos = obs[S["tool_table_pos"]]
+        side = self.head.side_row(plan.gesture) if tool_rot[2, 0] > _STANDS_ABOVE else None
+        if side is not None:
+            return self._side_grasp(side, float(features[2]), float(tool_pos[2]), bpnn_fingers)
+        yaw, site_x, site_y, height, squeeze, close_at = self.head.row(plan.gesture).tolist()
+        fingers = (1.0 - squeeze) * bpnn_fingers + squeeze * self.fist
         heading = math.atan2(tool_rot[1, 0], tool_rot[0, 0])  # the tool x axis' heading
         c, s = math.cos(heading + yaw), math.sin(heading + yaw)
         turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -311,6 +438,25 @@ class BPNNTablePolicy(PolicyBase):
             tool_rot.T @ wrist_world,
             fingers.astype(np.float32),
             close_at,
+        )
+
+    def _side_grasp(
+        self, row: np.ndarray, radius: float, origin_z: float, bpnn_fingers: np.ndarray
+    ) -> TableGrasp:
+        """The side grasp of a side row for a standing tool of envelope radius ``radius``
+        (m) whose frame's origin is ``origin_z`` (m, table frame) high."""
+        tilt, site_x, site_y, depth, squeeze, close_at, clear = row.tolist()
+        c, s = math.cos(tilt), math.sin(tilt)
+        rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about the wrist's y
+        site = np.array([site_x, site_y, -(radius + depth)])  # (m, tool frame)
+        fingers = (1.0 - squeeze) * bpnn_fingers + squeeze * self.fist
+        return TableGrasp(
+            site - rot @ self.site,
+            rot,
+            fingers.astype(np.float32),
+            close_at,
+            approach="side",
+            clear_height=origin_z + clear,
         )
 
     def reset(self) -> None:

@@ -50,11 +50,62 @@ def test_a_saved_head_loads_with_its_source_and_an_old_one_is_refused(tmp_path: 
     data = json.loads(path.read_text())
     data["version"] = 1
     path.write_text(json.dumps(data))
-    with pytest.raises(HeadError, match="version 1; this ToolGrasp reads version 2"):
+    with pytest.raises(HeadError, match=r"version 1; this ToolGrasp reads versions \[2, 3\]"):
         WristHead.load(path)
     (tmp_path / "junk.json").write_text("[1, 2]")
     with pytest.raises(HeadError, match="not a ToolGrasp wrist head"):
         WristHead.load(tmp_path / "junk.json")
+
+
+SIDE_ROW = [-0.2, 0.004, -0.006, 0.01, 0.3, 0.6, 0.12]
+
+
+def test_side_rows_round_trip_and_a_version_2_head_has_none(tmp_path: Path) -> None:
+    rows = np.array([[0.5, 0.0, 0.0, 0.002, 1.0, 0.6]])
+    side = np.array([SIDE_ROW, [-0.1, 0.0, 0.0, 0.02, 0.5, 0.7, 0.1]])
+    head = WristHead.fit(np.array([6]), rows, {}, np.array([9, 9]), side)
+    np.testing.assert_allclose(head.side_row(9), np.median(side, axis=0))
+    np.testing.assert_allclose(head.side_row(4), np.median(side, axis=0))  # no plans: all
+    assert head.side_plans == {9: 2}
+    loaded = WristHead.load(head.save(tmp_path / "head.json"))
+    assert loaded == head
+    data = json.loads((tmp_path / "head.json").read_text())
+    data["version"] = 2
+    for key in ("side_columns", "side_rows", "side_fallback", "side_plans"):
+        del data[key]
+    (tmp_path / "old.json").write_text(json.dumps(data))
+    old = WristHead.load(tmp_path / "old.json")
+    assert old.side_row(9) is None and old.row(6).tolist() == rows[0].tolist()
+    with pytest.raises(HeadError, match=r"expected \(n,\) and \(n, 7\)"):
+        WristHead.fit(np.array([6]), rows, {}, np.array([9]), side[:, :6])
+
+
+def test_the_policy_takes_a_standing_tool_from_the_side_with_side_rows() -> None:
+    from hand_env import Gun
+
+    features, gestures, tips = synthetic()
+    bpnn = BPNNPolicy.fit(features, gestures, tips)[0]
+    rows = np.array([[0.7, 0.0, 0.0, 0.004, 1.0, 0.6]] * 2)
+    side = WristHead.fit(np.array([6, 7]), rows, {}, np.array([6, 7]), np.array([SIDE_ROW] * 2))
+    flat = WristHead.fit(np.array([6, 7]), rows)
+    env = ToolGraspEnv(task="table", tools=[Gun()])
+    s = env.observation_structure
+    obs, _ = env.reset(seed=0, options={"rest_pose": "standing", "target_state": 1.0})
+    grasp = BPNNTablePolicy(bpnn, side, env).grasp_for(obs)
+    tilt, site_x, site_y, depth, _, close_at, clear = SIDE_ROW
+    assert grasp.approach == "side" and grasp.close_at == close_at
+    c, si = math.cos(tilt), math.sin(tilt)
+    np.testing.assert_allclose(grasp.wrist_rot, [[c, 0, si], [0, 1, 0], [-si, 0, c]], atol=1e-12)
+    policy = BPNNTablePolicy(bpnn, side, env)
+    site = grasp.wrist_pos + grasp.wrist_rot @ policy.site  # (m, tool frame)
+    radius = float(obs[s["envelope_radius"]][0])
+    np.testing.assert_allclose(site, [site_x, site_y, -(radius + depth)], atol=1e-12)
+    origin_z = float(obs[s["tool_table_pos"]][2])
+    assert grasp.clear_height == pytest.approx(origin_z + clear)
+    # without side rows, and for the gun lying, the palm comes down
+    assert BPNNTablePolicy(bpnn, flat, env).grasp_for(obs).approach == "above"
+    obs, _ = env.reset(seed=0, options={"target_state": 1.0})
+    assert BPNNTablePolicy(bpnn, side, env).grasp_for(obs).approach == "above"
 
 
 def test_the_policy_puts_the_palm_down_over_the_tool_from_the_observation_alone() -> None:
