@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 
 __all__ = [
@@ -11,6 +13,7 @@ __all__ = [
     "MAX_EPISODE_STEPS",
     "TABLE_ENV_ID",
     "TABLE_MAX_EPISODE_STEPS",
+    "TABLE_V1_ENV_ID",
     "VERSION_HISTORY",
     "register_envs",
 ]
@@ -18,20 +21,29 @@ __all__ = [
 ENV_ID = "ToolGrasp-v0"
 HOLD_ENV_ID = "ToolGraspHold-v0"
 TABLE_ENV_ID = "ToolGraspTable-v0"
+TABLE_V1_ENV_ID = "ToolGraspTable-v1"
 MAX_EPISODE_STEPS = 90
 """Control steps of the default schedule: close 25 + release 10 + perturb 30 + operate 25."""
 TABLE_MAX_EPISODE_STEPS = 180
 """Control steps of the table task's default schedule: grasp 75 + lift 25 + hold 25 +
 perturb 30 + operate 25."""
 
-ENV_IDS: dict[str, dict[str, str]] = {
+ENV_IDS: dict[str, dict[str, Any]] = {
     ENV_ID: {},  # the default task (use)
     HOLD_ENV_ID: {"task": "hold"},
     TABLE_ENV_ID: {"task": "table"},
+    TABLE_V1_ENV_ID: {"task": "table", "rest_poses": ("standing",)},
 }
 """Each registered id and the keywords it fixes."""
-_MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS}
+_MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS, TABLE_V1_ENV_ID: TABLE_MAX_EPISODE_STEPS}
 
+_TABLE_HISTORY = (
+    "v0 (ToolGrasp 1.0.0): the table task, every tool lying; before 1.0.0 it changed "
+    "behaviour without a new version (CHANGELOG.md says when and how)",
+    "v1 (ToolGrasp 1.1.0): every gun and clamp that stays up stands (a gun on its grip's "
+    "end, a clamp on its handles' ends), so that a hand can take it as it is held to be used; "
+    "every other tool lies, its episodes those of v0",
+)
 VERSION_HISTORY: dict[str, tuple[str, ...]] = {
     ENV_ID: (
         "v0 (ToolGrasp 1.0.0): the use task (commanded states, use loads, contact gates); "
@@ -39,10 +51,8 @@ VERSION_HISTORY: dict[str, tuple[str, ...]] = {
         "(CHANGELOG.md says when and how)",
     ),
     HOLD_ENV_ID: ("v0 (ToolGrasp 1.0.0): the hold task, the default of ToolGrasp 0.1.0",),
-    TABLE_ENV_ID: (
-        "v0 (ToolGrasp 1.0.0): the table task; before 1.0.0 it changed behaviour without a "
-        "new version (CHANGELOG.md says when and how)",
-    ),
+    TABLE_ENV_ID: _TABLE_HISTORY,
+    TABLE_V1_ENV_ID: _TABLE_HISTORY,
 }
 """Each registered id's versions, oldest first: what each version is."""
 

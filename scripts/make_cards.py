@@ -180,6 +180,11 @@ def render_card(env_id: str) -> str:
         f"{space.shape}, float32)` |",
         f"| control | {env.task.length} steps of {env.dt:.2f} s |",
         "| tools | [the gallery](tools.md) |",
+        *[
+            f"| `{name}` | `{value!r}` (this id's; the Arguments table gives the default) |"
+            for name, value in ENV_IDS[env_id].items()
+            if name != "task"
+        ],
         "",
         "## Description",
         "",

@@ -625,5 +625,5 @@ def test_table_rest_poses_reports_each_condition_by_pose() -> None:
     cells = [line.split() for line in lines[1:-1]]
     assert cells and all(c[-2] in ("lying", "standing") and "/" in c[-1] for c in cells)
     assert any(c[0] == "clamp" for c in cells) and any(c[0] == "hold" for c in cells)
-    bad = run(script, "--rest-poses", "standing")
-    assert bad.returncode == 2 and "that includes 'lying'" in bad.stderr
+    bad = run(script, "--rest-poses", "upright")
+    assert bad.returncode == 2 and "expected a non-empty tuple of distinct names" in bad.stderr

@@ -263,7 +263,9 @@ class TableConfig(_UseFields, EnvConfig):
     rest_poses: tuple[str, ...] = ("lying",)
     """the rest poses an episode presents its tool in, drawn uniformly among those the tool
     stays in (``hand_env.sim.rest.REST_POSES``: ``"lying"``, which every tool takes, and
-    ``"standing"``, a gun or clamp upright); ``reset(options={"rest_pose": ...})`` picks one."""
+    ``"standing"``, a gun or clamp upright); a tool that stays in none of them lies
+    (``("standing",)``: every gun and clamp that stays up stands, every other tool lies).
+    ``reset(options={"rest_pose": ...})`` picks one."""
 
     def _check(self) -> None:
         _check_spring(self)
@@ -272,13 +274,13 @@ class TableConfig(_UseFields, EnvConfig):
         poses = self.rest_poses
         if (
             not isinstance(poses, tuple)
-            or "lying" not in poses
+            or not poses
             or len(set(poses)) != len(poses)
             or not set(poses) <= set(REST_POSES)
         ):
             raise TaskConfigError(
-                f"rest_poses = {poses!r}: expected a tuple of distinct names from "
-                f"{REST_POSES} that includes 'lying'"
+                f"rest_poses = {poses!r}: expected a non-empty tuple of distinct names from "
+                f"{REST_POSES}"
             )
         if self.table_position_range > 0.15 or self.lift_height > 0.25:
             raise TaskConfigError(

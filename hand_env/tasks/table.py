@@ -1,5 +1,6 @@
-"""The table task (``task="table"``, ``ToolGraspTable-v0``): the hand, on an arm, reaches a
-tool lying on a table, picks it up, holds it lifted through six pulses and uses it.
+"""The table task (``task="table"``, ``ToolGraspTable-v0`` and ``-v1``): the hand, on an arm,
+reaches a tool at rest on a table (lying; in v1 a gun or clamp standing), picks it up, holds it
+lifted through six pulses and uses it.
 
 The world, the tools, the use task's commands, loads and contact gates, the finger
 controllers and the readouts are those of ``ToolGrasp-v0``
@@ -18,10 +19,11 @@ flashlight along the table, its switch on top; every other tool along the table,
 down), found by letting it settle once per tool; or standing, a gun on its grip's end and a
 clamp on its handles' ends, where the tool stays up
 (:func:`~hand_env.sim.rest.allowed_rest_poses`). ``rest_poses`` lists the poses an episode
-draws among, uniformly over those the tool stays in (default ``("lying",)``;
-``gym.make("ToolGraspTable-v0", rest_poses=("lying", "standing"))`` draws each gun and clamp
-lying or standing); ``reset(options={"rest_pose": ...})`` picks one (``ValueError`` for a
-pose the tool does not stay in). Each episode turns the tool by a yaw drawn uniformly over the
+draws among, uniformly over those the tool stays in, a tool that stays in none of them lying
+(``ToolGraspTable-v0``: ``("lying",)``; ``ToolGraspTable-v1``: ``("standing",)``, every gun
+and clamp that stays up standing; ``rest_poses=("lying", "standing")`` draws each gun and
+clamp lying or standing); ``reset(options={"rest_pose": ...})`` picks one (``ValueError``
+for a pose the tool does not stay in). Each episode turns the tool by a yaw drawn uniformly over the
 full circle and places its centre of mass uniformly within ``table_position_range`` (5 cm) of
 the table's centre per horizontal axis. A clamp lies (or stands) open, at its widest, as its
 return spring holds it: the hand squeezes it to the command.
@@ -291,9 +293,10 @@ class TableTask(UsesTool, Task):
         pose = self._requested_pose
         if pose is None:
             pose = "lying"
-            if len(c.rest_poses) > 1:  # drawn only where there is a choice
+            if c.rest_poses != ("lying",):
                 allowed = allowed_rest_poses(world)
-                poses = [p for p in c.rest_poses if p in allowed]
+                poses = [p for p in c.rest_poses if p in allowed] or ["lying"]
+                # drawn only where there is a choice
                 pose = poses[int(rng.integers(len(poses)))] if len(poses) > 1 else poses[0]
         self.rest_pose = pose
         rest = rest_pose(world, pose)

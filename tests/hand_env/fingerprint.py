@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import hand_env  # noqa: F401  (registers the ids)
-from hand_env.registration import ENV_IDS, TABLE_ENV_ID
+from hand_env.registration import ENV_IDS, TABLE_ENV_ID, TABLE_V1_ENV_ID
 from hand_env.tasks import ACTION_MODES
 from policies.baselines.centre_grasp import CentreGraspPolicy
 
@@ -67,6 +67,9 @@ def episode_fingerprint(env_id: str, action_mode: str, seed: int, actions: str) 
     }
 
 
+TABLE_IDS = (TABLE_ENV_ID, TABLE_V1_ENV_ID)
+
+
 def episode_key(env_id: str, action_mode: str, seed: int, actions: str) -> str:
     return f"{env_id}/{action_mode}/seed{seed}/{actions}"
 
@@ -81,7 +84,7 @@ def fingerprint() -> dict[str, dict[str, Any]]:
         for mode in ACTION_MODES
         for seed in SEEDS
         for actions in ACTIONS
-    ] + [(TABLE_ENV_ID, "joint", seed, "centre") for seed in SEEDS]
+    ] + [(table, "joint", seed, "centre") for table in TABLE_IDS for seed in SEEDS]
     return {episode_key(*case): episode_fingerprint(*case) for case in cases}
 
 

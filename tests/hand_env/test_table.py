@@ -492,6 +492,24 @@ def test_rest_poses_draws_a_gun_lying_or_standing_and_the_default_never_stands()
         _, info = default.reset(seed=seed, options={"tool": Gun(), "target_state": 1.0})
         assert info["rest_pose"] == "lying"
     assert TableConfig(rest_poses=["lying", "standing"]).rest_poses == ("lying", "standing")
-    for bad in (("standing",), ("lying", "lying"), ("lying", "upright"), "lying"):
-        with pytest.raises(TaskConfigError, match="rest_poses = .*: expected a tuple of distinct"):
+    for bad in ((), ("lying", "lying"), ("lying", "upright"), "lying"):
+        with pytest.raises(TaskConfigError, match="rest_poses = .*: expected a non-empty tuple"):
             TableConfig(rest_poses=bad)  # type: ignore[arg-type]
+
+
+def test_v1_stands_every_gun_and_clamp_that_stays_up_and_lays_the_rest_as_v0() -> None:
+    from hand_env.sim.rest import allowed_rest_poses
+
+    v1 = gym.make("ToolGraspTable-v1", tools="test").unwrapped
+    v0 = gym.make(TABLE_ENV_ID, tools="test").unwrapped
+    assert v1.config.rest_poses == ("standing",) and v0.config.rest_poses == ("lying",)
+    for seed in range(8):
+        obs1, info1 = v1.reset(seed=seed)
+        obs0, info0 = v0.reset(seed=seed)
+        assert info1["tool_kind"] == info0["tool_kind"]  # the same tool and command
+        stands = "standing" in allowed_rest_poses(v1.world)
+        assert info1["rest_pose"] == ("standing" if stands else "lying")
+        if not stands:  # the same episode as v0's, draw for draw
+            np.testing.assert_array_equal(obs1, obs0)
+    _, info = v1.reset(seed=0, options={"tool": Gun(), "target_state": 1.0, "rest_pose": "lying"})
+    assert info["rest_pose"] == "lying"
