@@ -15,6 +15,7 @@ __all__ = [
     "TABLE_MAX_EPISODE_STEPS",
     "TABLE_V1_ENV_ID",
     "VERSION_HISTORY",
+    "id_keywords",
     "register_envs",
 ]
 
@@ -55,6 +56,15 @@ VERSION_HISTORY: dict[str, tuple[str, ...]] = {
     TABLE_V1_ENV_ID: _TABLE_HISTORY,
 }
 """Each registered id's versions, oldest first: what each version is."""
+
+
+def id_keywords(env_id: str) -> dict[str, Any]:
+    """The keywords registered ``env_id`` fixes beyond its task (``ToolGraspTable-v1``: its
+    ``rest_poses``), for code that builds the id's env by its task; ``ValueError`` for an id
+    that is not ToolGrasp's."""
+    if env_id not in ENV_IDS:
+        raise ValueError(f"env id {env_id!r}: expected one of {list(ENV_IDS)}")
+    return {k: v for k, v in ENV_IDS[env_id].items() if k != "task"}
 
 
 def register_envs() -> None:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from hand_env import tool_split
-from hand_env.registration import HOLD_ENV_ID
+from hand_env.registration import HOLD_ENV_ID, id_keywords
 from policies.benchmark.evaluation import EpisodeResult, mean_over_groups, summarise
 from policies.benchmark.executors import Executor, LocalExecutor
 from policies.benchmark.jobs import evaluation_part, no_setup, run_timed_evaluation, train_run
@@ -189,6 +189,7 @@ def train_agents(
         (plan.env_id, name, seed): RunConfig(
             mode=plan.agent_modes[name],
             task=plan.task,
+            env_id=plan.env_id,
             steps=steps,
             seed=seed,
             bpnn=str(trained.checkpoints[seed]),
@@ -246,19 +247,23 @@ def policy_spec(
 ) -> PolicySpec:
     """The registry's spec of one evaluated policy."""
     task = plan.task
+    env = id_keywords(plan.env_id)  # what the id fixes beyond its task (v1's rest poses)
     head = str(trained.head_path) if task == "table" else ""
     # the hold task's test plans are the knowledge base's; the use task's commands are drawn
     # per episode, and the table's tools lie anywhere, so there the planner plans each one
     if name == "planner" and split == "test" and task == "hold":
-        return PolicySpec("stored_plans", dataset=str(trained.dataset_paths["test"]), task=task)
+        dataset = str(trained.dataset_paths["test"])
+        return PolicySpec("stored_plans", dataset=dataset, task=task, env_kwargs=env)
     if name in ("random", "scripted", "planner"):
-        return PolicySpec(name, seed=config.seed, task=task)
+        return PolicySpec(name, seed=config.seed, task=task, env_kwargs=env)
     bpnn = str(trained.checkpoints[seed])
     if name == "bpnn":
-        return PolicySpec(name, bpnn=bpnn, task=task, head=head)
+        return PolicySpec(name, bpnn=bpnn, task=task, head=head, env_kwargs=env)
     agent = str(Path(trained.runs[(plan.env_id, name, seed)].out) / "best_model.zip")
     scale = trained.residual_scale[(plan.env_id, seed)] if name == "bpnn+ppo" else 0.0
-    return PolicySpec(name, bpnn=bpnn, agent=agent, residual_scale=scale, task=task, head=head)
+    return PolicySpec(
+        name, bpnn=bpnn, agent=agent, residual_scale=scale, task=task, head=head, env_kwargs=env
+    )
 
 
 def evaluate_policies(

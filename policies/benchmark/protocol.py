@@ -25,7 +25,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from hand_env.registration import ENV_IDS
+from hand_env.registration import ENV_IDS, id_keywords
 from hand_env.tools import tool_split
 from policies.base import Policy
 from policies.benchmark.evaluation import condition_summary, evaluate, summarise
@@ -97,6 +97,7 @@ def _residual_run(
         agent=str(path),
         residual_scale=float(run["residual_scale"]),
         task=protocol.task,
+        env_kwargs=id_keywords(protocol.env_id),
     )
     try:
         return build_policy(spec)
@@ -139,8 +140,9 @@ def load_policy(
         return policy, env
     if ref in BASELINE_NAMES and not bpnn:  # the shipped baseline (seed 0)
         return load_baseline(ref, protocol.env_id, seed=0)
+    env_kwargs = id_keywords(protocol.env_id)
     try:
-        return build_policy(PolicySpec(ref, bpnn=bpnn, head=head, task=task))
+        return build_policy(PolicySpec(ref, bpnn=bpnn, head=head, task=task, env_kwargs=env_kwargs))
     except ValueError as err:  # PolicyError, or an unknown kind
         raise PolicyError(f"--policy {ref}: {err}") from None
 

@@ -119,6 +119,9 @@ class RunConfig:
     """the env's task (:data:`hand_env.tasks.TASK_NAMES`: ``use`` or ``hold`` in
     ToolGrasp-v0, ``table`` in ToolGraspTable-v0, where residual mode acts on the BPNN's
     table policy in joint mode)."""
+    env_id: str = ""
+    """the registered id the agent trains in, of the same task (``ToolGraspTable-v1``);
+    empty: ToolGraspTable-v0 for the table task, ToolGrasp-v0 for the others."""
     train_tools: str = "train"
     """the split the agent trains on."""
     eval_tools: str = "train"
@@ -153,6 +156,17 @@ class RunConfig:
                 raise TrainingError(f"RunConfig.{name} = {value!r}: expected a positive integer")
         if self.task not in TASK_NAMES:
             raise TrainingError(f"RunConfig.task = {self.task!r}: expected one of {TASK_NAMES}")
+        if self.env_id:
+            from hand_env.registration import ENV_IDS
+
+            fixed = ENV_IDS.get(self.env_id, {}).get("task", "use")
+            table_ids = [i for i, k in ENV_IDS.items() if k.get("task") == "table"]
+            if self.env_id not in ENV_IDS or (fixed == "table") != (self.task == "table"):
+                raise TrainingError(
+                    f"RunConfig.env_id = {self.env_id!r} with task = {self.task!r}: expected "
+                    f"one of {table_ids} for the table task, ToolGrasp-v0 or ToolGraspHold-v0 "
+                    "for the others"
+                )
         for name in ("train_tools", "eval_tools"):
             if getattr(self, name) not in SPLITS:
                 raise TrainingError(
@@ -281,7 +295,7 @@ def make_env(
         # the table residual acts on the BPNN's table policy, which commands joint targets
         joint = config.mode == "joint" or (table and config.mode == "residual")
         action_mode = "joint" if joint else "fingertip"
-        env_id = "ToolGraspTable-v0" if table else "ToolGrasp-v0"
+        env_id = config.env_id or ("ToolGraspTable-v0" if table else "ToolGrasp-v0")
         env = gym.make(env_id, tools=tools, action_mode=action_mode, task=config.task)
         if monitor_dir is not None:
             monitor_dir.mkdir(parents=True, exist_ok=True)

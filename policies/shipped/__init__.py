@@ -91,7 +91,7 @@ def baseline_file(kind: str, env_id: str = "ToolGrasp-v0", seed: int = 0) -> Pat
 def load_baseline(name: str, env_id: str = "ToolGrasp-v0", seed: int = 0) -> tuple[Policy, gym.Env]:
     """The shipped baseline ``name`` (:data:`BASELINE_NAMES`) for ``env_id``, built by the
     registry as the benchmark evaluates it, and the env it acts in."""
-    from hand_env.registration import ENV_IDS
+    from hand_env.registration import ENV_IDS, id_keywords
     from policies.registry import PolicySpec, build_policy
 
     if name not in BASELINE_NAMES:
@@ -107,7 +107,15 @@ def load_baseline(name: str, env_id: str = "ToolGrasp-v0", seed: int = 0) -> tup
         entry = _entry(name, env_id, seed)
         agent = str(baseline_file(name, env_id, seed))
         scale = float(entry.get("residual_scale", 0.0))
-    spec = PolicySpec(name, bpnn=bpnn, head=head, agent=agent, residual_scale=scale, task=task)
+    spec = PolicySpec(
+        name,
+        bpnn=bpnn,
+        head=head,
+        agent=agent,
+        residual_scale=scale,
+        task=task,
+        env_kwargs=id_keywords(env_id),
+    )
     return build_policy(spec)
 
 
@@ -145,7 +153,8 @@ def quick_check() -> dict[str, dict[str, Any]]:
 
 def compare_quick(got: dict[str, dict[str, Any]]) -> list[str]:
     """How ``got`` (:func:`quick_check`) differs from the manifest's reference (empty: the
-    same successes and episodes, and returns within 1e-4)."""
+    same successes and episodes, and mean returns within 1e-3 of the reference's size: a
+    network's last digits differ between CPUs, and contact physics carries them on)."""
     reference = manifest().get("quick")
     if reference is None:
         raise BaselineError("the manifest has no quick-check reference")
@@ -156,6 +165,6 @@ def compare_quick(got: dict[str, dict[str, Any]]) -> list[str]:
             problems.append(f"{key}: not evaluated")
         elif (mine["successes"], mine["episodes"]) != (ref["successes"], ref["episodes"]) or abs(
             mine["mean_return"] - ref["mean_return"]
-        ) > 1e-4:
+        ) > 1e-3 * max(1.0, abs(ref["mean_return"])):
             problems.append(f"{key}: {mine} where the shipped run gave {ref}")
     return problems

@@ -38,6 +38,10 @@ def test_settings_that_do_not_fit_the_mode_or_algorithm_are_refused() -> None:
         RunConfig(mode="fingertip", residual_penalty=0.1)
     with pytest.raises(TrainingError, match="the warm-up holds PPO's actor"):
         RunConfig(algo="sac", critic_warmup_steps=1000)
+    assert RunConfig(task="table", env_id="ToolGraspTable-v1").env_id == "ToolGraspTable-v1"
+    for env_id, task in (("ToolGraspTable-v1", "use"), ("ToolGrasp-v0", "table"), ("X-v0", "use")):
+        with pytest.raises(TrainingError, match=f"RunConfig.env_id = '{env_id}' with task"):
+            RunConfig(task=task, env_id=env_id)
 
 
 def test_residual_runs_need_a_readable_bpnn_before_any_env_starts(tmp_path: Path) -> None:
