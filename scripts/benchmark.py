@@ -3,7 +3,7 @@
     MUJOCO_GL=egl python scripts/benchmark.py --out results
 
 Runs ``ToolGrasp-v0`` (the use task; ``--task hold``: ``ToolGraspHold-v0``, the hold task)
-and ``ToolGraspTable-v0`` (the table task; ``--no-table`` leaves it out). Success is reported
+and ``ToolGraspTable-v1`` (the table task; ``--no-table`` leaves it out). Success is reported
 per use condition (clamp shut / half / open, trigger carry / half / full, switch off / on,
 twist, strike, hold), with the mean over conditions as the headline (each counts once however
 many episodes it has) beside the pooled rate, and per tool kind.
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         "--table",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="also run ToolGraspTable-v0 (default: with --task use)",
+        help="also run ToolGraspTable-v1 (default: with --task use)",
     )
     parser.add_argument("--full", action="store_true", help="200k RL steps per agent")
     parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")
@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         "--table-episodes-per-tool",
         type=int,
         default=1,
-        help="ToolGraspTable-v0's presentations of each tool (default 1)",
+        help="ToolGraspTable-v1's presentations of each tool (default 1)",
     )
     args = parser.parse_args(argv)
     counts = (

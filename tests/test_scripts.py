@@ -259,8 +259,8 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
     )
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads((tmp_path / "results" / "benchmark.json").read_text())
-    assert set(report["envs"]) == {"ToolGrasp-v0", "ToolGraspTable-v0"}  # both, by id
-    for env_id, task, per_tool in (("ToolGrasp-v0", "use", 2), ("ToolGraspTable-v0", "table", 1)):
+    assert set(report["envs"]) == {"ToolGrasp-v0", "ToolGraspTable-v1"}  # both, by id
+    for env_id, task, per_tool in (("ToolGrasp-v0", "use", 2), ("ToolGraspTable-v1", "table", 1)):
         part = report["envs"][env_id]
         assert part["task"] == task and part["episodes_per_tool"] == per_tool
         for policy in ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo"):
@@ -286,7 +286,7 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
             assert spread["seeds"] == [0, 1] and len(spread["success_rate"]) == 2
             assert spread["min"] <= spread["mean"] <= spread["max"]
             assert ("kept_steps" in spread) == (policy != "bpnn")  # agents keep a model
-    head = report["envs"]["ToolGraspTable-v0"]["wrist_head"]
+    head = report["envs"]["ToolGraspTable-v1"]["wrist_head"]
     assert head["plans"] >= 3 and 1 <= head["succeeded"] <= head["plans"]
     assert report["provenance"]["seeds"]["rl"] == [0, 1]
     stages = set(report["provenance"]["stage_seconds"])
@@ -313,7 +313,7 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
     first, second = (tmp_path / "results" / n for n in ("bpnn.pt", "bpnn_seed1.pt"))
     assert first.read_bytes() != second.read_bytes()
     markdown = (tmp_path / "results" / "benchmark.md").read_text()
-    assert "## ToolGrasp-v0" in markdown and "## ToolGraspTable-v0" in markdown
+    assert "## ToolGrasp-v0" in markdown and "## ToolGraspTable-v1" in markdown
     # the saved head was built from 3 tools: a run that would build it from 4 does not reuse it
     again = run(
         str(ROOT / "scripts" / "benchmark.py"),

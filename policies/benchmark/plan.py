@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hand_env.registration import ENV_ID, HOLD_ENV_ID, TABLE_ENV_ID
+from hand_env.registration import ENV_ID, HOLD_ENV_ID, TABLE_V1_ENV_ID
 from policies.rl.training import RunConfig
 
 __all__ = ["BenchmarkConfig", "BenchmarkError", "EnvPlan", "Trained", "env_plans"]
@@ -87,7 +87,7 @@ def env_plans(config: BenchmarkConfig) -> list[EnvPlan]:
     if config.with_table:
         envs.append(
             EnvPlan(
-                TABLE_ENV_ID,
+                TABLE_V1_ENV_ID,
                 "table",
                 {"bpnn+ppo": "residual", "ppo": "joint"},
                 config.out / "runs" / "table",

@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from hand_env.registration import TABLE_ENV_ID
 from policies.benchmark.evaluation import (
     EpisodeResult,
     condition_summary,
@@ -182,8 +181,9 @@ def summarise_run(
         }
         for plan in envs
     }
-    if config.with_table:
-        parts[TABLE_ENV_ID]["wrist_head"] = trained.head_summary
+    for plan in envs:
+        if plan.task == "table":
+            parts[plan.env_id]["wrist_head"] = trained.head_summary
     for plan in envs:  # which evaluated model of each run was kept, and its eval success
         for name, per_split in parts[plan.env_id]["seeds"].items():
             if name not in RL_POLICIES:

@@ -6,7 +6,8 @@ Takes the use task's training knowledge base, the BPNN of every seed, the table'
 and each agent's kept model (``best_model.zip``) of both envs, and writes
 ``policies/shipped/manifest.json``: each file's env id, seed, sha256 and bytes, the residual's
 scale, the test split's headline that seed gave in the run, and the package, MuJoCo and commit
-the run was made with.
+the run was made with. The files of ids the run has no env of (``ToolGraspTable-v0``'s, from
+an earlier run) stay, each with the commit it was made at.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "policies" / "shipped"
-IN_HAND, TABLE = "ToolGrasp-v0", "ToolGraspTable-v0"
+IN_HAND = "ToolGrasp-v0"
 LIMIT = 20 * 2**20  # (bytes) what the package may carry
 
 
@@ -40,15 +41,20 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     report = json.loads((args.run / "benchmark.json").read_text())
     record = report["provenance"]
+    tables = [e for e, part in report["envs"].items() if part.get("task") == "table"]
+    if len(tables) != 1:
+        print(f"error: the run has table envs {tables}: expected one", file=sys.stderr)
+        return 2
+    table = tables[0]
     seeds = report["envs"][IN_HAND]["seeds"]["bpnn"]["test"]["seeds"]
     wanted: list[tuple[str, str, int, Path]] = [
         ("knowledge_base", IN_HAND, 0, args.data / "use" / "train.npz"),
-        ("wrist_head", TABLE, 0, args.run / "table_head.json"),
+        ("wrist_head", table, 0, args.run / "table_head.json"),
     ]
     for seed in seeds:
         name = "bpnn.pt" if seed == report["seed"] else f"bpnn_seed{seed}.pt"
         wanted.append(("bpnn", IN_HAND, seed, args.run / name))
-        for env_id, runs in ((IN_HAND, args.run / "runs"), (TABLE, args.run / "runs" / "table")):
+        for env_id, runs in ((IN_HAND, args.run / "runs"), (table, args.run / "runs" / "table")):
             for kind in ("bpnn+ppo", "ppo"):
                 folder = runs / kind.replace("+", "_") / f"seed{seed}"
                 wanted.append((kind, env_id, seed, folder / "best_model.zip"))
@@ -73,11 +79,17 @@ def main(argv: list[str] | None = None) -> int:
         if kind == "bpnn+ppo":
             config = json.loads((source.parent / "config.json").read_text())
             entry["residual_scale"] = float(config["residual_scale"])
-        for env in (IN_HAND, TABLE) if kind == "bpnn" else (env_id,):
+        for env in (IN_HAND, table) if kind == "bpnn" else (env_id,):
             headline = _headline(report, env, kind, seed)
             if headline is not None:
                 entry.setdefault("test_mean_over_conditions", {})[env] = headline
         files.append(entry)
+    # the files of ids this run has no env of (an older version's) stay, with their commit
+    old_path = SHIPPED / "manifest.json"
+    old = json.loads(old_path.read_text()) if old_path.is_file() else {"files": []}
+    for entry in old["files"]:
+        if entry["env_id"] not in report["envs"] and (SHIPPED / entry["file"]).is_file():
+            files.append({**entry, "commit": entry.get("commit", old.get("commit"))})
     total = sum(e["bytes"] for e in files)
     if total > LIMIT:
         print(f"error: {total} bytes to ship, over {LIMIT}", file=sys.stderr)
