@@ -125,7 +125,7 @@ QUICK_RUNS = (
     ("bpnn", "ToolGrasp-v0"),
     ("bpnn+ppo", "ToolGrasp-v0"),
     ("ppo", "ToolGrasp-v0"),
-    ("bpnn", "ToolGraspTable-v0"),
+    ("bpnn", "ToolGraspTable-v1"),
 )
 """The shipped policies (seed 0) the quick check evaluates."""
 

@@ -6,8 +6,8 @@ Takes the use task's training knowledge base, the BPNN of every seed, the table'
 and each agent's kept model (``best_model.zip``) of both envs, and writes
 ``policies/shipped/manifest.json``: each file's env id, seed, sha256 and bytes, the residual's
 scale, the test split's headline that seed gave in the run, and the package, MuJoCo and commit
-the run was made with. The files of ids the run has no env of (``ToolGraspTable-v0``'s, from
-an earlier run) stay, each with the commit it was made at.
+the run was made with. The files of an earlier run are removed: the networks are trained
+again, and an older id's agents acted on the old ones.
 """
 
 from __future__ import annotations
@@ -84,12 +84,9 @@ def main(argv: list[str] | None = None) -> int:
             if headline is not None:
                 entry.setdefault("test_mean_over_conditions", {})[env] = headline
         files.append(entry)
-    # the files of ids this run has no env of (an older version's) stay, with their commit
-    old_path = SHIPPED / "manifest.json"
-    old = json.loads(old_path.read_text()) if old_path.is_file() else {"files": []}
-    for entry in old["files"]:
-        if entry["env_id"] not in report["envs"] and (SHIPPED / entry["file"]).is_file():
-            files.append({**entry, "commit": entry.get("commit", old.get("commit"))})
+    for stale in sorted(SHIPPED.glob("*_seed*.*")):  # an earlier run's, of an older id
+        if stale.name not in {e["file"] for e in files}:
+            stale.unlink()
     total = sum(e["bytes"] for e in files)
     if total > LIMIT:
         print(f"error: {total} bytes to ship, over {LIMIT}", file=sys.stderr)
