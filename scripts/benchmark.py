@@ -104,8 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--table-episodes-per-tool",
         type=int,
-        default=1,
-        help="ToolGraspTable-v1's presentations of each tool (default 1)",
+        default=3,
+        help="ToolGraspTable-v1's presentations of each tool (default 3)",
     )
     args = parser.parse_args(argv)
     counts = (

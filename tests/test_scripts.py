@@ -254,6 +254,8 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
         "1000",
         "--episodes-per-tool",
         "2",
+        "--table-episodes-per-tool",
+        "1",
         "--seeds",
         "2",
     )

@@ -32,7 +32,7 @@ class BenchmarkConfig:
     ood_tools: int | None = 30
     head_tools: int = 40
     episodes_per_tool: int = 3
-    table_episodes_per_tool: int = 1
+    table_episodes_per_tool: int = 3
     use_saved: bool = False
     workers: int = 1
     json_path: Path | None = None

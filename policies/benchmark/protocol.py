@@ -1,7 +1,7 @@
 """The benchmark's protocol for any policy: ``toolgrasp-eval`` and :func:`evaluate_protocol`.
 
 The protocol is the main job's: the test split's 60 tools (seeded by ``seed``), the ood split's
-30 and the paper's 5; ``episodes_per_tool`` presentations of each (3 in the hand, 1 on the
+30 and the paper's 5; ``episodes_per_tool`` presentations of each (3, in the hand and on the
 table), presentation ``j`` of tool ``i`` on seed ``seed + i * k + j``, each tool's commands
 balanced over its use conditions. A policy is a name the registry builds (``random``,
 ``scripted``, ``planner``; ``bpnn``, ``bpnn+ppo`` and ``ppo`` are the shipped baselines of
@@ -44,7 +44,7 @@ class Protocol:
 
     env_id: str = "ToolGrasp-v0"
     splits: tuple[str, ...] = ("test", "ood", "paper")
-    episodes_per_tool: int | None = None  # None: 3 in the hand, 1 on the table
+    episodes_per_tool: int | None = None  # None: 3
     seed: int = 0
     split_sizes: tuple[tuple[str, int | None], ...] = (("test", None), ("ood", 30), ("paper", None))
 
@@ -62,9 +62,7 @@ class Protocol:
 
     @property
     def presentations(self) -> int:
-        if self.episodes_per_tool is not None:
-            return self.episodes_per_tool
-        return 1 if self.task == "table" else 3
+        return 3 if self.episodes_per_tool is None else self.episodes_per_tool
 
 
 def _training_run(model: Path) -> dict[str, Any] | None:

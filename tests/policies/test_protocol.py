@@ -41,7 +41,7 @@ def test_the_protocol_is_the_benchmarks_and_its_named_policies_come_from_the_reg
     policy, env = load_policy("scripted", protocol)
     row = evaluate_protocol(policy, env, protocol, "scripted")
     assert row["policies"]["scripted"]["paper"]["all"]["episodes"] == 5
-    assert Protocol("ToolGraspTable-v0").presentations == 1 and Protocol().presentations == 3
+    assert Protocol("ToolGraspTable-v1").presentations == 3 == Protocol().presentations
     # a policy the registry builds acts in the env of the protocol's id, its keywords fixed
     _, table = load_policy("scripted", Protocol("ToolGraspTable-v1", ("paper",)))
     assert table.unwrapped.config.rest_poses == ("standing",)
