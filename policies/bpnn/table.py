@@ -58,6 +58,7 @@ from policies.planner.table_planner import (
     TablePlan,
     TablePlanner,
     TablePlannerConfig,
+    side_grasp,
 )
 
 __all__ = [
@@ -446,18 +447,9 @@ class BPNNTablePolicy(PolicyBase):
         """The side grasp of a side row for a standing tool of envelope radius ``radius``
         (m) whose frame's origin is ``origin_z`` (m, table frame) high."""
         tilt, site_x, site_y, depth, squeeze, close_at, clear = row.tolist()
-        c, s = math.cos(tilt), math.sin(tilt)
-        rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about the wrist's y
         site = np.array([site_x, site_y, -(radius + depth)])  # (m, tool frame)
         fingers = (1.0 - squeeze) * bpnn_fingers + squeeze * self.fist
-        return TableGrasp(
-            site - rot @ self.site,
-            rot,
-            fingers.astype(np.float32),
-            close_at,
-            approach="side",
-            clear_height=origin_z + clear,
-        )
+        return side_grasp(site, tilt, self.site, fingers, close_at, origin_z + clear)
 
     def reset(self) -> None:
         self._grasp = None

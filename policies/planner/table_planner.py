@@ -67,6 +67,7 @@ __all__ = [
     "TablePlanner",
     "TablePlannerConfig",
     "TablePlannerPolicy",
+    "side_grasp",
 ]
 
 TABLE_PLANNING_SEEDS = 7_000_000
@@ -128,6 +129,34 @@ class TableGrasp:
     close_at: float
     approach: str = "above"
     clear_height: float = 0.0
+
+
+def _tilted(tilt: float) -> np.ndarray:
+    """(3, 3) a turn by ``tilt`` (rad) about the wrist's distal axis (y)."""
+    c, s = math.cos(tilt), math.sin(tilt)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def side_grasp(
+    site: np.ndarray,
+    tilt: float,
+    hand_site: np.ndarray,
+    fingers: np.ndarray,
+    close_at: float,
+    clear_height: float,
+) -> TableGrasp:
+    """The side grasp that puts the palm's grasp site ``hand_site`` (m, wrist frame) at
+    ``site`` (m, tool frame), the wrist's axes the tool's tilted by ``tilt`` (rad) about the
+    wrist's distal axis (y), passing over the tool at ``clear_height`` (m, table frame)."""
+    rot = _tilted(tilt)
+    return TableGrasp(
+        site - rot @ hand_site,
+        rot,
+        np.asarray(fingers, dtype=np.float32),
+        close_at,
+        approach="side",
+        clear_height=clear_height,
+    )
 
 
 @dataclass(frozen=True)
@@ -387,18 +416,9 @@ class TablePlanner:
         axis and offset, approached along the palm's normal."""
         tilt, dx, dy, dz, squeeze, close_at = params.tolist()
         clearance = self._in_hand_clearance(tool, target_state)
-        c, s = math.cos(tilt), math.sin(tilt)
-        rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about the wrist's y
-        site = np.array([0.0, 0.0, -clearance]) + rot @ np.array([dx, dy, dz])
         fingers = (1.0 - squeeze) * plan.action + squeeze * self.fist
-        return TableGrasp(
-            site - rot @ self.site,
-            rot,
-            fingers.astype(np.float32),
-            close_at,
-            approach="side",
-            clear_height=rest.top + _OVER_TOP,
-        )
+        site = np.array([0.0, 0.0, -clearance]) + _tilted(tilt) @ np.array([dx, dy, dz])
+        return side_grasp(site, tilt, self.site, fingers, close_at, rest.top + _OVER_TOP)
 
     def score(
         self,

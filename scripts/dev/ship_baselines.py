@@ -84,8 +84,9 @@ def main(argv: list[str] | None = None) -> int:
             if headline is not None:
                 entry.setdefault("test_mean_over_conditions", {})[env] = headline
         files.append(entry)
+    shipping = {e["file"] for e in files}
     for stale in sorted(SHIPPED.glob("*_seed*.*")):  # an earlier run's, of an older id
-        if stale.name not in {e["file"] for e in files}:
+        if stale.name not in shipping:
             stale.unlink()
     total = sum(e["bytes"] for e in files)
     if total > LIMIT:
