@@ -9,7 +9,10 @@ successful plans on the knowledge-base tools: for each gesture, the median over 
 the hand's yaw relative to the tool's heading, the grasp site's offset from the tool frame's
 origin along the hand's x and y axes, the site's height above the origin less the tool's
 envelope radius, how hard the fingers squeeze (a blend toward the fist) and when they close.
-A gesture without plans takes the median over all plans. A tool the observation shows
+A gesture without plans takes the median over all plans. A stick-style tool taken
+palm-down is squeezed with the fist from the lift on (``TableGrasp.lift_fingers``): the
+network cannot tell a hammer, whose head pulls it round in the hand under the use's pulses,
+from a plain handle, and the firmer grip holds both. A tool the observation shows
 standing (its x axis, a gun's grip or a clamp's handles, near vertical) is taken from the side
 by the head's side rows, tabulated the same way from the planner's side grasps of standing
 tools (:data:`SIDE_HEAD_COLUMNS`); a head without side rows takes it palm-down. The grasp then
@@ -45,6 +48,7 @@ from hand_env.sim.rest import (
 )
 from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE
 from hand_env.tools import from_dict, tool_split
+from hand_env.tools.base import ToolType
 from policies.base import PolicyBase
 from policies.baselines.fist import closed_hand_action
 from policies.benchmark.executors import Executor
@@ -434,11 +438,13 @@ class BPNNTablePolicy(PolicyBase):
         site = tool_pos + wrist_world[:, 0] * site_x + wrist_world[:, 1] * site_y
         site = site + [0.0, 0.0, float(features[2]) + height]
         wrist = site - wrist_world @ self.site
+        stick = round(float(features[0])) == ToolType.STICK
         return TableGrasp(
             tool_rot.T @ (wrist - tool_pos),
             tool_rot.T @ wrist_world,
             fingers.astype(np.float32),
             close_at,
+            lift_fingers=self.fist.astype(np.float32) if stick else None,
         )
 
     def _side_grasp(

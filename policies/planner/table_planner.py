@@ -7,8 +7,9 @@ A :class:`TableGrasp` is a wrist pose in the tool's frame plus the fingers' clos
    through the first half of the grasp phase before ``close_at``;
 2. approach: down onto the grasp pose (both follow the tool's observed pose);
 3. close: at ``close_at`` the fingers take the grasp's action, the wrist stays;
-4. squeeze and lift: the fingers keep squeezing (position servos against their force limits)
-   while the wrist rises ``lift_target`` through the lift phase, without turning;
+4. squeeze and lift: the fingers keep squeezing (position servos against their force limits;
+   the grasp's ``lift_fingers`` instead, where it has them) while the wrist rises
+   ``lift_target`` through the lift phase, without turning;
 5. from the hold phase on the wrist stays where it is.
 
 A grasp of a standing tool (``approach="side"``) comes from the side instead: the wrist first
@@ -121,6 +122,8 @@ class TableGrasp:
             normal, for a standing tool).
         clear_height: (m, table frame) a side approach's wrist stays this high until it
             is above its pregrasp pose.
+        lift_fingers: (21,) the fingers' action from the lift phase on (a firmer squeeze
+            once the tool is held); None: ``finger_action`` throughout.
     """
 
     wrist_pos: np.ndarray
@@ -129,6 +132,7 @@ class TableGrasp:
     close_at: float
     approach: str = "above"
     clear_height: float = 0.0
+    lift_fingers: np.ndarray | None = None
 
 
 def _tilted(tilt: float) -> np.ndarray:
@@ -259,8 +263,11 @@ class MotionExecutor:
                 elif progress < 0.5 * grasp.close_at:  # the first half: above the grasp
                     pos = pos + [0.0, 0.0, self.approach_height]
                 wrist = self.wrist_action(obs, pos, rot, straight=grasp.approach == "side")
-        elif phase == TablePhase.LIFT:
-            wrist[2] = self._lift_action
+        else:
+            if grasp.lift_fingers is not None:
+                fingers = grasp.lift_fingers
+            if phase == TablePhase.LIFT:
+                wrist[2] = self._lift_action
         action = np.concatenate([wrist, fingers]).astype(np.float32)
         if grasp.approach != "side":
             return action

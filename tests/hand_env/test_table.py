@@ -270,6 +270,7 @@ def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
         wrist_rot=np.eye(3),
         finger_action=closed_hand_action_for(env),
         close_at=0.6,
+        lift_fingers=0.9 * closed_hand_action_for(env),
     )
     obs, _ = env.reset(seed=0)
     s = env.observation_structure
@@ -279,8 +280,9 @@ def test_the_motion_executor_runs_its_phases_from_the_observation() -> None:
         action = executor.act(obs, grasp)
         if t < 40:  # pregrasp and approach: the hand flat and open
             np.testing.assert_array_equal(action[6:], executor.flat)
-        if t >= 50:
-            np.testing.assert_array_equal(action[6:], grasp.finger_action)
+        if t >= 50:  # closed; from the lift on (the observation of step 75), the lift fingers
+            expected = grasp.lift_fingers if t > 75 else grasp.finger_action
+            np.testing.assert_array_equal(action[6:], expected)
         if t > 100:  # hold, pulses, operate (the observation of step t - 1): the wrist still
             assert not action[:6].any()
         obs, _, terminated, truncated, _ = env.step(action)

@@ -105,7 +105,10 @@ def test_the_policy_takes_a_standing_tool_from_the_side_with_side_rows() -> None
     # without side rows, and for the gun lying, the palm comes down
     assert BPNNTablePolicy(bpnn, flat, env).grasp_for(obs).approach == "above"
     obs, _ = env.reset(seed=0, options={"target_state": 1.0})
-    assert BPNNTablePolicy(bpnn, side, env).grasp_for(obs).approach == "above"
+    lying = BPNNTablePolicy(bpnn, side, env).grasp_for(obs)
+    assert lying.approach == "above"
+    # only a stick is squeezed with the fist once lifted: the fist would pull a gun's trigger
+    assert grasp.lift_fingers is None and lying.lift_fingers is None
 
 
 def test_the_policy_puts_the_palm_down_over_the_tool_from_the_observation_alone() -> None:
@@ -126,6 +129,8 @@ def test_the_policy_puts_the_palm_down_over_the_tool_from_the_observation_alone(
         wrist_rot = rot @ grasp.wrist_rot
         site = obs[s["tool_table_pos"]] + rot @ grasp.wrist_pos + wrist_rot @ policy.site
         np.testing.assert_allclose(wrist_rot[:, 2], [0.0, 0.0, -1.0], atol=1e-6)
+        assert grasp.lift_fingers is not None  # a stick: the fist from the lift on
+        np.testing.assert_array_equal(grasp.lift_fingers, policy.fist.astype(np.float32))
         np.testing.assert_allclose(site[:2], obs[s["tool_table_pos"]][:2], atol=1e-5)
         radius = obs[s["envelope_radius"]][0]
         assert site[2] - obs[s["tool_table_pos"]][2] == pytest.approx(radius + height, abs=1e-5)
