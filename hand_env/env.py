@@ -234,7 +234,7 @@ class ToolGraspEnv(gym.Env[np.ndarray, np.ndarray]):
         self.frame_skip = c.frame_skip
         self._pool = ToolPool(c.tools)
         rules = task_type(c.task)
-        self._worlds = rules.make_worlds()
+        self._worlds = rules.make_worlds(c)
         self._renderer = WorldRenderer(c.width, c.height)
         self._world = self._worlds.get(self._pool.tools[0])
         self.dt = c.frame_skip * float(self._world.model.opt.timestep)  # (s) control period

@@ -350,7 +350,10 @@ def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
     assert not (ROOT / "MUJOCO_LOG.TXT").exists()
 
 
-def test_table_soak_names_what_made_its_deepest_table_contact(tmp_path: Path) -> None:
+@pytest.mark.parametrize("contacts", [[], ["--speculative"]], ids=["plain", "speculative"])
+def test_table_soak_names_what_made_its_deepest_table_contact(
+    tmp_path: Path, contacts: list[str]
+) -> None:
     out = tmp_path / "soak.json"
     result = run(
         str(ROOT / "scripts" / "dev" / "soak.py"),
@@ -362,6 +365,7 @@ def test_table_soak_names_what_made_its_deepest_table_contact(tmp_path: Path) ->
         "1",
         "--json",
         str(out),
+        *contacts,
     )
     assert result.returncode == 0, result.stderr[-2000:]
     (row,) = json.loads(out.read_text())["rows"]

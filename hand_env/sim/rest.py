@@ -140,7 +140,19 @@ def _run_until_at_rest(world: ToolWorld, d: mujoco.MjData, steps: int) -> bool:
 def settle(world: ToolWorld, pose: str = "lying") -> RestPose:
     """Lay the world's tool down on the table in ``pose`` (:data:`REST_POSES`), away from the
     hand, and simulate until it rests, in a state of its own (the world's ``data`` is left as
-    it is)."""
+    it is). It settles without speculative contacts, whatever the world's setting, so that
+    every table world presents a tool in the same rest pose (they share the rest poses
+    found)."""
+    m = world.model
+    flags = m.opt.enableflags
+    m.opt.enableflags = flags & ~int(mujoco.mjtEnableBit.mjENBL_SPECULATIVE)
+    try:
+        return _settle(world, pose)
+    finally:
+        m.opt.enableflags = flags
+
+
+def _settle(world: ToolWorld, pose: str) -> RestPose:
     if not world.table:
         raise ValueError("rest poses are found in a table world (build_world(tool, table=True))")
     laid = _orientation(world.tool, pose)

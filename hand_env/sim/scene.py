@@ -237,26 +237,31 @@ class ToolWorld:
         return float(self.model.body_subtreemass[self.tool_body])
 
 
-def build_world(tool: ToolSpec, table: bool = False) -> ToolWorld:
+def build_world(tool: ToolSpec, table: bool = False, speculative: bool = False) -> ToolWorld:
     """Compile a world for ``tool``'s topology, with ``tool`` loaded (``table``: a table
-    world)."""
-    model = world_spec(tool, table).compile()
+    world; ``speculative``: with MuJoCo's speculative contacts)."""
+    spec = world_spec(tool, table)
+    if speculative:
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SPECULATIVE)
+    model = spec.compile()
     return ToolWorld(model, mujoco.MjData(model), tool.topology, tool, table)
 
 
 class WorldCache:
     """Compiled worlds by topology; ``get`` loads the asked-for tool into its world
-    (``table``: every world of the cache is a table world)."""
+    (``table``: every world of the cache is a table world; ``speculative``: every world has
+    MuJoCo's speculative contacts)."""
 
-    def __init__(self, max_worlds: int = 16, table: bool = False) -> None:
+    def __init__(self, max_worlds: int = 16, table: bool = False, speculative: bool = False):
         self._worlds: OrderedDict[str, ToolWorld] = OrderedDict()
         self._max = max_worlds
         self._table = table
+        self._speculative = speculative
 
     def get(self, tool: ToolSpec) -> ToolWorld:
         world = self._worlds.get(tool.topology)
         if world is None:
-            world = build_world(tool, self._table)
+            world = build_world(tool, self._table, self._speculative)
             self._worlds[tool.topology] = world
             if len(self._worlds) > self._max:
                 self._worlds.popitem(last=False)

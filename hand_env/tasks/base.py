@@ -136,8 +136,9 @@ class Task:
         raise NotImplementedError
 
     @classmethod
-    def make_worlds(cls) -> WorldCache:
-        """The cache of the worlds the task's episodes run in (one per tool topology)."""
+    def make_worlds(cls, config: EnvConfig) -> WorldCache:
+        """The cache of the worlds the task's episodes run in (one per tool topology) under
+        ``config``."""
         return WorldCache()
 
     def make_controller(self, fingers: Controller) -> Controller:

@@ -266,9 +266,17 @@ class TableConfig(_UseFields, EnvConfig):
     ``"standing"``, a gun or clamp upright); a tool that stays in none of them lies
     (``("standing",)``: every gun and clamp that stays up stands, every other tool lies).
     ``reset(options={"rest_pose": ...})`` picks one."""
+    speculative_contacts: bool = False
+    """MuJoCo's speculative contacts in the table world (``mjENBL_SPECULATIVE``): a contact
+    that a part moving fast would make within a physics step is found, and acts, in that
+    step, so that the part is stopped at the surface instead of inside it."""
 
     def _check(self) -> None:
         _check_spring(self)
+        if not isinstance(self.speculative_contacts, bool):
+            raise TaskConfigError(
+                f"speculative_contacts = {self.speculative_contacts!r}: expected True or False"
+            )
         if isinstance(self.rest_poses, list):
             object.__setattr__(self, "rest_poses", tuple(self.rest_poses))
         poses = self.rest_poses

@@ -13,7 +13,10 @@ home; friction 0.8 sliding, 10 mm torsional, 2 mm rolling (condim 6: round tools
 rest); its contacts take these and its stiffness alone (a higher geom priority than the
 hand's and the tools'), and act from :data:`~hand_env.sim.arena.TABLE_CONTACT_MARGIN` = 2 mm
 above its face, so that a finger driven fast onto it stops within a physics step, and a tool
-at rest lies that far above the face. The tool lies on it in a stable rest pose of its own
+at rest lies that far above the face; with ``speculative_contacts`` a contact a part would
+make within a physics step is found in that step, so that a light tool flipped onto the table
+is stopped at its face, not inside it (at a cost: every table step takes longer). The tool
+lies on it in a stable rest pose of its own
 (:mod:`hand_env.sim.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
 flashlight along the table, its switch on top; every other tool along the table, its z axis
 down), found by letting it settle once per tool; or standing, a gun on its grip's end and a
@@ -112,7 +115,8 @@ Those every task takes (:class:`~hand_env.tasks.config.EnvConfig`), the use's
 ``grasp_time`` (3.0 s), ``lift_time`` (1.0 s), ``hold_time`` (1.0 s), ``lift_height``
 (0.10 m), ``table_position_range`` (0.05 m), ``table_position_tolerance`` (0.05 m),
 ``wrist_speed`` (0.25 m/s), ``wrist_turn_speed`` (2.5 rad/s), ``reach_reward_weight`` (0.2),
-``lift_reward_weight`` (0.5), ``rest_poses`` (``("lying",)``).
+``lift_reward_weight`` (0.5), ``rest_poses`` (``("lying",)``), ``speculative_contacts``
+(False).
 """
 
 from __future__ import annotations
@@ -135,7 +139,7 @@ from hand_env.sim.rest import REST_POSES, allowed_rest_poses, rest_pose
 from hand_env.sim.scene import ToolWorld, WorldCache
 from hand_env.tasks.base import RewardTerms, StepOutcome, Task
 from hand_env.tasks.commands import is_operable, presented_for_use, use_features
-from hand_env.tasks.config import TableConfig
+from hand_env.tasks.config import EnvConfig, TableConfig
 from hand_env.tasks.rules import PalmPose, Pulses
 from hand_env.tasks.schedule import PhaseSchedule, TablePhase, TableSchedule
 from hand_env.tasks.tool_use import ToolUse, UsesTool
@@ -230,9 +234,11 @@ class TableTask(UsesTool, Task):
         return TableSchedule.from_config(self.config, self.dt)
 
     @classmethod
-    def make_worlds(cls) -> WorldCache:
-        """Table worlds: the table, and the wrist on the servoed arm."""
-        return WorldCache(table=True)
+    def make_worlds(cls, config: EnvConfig) -> WorldCache:
+        """Table worlds: the table, and the wrist on the servoed arm (speculative contacts
+        where ``config`` asks for them)."""
+        speculative = isinstance(config, TableConfig) and config.speculative_contacts
+        return WorldCache(table=True, speculative=speculative)
 
     def make_controller(self, fingers: Controller) -> Controller:
         """The wrist's motion (six values), then ``fingers``' action."""

@@ -75,6 +75,7 @@ def time_env_against_physics(env: gym.Env, steps: int, seed: int) -> dict[str, f
         "step_us_median": 1e6 * statistics.median(env_times),
         "raw_us_median": 1e6 * statistics.median(raw_times),
         "reset_ms": 1e3 * statistics.median(reset_times),
+        "reset_ms_mean": 1e3 * statistics.fmean(reset_times),
         "sim_speed": sim_time / env_total,
         "control_dt": float(base.model.opt.timestep) * frame_skip,
     }

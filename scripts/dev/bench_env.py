@@ -2,7 +2,8 @@
 
     python scripts/dev/bench_env.py --steps 5000 --json results/bench_env.json
     python scripts/dev/bench_env.py --tasks hold use --modes joint fingertip --rounds 3 --no-compare
-    python scripts/dev/bench_env.py --tasks use table --rounds 5 --no-compare   # ToolGraspTable-v0
+    python scripts/dev/bench_env.py --tasks use table --rounds 5 --no-compare   # ToolGraspTable-v1
+    python scripts/dev/bench_env.py --tasks table --speculative --rounds 5 --no-compare
 
 Each (task, action mode) is timed in every round, the rounds interleaved, and the medians over
 the rounds are printed, with each task's step cost over the first task's in the same mode.
@@ -28,11 +29,13 @@ from typing import Any
 import gymnasium as gym
 
 import hand_env  # noqa: F401  (registers ToolGrasp-v0)
-from hand_env.registration import ENV_ID, TABLE_ENV_ID
+from hand_env.registration import ENV_ID, TABLE_V1_ENV_ID
 from hand_env.tasks import ACTION_MODES, TASK_NAMES
 from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.benchmark.timing import time_env_against_physics
+
+SPECULATIVE = "table+speculative"  # the table env with speculative_contacts=True
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:
@@ -53,7 +56,8 @@ def _adroit(steps: int, seed: int) -> dict[str, float] | None:
 def _print_row(name: str, r: dict[str, float]) -> None:
     print(
         f"| {name} | {r['control_dt']:.3f} | {r['steps_per_s']:.0f} | {r['raw_steps_per_s']:.0f} "
-        f"| {r['env_over_raw']:.3f} ({r['env_over_raw_mean']:.3f}) | {r['reset_ms']:.3f} "
+        f"| {r['env_over_raw']:.3f} ({r['env_over_raw_mean']:.3f}) "
+        f"| {r['reset_ms']:.3f} ({r['reset_ms_mean']:.3f}) "
         f"| {r['sim_speed']:.1f} |"
     )
 
@@ -68,6 +72,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=1, help="interleaved rounds (medians)")
     parser.add_argument("--no-compare", action="store_true", help="skip AdroitHandHammer-v1")
     parser.add_argument("--json", type=Path, help="write the numbers to this JSON file")
+    parser.add_argument(
+        "--speculative",
+        action="store_true",
+        help="also time the table env with speculative contacts, in the same rounds",
+    )
     args = parser.parse_args(argv)
     started = time.time()
     if args.steps < 100:
@@ -75,13 +84,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.rounds < 1:
         parser.error(f"--rounds {args.rounds}: expected at least 1")
 
-    combos = [(task, mode) for mode in args.modes for task in args.tasks]
+    if args.speculative and "table" not in args.tasks:
+        parser.error("--speculative: add the table task to --tasks")
+    tasks = [*args.tasks, *([SPECULATIVE] if args.speculative else [])]
+    combos = [(task, mode) for mode in args.modes for task in tasks]
     envs = {
         c: gym.make(
-            TABLE_ENV_ID if c[0] == "table" else ENV_ID,
+            TABLE_V1_ENV_ID if c[0] in ("table", SPECULATIVE) else ENV_ID,
             tools=args.tools,
-            task=c[0],
+            task="table" if c[0] == SPECULATIVE else c[0],
             action_mode=c[1],
+            **({"speculative_contacts": True} if c[0] == SPECULATIVE else {}),
         )
         for c in combos
     }
@@ -104,24 +117,25 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         "| env | control dt (s) | env steps/s | raw steps/s | env/raw median (mean) "
-        "| reset median (ms) | sim s per wall s |"
+        "| reset median (mean) (ms) | sim s per wall s |"
     )
     print("|---|---|---|---|---|---|---|")
     for (task, mode), m in medians.items():
-        _print_row(f"{TABLE_ENV_ID if task == 'table' else ENV_ID} {task} {mode}", m)
+        env_id = TABLE_V1_ENV_ID if task in ("table", SPECULATIVE) else ENV_ID
+        _print_row(f"{env_id} {task} {mode}", m)
     if adroit is not None:
         _print_row("AdroitHandHammer-v1", adroit)
         first = medians[combos[0]]
         print(
             f"\nsim speed ToolGrasp / Adroit hammer: {first['sim_speed'] / adroit['sim_speed']:.2f}"
         )
-    if len(args.tasks) > 1:
+    if len(tasks) > 1:
         print()
         for mode in args.modes:
-            base = medians[(args.tasks[0], mode)]["step_us_median"]
-            for task in args.tasks[1:]:
+            base = medians[(tasks[0], mode)]["step_us_median"]
+            for task in tasks[1:]:
                 ratio = medians[(task, mode)]["step_us_median"] / base
-                print(f"{mode} mode: {task} step / {args.tasks[0]} step = {ratio:.3f} (medians)")
+                print(f"{mode} mode: {task} step / {tasks[0]} step = {ratio:.3f} (medians)")
     if args.json:
         write_json(args.json, result | {"provenance": provenance({"seed": args.seed}, started)})
         print(f"\nwrote {args.json}")

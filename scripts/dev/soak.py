@@ -1,10 +1,11 @@
-"""Soak ToolGrasp-v0 or ToolGraspTable-v0: many random-action steps, or episodes over the whole
+"""Soak ToolGrasp-v0 or ToolGraspTable-v1: many random-action steps, or episodes over the whole
 tool space, counting crashes, non-finite states and MuJoCo warnings.
 
     python scripts/dev/soak.py --steps 1000000 --workers 2          # random actions, train split
     python scripts/dev/soak.py --corners                            # every corner of every class
     python scripts/dev/soak.py --space 1000                         # 1000 random tools per class
-    python scripts/dev/soak.py --task table --steps 100000          # ToolGraspTable-v0
+    python scripts/dev/soak.py --task table --steps 100000          # ToolGraspTable-v1
+    python scripts/dev/soak.py --task table --steps 50000 --speculative  # speculative contacts
 
 ``--steps``: each worker steps its own env with uniform random actions (joint mode), resetting
 at each episode end, until the workers together have taken the steps. ``--corners`` and
@@ -14,7 +15,8 @@ actions, in the ``--task`` (default ``use``: commanded states and use loads);
 one row per tool class and ends with the totals; ``--json`` writes them too. Exit status 1
 when anything went wrong.
 
-``--task table`` runs ``ToolGraspTable-v0`` (random actions move the arm too; the close-all
+``--task table`` runs ``ToolGraspTable-v1`` (guns and clamps standing where they stay
+standing; random actions move the arm too; the close-all
 episodes keep the wrist still) and also counts the control steps during which a contact with
 the table is deeper than 5 mm (``deep``, a failure) and reports the deepest one. Depths are
 measured at every physics step, not only at the control steps (a part moving at 2 m/s
@@ -40,6 +42,7 @@ import mujoco
 import numpy as np
 
 from hand_env import PhysicsWarning, ToolGraspEnv
+from hand_env.registration import TABLE_V1_ENV_ID, id_keywords
 from hand_env.tasks import TASK_NAMES
 from hand_env.tools import KINDS, SPLITS, ToolSpec
 from hand_env.tools.space import bound_corners, sample_tool
@@ -55,9 +58,12 @@ def _empty() -> dict[str, int]:
     return dict.fromkeys(_COUNTS, 0)
 
 
-def make_env(task: str, tools: str | list[ToolSpec]) -> ToolGraspEnv:
+def make_env(task: str, tools: str | list[ToolSpec], speculative: bool = False) -> ToolGraspEnv:
+    """The soaked env: ``ToolGraspTable-v1`` for the table task (``speculative``: with
+    speculative contacts), else ``ToolGrasp-v0``'s rules for ``task``."""
     if task == "table":
-        return ToolGraspEnv(task="table", tools=tools)
+        keywords = id_keywords(TABLE_V1_ENV_ID) | {"speculative_contacts": speculative}
+        return ToolGraspEnv(task="table", tools=tools, **keywords)
     return ToolGraspEnv(tools=tools, task=task)
 
 
@@ -195,9 +201,9 @@ def _episode(
         return counts, f"{type(err).__name__}: {err}", deepest
 
 
-def _soak_steps(job: tuple[str, str, int, int]) -> dict[str, Any]:
-    task, split, steps, seed = job
-    env = make_env(task, split)
+def _soak_steps(job: tuple[str, bool, str, int, int]) -> dict[str, Any]:
+    task, speculative, split, steps, seed = job
+    env = make_env(task, split, speculative)
     rng = np.random.default_rng(seed)
     totals, problems, deepest = _empty(), [], (0.0, "")
     while totals["steps"] < steps:
@@ -216,9 +222,9 @@ def _deepest_entries(deepest: Deepest) -> dict[str, Any]:
     return {"deepest_mm": 1000.0 * deepest[0], "deepest_contact": deepest[1]}
 
 
-def _soak_tools(job: tuple[str, str, list[ToolSpec], int]) -> dict[str, Any]:
-    task, kind, tools, seed = job
-    env = make_env(task, tools[:1])
+def _soak_tools(job: tuple[str, bool, str, list[ToolSpec], int]) -> dict[str, Any]:
+    task, speculative, kind, tools, seed = job
+    env = make_env(task, tools[:1], speculative)
     rng = np.random.default_rng(seed)
     totals, problems, deepest = _empty(), [], (0.0, "")
     for tool in tools:
@@ -275,7 +281,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the counts and problems here")
+    parser.add_argument(
+        "--speculative", action="store_true", help="table task: with speculative contacts"
+    )
     args = parser.parse_args(argv)
+    if args.speculative and args.task != "table":
+        parser.error("--speculative: only the table task takes speculative contacts")
     for name in ("steps", "space", "workers"):
         value = getattr(args, name)
         if value is not None and value < 1:
@@ -294,7 +305,8 @@ def main(argv: list[str] | None = None) -> int:
                 # split each class in pieces so that both workers stay busy
                 for j, piece in enumerate(np.array_split(np.arange(len(tools)), args.workers)):
                     seed = args.seed * 1000 + 10 * i + j
-                    jobs.append((args.task, kind, [tools[k] for k in piece], seed))
+                    piece_tools = [tools[k] for k in piece]
+                    jobs.append((args.task, args.speculative, kind, piece_tools, seed))
             parts = list(pool.map(_soak_tools, jobs))
             merged: dict[str, dict[str, Any]] = {}
             for part in parts:
@@ -325,7 +337,10 @@ def main(argv: list[str] | None = None) -> int:
             parts = list(
                 pool.map(
                     _soak_steps,
-                    [(args.task, args.tools, n, args.seed + w) for w, n in enumerate(share)],
+                    [
+                        (args.task, args.speculative, args.tools, n, args.seed + w)
+                        for w, n in enumerate(share)
+                    ],
                 )
             )
             counts = _empty()

@@ -497,6 +497,8 @@ def test_rest_poses_draws_a_gun_lying_or_standing_and_the_default_never_stands()
     for bad in ((), ("lying", "lying"), ("lying", "upright"), "lying"):
         with pytest.raises(TaskConfigError, match="rest_poses = .*: expected a non-empty tuple"):
             TableConfig(rest_poses=bad)  # type: ignore[arg-type]
+    with pytest.raises(TaskConfigError, match="speculative_contacts = 1: expected True or"):
+        TableConfig(speculative_contacts=1)  # type: ignore[arg-type]
 
 
 def test_v1_stands_every_gun_and_clamp_that_stays_up_and_lays_the_rest_as_v0() -> None:
@@ -515,3 +517,31 @@ def test_v1_stands_every_gun_and_clamp_that_stays_up_and_lays_the_rest_as_v0() -
             np.testing.assert_array_equal(obs1, obs0)
     _, info = v1.reset(seed=0, options={"tool": Gun(), "target_state": 1.0, "rest_pose": "lying"})
     assert info["rest_pose"] == "lying"
+
+
+def test_speculative_contacts_stop_a_light_plate_flung_at_the_table() -> None:
+    """With ``speculative_contacts`` a 30 g plate driven flat at the table at 3 m/s (12 mm a
+    physics step) stops within 5 mm of where the table's contacts act; without, the step's
+    travel takes it deeper. The rest pose, found without them, is the same either way."""
+    from hand_env import Plate
+
+    plate = Plate(density=700.0, width=0.028, thickness=0.0095, length=0.16)
+    deepest, first = {}, {}
+    for speculative in (False, True):
+        env = ToolGraspEnv(task="table", tools=[plate], speculative_contacts=speculative)
+        first[speculative], _ = env.reset(seed=0)
+        flag = env.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SPECULATIVE)
+        assert bool(flag) == speculative
+        m, d, world = env.model, env.data, env.world
+        d.qpos[world.tool_qpos + 2] += 0.005  # clear of the table's margin: no contact yet
+        d.qvel[world.tool_dof : world.tool_dof + 6] = [0.0, 0.0, -3.0, 0.0, 0.0, 0.0]
+        d.eq_active[world.support_eq] = 0
+        depth = 0.0
+        for _ in range(10):
+            mujoco.mj_step(m, d)
+            for contact in d.contact[: d.ncon]:
+                if world.table_geom in (contact.geom1, contact.geom2):
+                    depth = max(depth, float(contact.includemargin - contact.dist))
+        deepest[speculative] = depth
+    np.testing.assert_array_equal(first[False], first[True])
+    assert deepest[False] > 0.005 > deepest[True], deepest  # (m, past the table's margin)
