@@ -33,7 +33,7 @@ ENV_IDS: dict[str, dict[str, Any]] = {
     ENV_ID: {},  # the default task (use)
     HOLD_ENV_ID: {"task": "hold"},
     TABLE_ENV_ID: {"task": "table"},
-    TABLE_V1_ENV_ID: {"task": "table", "rest_poses": ("standing",), "speculative_contacts": True},
+    TABLE_V1_ENV_ID: {"task": "table", "rest_poses": ("standing",)},
 }
 """Each registered id and the keywords it fixes."""
 _MAX_STEPS = {TABLE_ENV_ID: TABLE_MAX_EPISODE_STEPS, TABLE_V1_ENV_ID: TABLE_MAX_EPISODE_STEPS}
@@ -43,8 +43,7 @@ _TABLE_HISTORY = (
     "behaviour without a new version (CHANGELOG.md says when and how)",
     "v1 (ToolGrasp 1.1.0): every gun and clamp that stays up stands (a gun on its grip's "
     "end, a clamp on its handles' ends), so that a hand can take it as it is held to be used; "
-    "every other tool lies, drawn as in v0; speculative contacts stop a part flung at the "
-    "table at its face",
+    "every other tool lies, its episodes those of v0",
 )
 VERSION_HISTORY: dict[str, tuple[str, ...]] = {
     ENV_ID: (

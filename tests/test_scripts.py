@@ -350,7 +350,7 @@ def test_soak_counts_steps_and_reports_no_problem(tmp_path: Path) -> None:
     assert not (ROOT / "MUJOCO_LOG.TXT").exists()
 
 
-@pytest.mark.parametrize("contacts", [[], ["--plain-contacts"]], ids=["v1", "plain"])
+@pytest.mark.parametrize("contacts", [[], ["--speculative"]], ids=["plain", "speculative"])
 def test_table_soak_names_what_made_its_deepest_table_contact(
     tmp_path: Path, contacts: list[str]
 ) -> None:

@@ -13,9 +13,10 @@ home; friction 0.8 sliding, 10 mm torsional, 2 mm rolling (condim 6: round tools
 rest); its contacts take these and its stiffness alone (a higher geom priority than the
 hand's and the tools'), and act from :data:`~hand_env.sim.arena.TABLE_CONTACT_MARGIN` = 2 mm
 above its face, so that a finger driven fast onto it stops within a physics step, and a tool
-at rest lies that far above the face; with ``speculative_contacts`` (v1) a contact a part
-would make within a physics step is found in that step, so that a light tool flipped onto the
-table is stopped at its face, not inside it. The tool lies on it in a stable rest pose of its own
+at rest lies that far above the face; with ``speculative_contacts`` a contact a part would
+make within a physics step is found in that step, so that a light tool flipped onto the table
+is stopped at its face, not inside it (at a cost: every table step takes longer). The tool
+lies on it in a stable rest pose of its own
 (:mod:`hand_env.sim.rest`: a clamp flat, its hinge axis vertical; a gun on its side; a
 flashlight along the table, its switch on top; every other tool along the table, its z axis
 down), found by letting it settle once per tool; or standing, a gun on its grip's end and a
@@ -115,7 +116,7 @@ Those every task takes (:class:`~hand_env.tasks.config.EnvConfig`), the use's
 (0.10 m), ``table_position_range`` (0.05 m), ``table_position_tolerance`` (0.05 m),
 ``wrist_speed`` (0.25 m/s), ``wrist_turn_speed`` (2.5 rad/s), ``reach_reward_weight`` (0.2),
 ``lift_reward_weight`` (0.5), ``rest_poses`` (``("lying",)``), ``speculative_contacts``
-(False; ``ToolGraspTable-v1``: True).
+(False).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
     python scripts/dev/bench_env.py --steps 5000 --json results/bench_env.json
     python scripts/dev/bench_env.py --tasks hold use --modes joint fingertip --rounds 3 --no-compare
     python scripts/dev/bench_env.py --tasks use table --rounds 5 --no-compare   # ToolGraspTable-v1
-    python scripts/dev/bench_env.py --tasks table --plain-contacts --rounds 5 --no-compare
+    python scripts/dev/bench_env.py --tasks table --speculative --rounds 5 --no-compare
 
 Each (task, action mode) is timed in every round, the rounds interleaved, and the medians over
 the rounds are printed, with each task's step cost over the first task's in the same mode.
@@ -35,7 +35,7 @@ from policies.benchmark.files import write_json
 from policies.benchmark.provenance import provenance
 from policies.benchmark.timing import time_env_against_physics
 
-PLAIN = "table+plain"  # the table env without its speculative contacts
+SPECULATIVE = "table+speculative"  # the table env with speculative_contacts=True
 
 
 def _adroit(steps: int, seed: int) -> dict[str, float] | None:
@@ -73,9 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-compare", action="store_true", help="skip AdroitHandHammer-v1")
     parser.add_argument("--json", type=Path, help="write the numbers to this JSON file")
     parser.add_argument(
-        "--plain-contacts",
+        "--speculative",
         action="store_true",
-        help="also time the table env without its speculative contacts, in the same rounds",
+        help="also time the table env with speculative contacts, in the same rounds",
     )
     args = parser.parse_args(argv)
     started = time.time()
@@ -84,17 +84,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.rounds < 1:
         parser.error(f"--rounds {args.rounds}: expected at least 1")
 
-    if args.plain_contacts and "table" not in args.tasks:
-        parser.error("--plain-contacts: add the table task to --tasks")
-    tasks = [*args.tasks, *([PLAIN] if args.plain_contacts else [])]
+    if args.speculative and "table" not in args.tasks:
+        parser.error("--speculative: add the table task to --tasks")
+    tasks = [*args.tasks, *([SPECULATIVE] if args.speculative else [])]
     combos = [(task, mode) for mode in args.modes for task in tasks]
     envs = {
         c: gym.make(
-            TABLE_V1_ENV_ID if c[0] in ("table", PLAIN) else ENV_ID,
+            TABLE_V1_ENV_ID if c[0] in ("table", SPECULATIVE) else ENV_ID,
             tools=args.tools,
-            task="table" if c[0] == PLAIN else c[0],
+            task="table" if c[0] == SPECULATIVE else c[0],
             action_mode=c[1],
-            **({"speculative_contacts": False} if c[0] == PLAIN else {}),
+            **({"speculative_contacts": True} if c[0] == SPECULATIVE else {}),
         )
         for c in combos
     }
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|---|")
     for (task, mode), m in medians.items():
-        env_id = TABLE_V1_ENV_ID if task in ("table", PLAIN) else ENV_ID
+        env_id = TABLE_V1_ENV_ID if task in ("table", SPECULATIVE) else ENV_ID
         _print_row(f"{env_id} {task} {mode}", m)
     if adroit is not None:
         _print_row("AdroitHandHammer-v1", adroit)

@@ -5,7 +5,7 @@ tool space, counting crashes, non-finite states and MuJoCo warnings.
     python scripts/dev/soak.py --corners                            # every corner of every class
     python scripts/dev/soak.py --space 1000                         # 1000 random tools per class
     python scripts/dev/soak.py --task table --steps 100000          # ToolGraspTable-v1
-    python scripts/dev/soak.py --task table --steps 50000 --plain-contacts  # without them
+    python scripts/dev/soak.py --task table --steps 50000 --speculative  # speculative contacts
 
 ``--steps``: each worker steps its own env with uniform random actions (joint mode), resetting
 at each episode end, until the workers together have taken the steps. ``--corners`` and
@@ -16,7 +16,7 @@ one row per tool class and ends with the totals; ``--json`` writes them too. Exi
 when anything went wrong.
 
 ``--task table`` runs ``ToolGraspTable-v1`` (guns and clamps standing where they stay
-standing; speculative contacts; random actions move the arm too; the close-all
+standing; random actions move the arm too; the close-all
 episodes keep the wrist still) and also counts the control steps during which a contact with
 the table is deeper than 5 mm (``deep``, a failure) and reports the deepest one. Depths are
 measured at every physics step, not only at the control steps (a part moving at 2 m/s
@@ -58,11 +58,11 @@ def _empty() -> dict[str, int]:
     return dict.fromkeys(_COUNTS, 0)
 
 
-def make_env(task: str, tools: str | list[ToolSpec], plain: bool = False) -> ToolGraspEnv:
-    """The soaked env: ``ToolGraspTable-v1`` for the table task (``plain``: without its
+def make_env(task: str, tools: str | list[ToolSpec], speculative: bool = False) -> ToolGraspEnv:
+    """The soaked env: ``ToolGraspTable-v1`` for the table task (``speculative``: with
     speculative contacts), else ``ToolGrasp-v0``'s rules for ``task``."""
     if task == "table":
-        keywords = id_keywords(TABLE_V1_ENV_ID) | ({"speculative_contacts": False} if plain else {})
+        keywords = id_keywords(TABLE_V1_ENV_ID) | {"speculative_contacts": speculative}
         return ToolGraspEnv(task="table", tools=tools, **keywords)
     return ToolGraspEnv(tools=tools, task=task)
 
@@ -202,8 +202,8 @@ def _episode(
 
 
 def _soak_steps(job: tuple[str, bool, str, int, int]) -> dict[str, Any]:
-    task, plain, split, steps, seed = job
-    env = make_env(task, split, plain)
+    task, speculative, split, steps, seed = job
+    env = make_env(task, split, speculative)
     rng = np.random.default_rng(seed)
     totals, problems, deepest = _empty(), [], (0.0, "")
     while totals["steps"] < steps:
@@ -223,8 +223,8 @@ def _deepest_entries(deepest: Deepest) -> dict[str, Any]:
 
 
 def _soak_tools(job: tuple[str, bool, str, list[ToolSpec], int]) -> dict[str, Any]:
-    task, plain, kind, tools, seed = job
-    env = make_env(task, tools[:1], plain)
+    task, speculative, kind, tools, seed = job
+    env = make_env(task, tools[:1], speculative)
     rng = np.random.default_rng(seed)
     totals, problems, deepest = _empty(), [], (0.0, "")
     for tool in tools:
@@ -282,13 +282,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the counts and problems here")
     parser.add_argument(
-        "--plain-contacts",
-        action="store_true",
-        help="table task: without ToolGraspTable-v1's speculative contacts",
+        "--speculative", action="store_true", help="table task: with speculative contacts"
     )
     args = parser.parse_args(argv)
-    if args.plain_contacts and args.task != "table":
-        parser.error("--plain-contacts: only the table task has speculative contacts")
+    if args.speculative and args.task != "table":
+        parser.error("--speculative: only the table task takes speculative contacts")
     for name in ("steps", "space", "workers"):
         value = getattr(args, name)
         if value is not None and value < 1:
@@ -308,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
                 for j, piece in enumerate(np.array_split(np.arange(len(tools)), args.workers)):
                     seed = args.seed * 1000 + 10 * i + j
                     piece_tools = [tools[k] for k in piece]
-                    jobs.append((args.task, args.plain_contacts, kind, piece_tools, seed))
+                    jobs.append((args.task, args.speculative, kind, piece_tools, seed))
             parts = list(pool.map(_soak_tools, jobs))
             merged: dict[str, dict[str, Any]] = {}
             for part in parts:
@@ -340,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
                 pool.map(
                     _soak_steps,
                     [
-                        (args.task, args.plain_contacts, args.tools, n, args.seed + w)
+                        (args.task, args.speculative, args.tools, n, args.seed + w)
                         for w, n in enumerate(share)
                     ],
                 )

@@ -513,10 +513,8 @@ def test_v1_stands_every_gun_and_clamp_that_stays_up_and_lays_the_rest_as_v0() -
         assert info1["tool_kind"] == info0["tool_kind"]  # the same tool and command
         stands = "standing" in allowed_rest_poses(v1.world)
         assert info1["rest_pose"] == ("standing" if stands else "lying")
-        if not stands:  # v0's draws: the same tool, command, rest pose, yaw and place
+        if not stands:  # the same episode as v0's, draw for draw
             np.testing.assert_array_equal(obs1, obs0)
-    speculative = int(mujoco.mjtEnableBit.mjENBL_SPECULATIVE)
-    assert v1.model.opt.enableflags & speculative and not v0.model.opt.enableflags & speculative
     _, info = v1.reset(seed=0, options={"tool": Gun(), "target_state": 1.0, "rest_pose": "lying"})
     assert info["rest_pose"] == "lying"
 
