@@ -223,7 +223,7 @@ def build_table_policy(spec: PolicySpec, env: ToolGraspEnv) -> tuple[Policy, gym
     if spec.kind == "planner":
         from policies.planner.table_planner import TablePlanner, TablePlannerPolicy
 
-        return TablePlannerPolicy(TablePlanner(), env), env
+        return TablePlannerPolicy(TablePlanner.for_env(env), env), env
     if spec.kind == "ppo":
         return _load_agent(spec, env), env
     if not spec.bpnn or not spec.head:

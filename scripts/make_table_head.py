@@ -1,10 +1,12 @@
-"""Build the BPNN's wrist head for ToolGraspTable-v0 from the table planner's plans.
+"""Build the BPNN's wrist head for a table env id from the table planner's plans.
 
     python scripts/make_table_head.py --split train --n 40 --workers 2 --out results/table_head.json
+    python scripts/make_table_head.py --env-id ToolGraspTable-v0 --out results/table_head_v0.json
 
 Plans every tool of the split's first ``--n`` (each under each of its use-task commands, as
 the knowledge base does; lying, and standing where it stands) with
-:class:`~policies.planner.table_planner.TablePlanner`, and tabulates the successful plans by
+:class:`~policies.planner.table_planner.TablePlanner` in an env of ``--env-id``'s keywords
+(default ``ToolGraspTable-v1``), and tabulates the successful plans by
 gesture (:class:`~policies.bpnn.table.WristHead`). Prints the plans' success per rest pose and
 gesture; the head is written atomically.
 """
@@ -16,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from hand_env.registration import TABLE_ENV_ID, TABLE_V1_ENV_ID, id_keywords
 from hand_env.tools import SPLITS
 from policies.benchmark.executors import LocalExecutor
 from policies.benchmark.progress import Progress
@@ -28,11 +31,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n", type=int, default=40, help="tools of the split (default 40)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, required=True, help="the head's JSON file")
+    ids = [TABLE_ENV_ID, TABLE_V1_ENV_ID]
+    parser.add_argument("--env-id", default=TABLE_V1_ENV_ID, choices=ids, help="the head's env")
     args = parser.parse_args(argv)
     if args.n < 1 or args.workers < 1:
         parser.error(f"--n {args.n}, --workers {args.workers}: expected positive numbers")
     t0 = time.perf_counter()
-    built = build_head(args.split, args.n, LocalExecutor(args.workers), Progress("plans"))
+    executor = LocalExecutor(args.workers)
+    keywords = id_keywords(args.env_id)
+    built = build_head(args.split, args.n, executor, Progress("plans"), keywords)
     if built.head is None:
         print(
             f"error: none of the {len(built.success)} plans succeeded; no head written",

@@ -142,17 +142,18 @@ def train_networks(config: BenchmarkConfig, train: GraspDataset) -> dict[int, Pa
 
 
 def build_wrist_head(
-    config: BenchmarkConfig, executor: Executor, head_path: Path
+    config: BenchmarkConfig, executor: Executor, head_path: Path, env_id: str
 ) -> dict[str, Any]:
-    """The BPNN's wrist head for the table, from the table planner on ``head_tools``
-    training tools (kept with ``use_saved`` when it was built from the same tools). Returns
-    its summary for ``benchmark.json``."""
+    """The BPNN's wrist head for the table id ``env_id``, from the table planner on
+    ``head_tools`` training tools in that id's env (kept with ``use_saved`` when it was built
+    from the same). Returns its summary for ``benchmark.json``."""
+    env_kwargs = id_keywords(env_id)
     if config.use_saved and head_path.is_file():
         try:
             saved = WristHead.load(head_path)
         except HeadError as err:
             raise BenchmarkError(f"--use-saved: {err}") from None
-        wanted = head_source("train", config.head_tools)
+        wanted = head_source("train", config.head_tools, env_kwargs)
         if saved.source != wanted:
             raise BenchmarkError(
                 f"--use-saved: {head_path} was built from {saved.source}; this run's head is "
@@ -160,7 +161,7 @@ def build_wrist_head(
             )
         print(f"  {head_path}: kept ({sum(saved.plans.values())} plans)")
         return {"kept": True, "plans": saved.plans}
-    built = build_head("train", config.head_tools, executor, Progress("table plans"))
+    built = build_head("train", config.head_tools, executor, Progress("table plans"), env_kwargs)
     if built.head is None:
         raise BenchmarkError(
             f"none of the {len(built.success)} table plans succeeded; no wrist head, so the "
@@ -348,7 +349,8 @@ def run_benchmark(config: BenchmarkConfig, executor: Executor) -> tuple[str, Pat
     trained = Trained(dataset_paths, train_networks(config, train), config.out / "table_head.json")
     if config.with_table:
         stage(f"wrist head (the table planner on {config.head_tools} training tools)")
-        trained.head_summary = build_wrist_head(config, executor, trained.head_path)
+        table_id = next(p.env_id for p in envs if p.task == "table")
+        trained.head_summary = build_wrist_head(config, executor, trained.head_path, table_id)
     stage(f"RL agents, {config.steps} steps each, seeds {seeds}")
     train_agents(config, envs, trained, executor)
     stage("evaluation")

@@ -26,8 +26,9 @@ import dataclasses
 import json
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,7 @@ from hand_env.sim.rest import (
     rest_pose,
     standing_orientation,
 )
-from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE
+from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE, TableConfig
 from hand_env.tools import from_dict, tool_split
 from hand_env.tools.base import ToolType
 from policies.base import PolicyBase
@@ -62,6 +63,7 @@ from policies.planner.table_planner import (
     TablePlan,
     TablePlanner,
     TablePlannerConfig,
+    planning_env,
     side_grasp,
 )
 
@@ -267,9 +269,9 @@ class HeadBuild:
 _HEAD_PLANNER: TablePlanner | None = None
 
 
-def _start_head_planner() -> None:
+def _start_head_planner(env_kwargs: dict[str, Any]) -> None:
     global _HEAD_PLANNER
-    _HEAD_PLANNER = TablePlanner()
+    _HEAD_PLANNER = TablePlanner(env=planning_env(TableConfig(**env_kwargs)))
 
 
 def _plan_head_row(
@@ -301,14 +303,17 @@ def _plan_head_row(
     return index, pose, gesture, plan.success, row.tolist(), plan.seconds
 
 
-def head_source(split: str, n: int) -> dict[str, Any]:
-    """What a head built by :func:`build_head` from the first ``n`` tools of ``split`` is
-    made of: the split, the number of tools, the table planner's settings and those of the
-    in-hand planner it starts from, and the knowledge-base format that marks what that
-    planner plans (:data:`policies.planner.knowledge_base.FORMAT_VERSION`)."""
+def head_source(split: str, n: int, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """What a head built by :func:`build_head` from the first ``n`` tools of ``split`` for an
+    env of table keywords ``env_kwargs`` is made of: the split, the number of tools, the
+    keywords, the table planner's settings and those of the in-hand planner it starts from,
+    and the knowledge-base format that marks what that planner plans
+    (:data:`policies.planner.knowledge_base.FORMAT_VERSION`)."""
+    env = {k: list(v) if isinstance(v, tuple) else v for k, v in (env_kwargs or {}).items()}
     return {
         "split": split,
         "tools": n,
+        "env": dict(sorted(env.items())),
         "rest_poses": list(REST_POSES),
         "planner": dataclasses.asdict(TablePlannerConfig()),
         "hand_planner": dataclasses.asdict(TeacherConfig()),
@@ -321,12 +326,16 @@ def build_head(
     n: int,
     executor: Executor,
     progress: Callable[[int, int], None] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> HeadBuild:
     """Plan the first ``n`` tools of ``split``, each under each of its use-task
     knowledge-base commands, with the :class:`~policies.planner.table_planner.TablePlanner` (jobs on
     ``executor``), lying and, where the tool stands, standing, and tabulate the successful
-    plans by gesture (the standing ones as side rows). ``progress(done, total)`` is called
-    after each job."""
+    plans by gesture (the standing ones as side rows). The planner plans in a table env of
+    ``env_kwargs`` (the keywords of the env the head is for: an id's
+    :func:`~hand_env.registration.id_keywords`). ``progress(done, total)`` is called after
+    each job."""
+    keywords = dict(env_kwargs or {})
     tools = tool_split(split, n=n)
     pairs = [(tool, command) for tool in tools for command in knowledge_base_commands(tool, "use")]
     jobs = [
@@ -340,7 +349,8 @@ def build_head(
     ]
     results = []
     for done, result in enumerate(
-        executor.map_unordered(_plan_head_row, jobs, _start_head_planner), start=1
+        executor.map_unordered(_plan_head_row, jobs, partial(_start_head_planner, keywords)),
+        start=1,
     ):
         if result is not None:
             results.append(result)
@@ -358,7 +368,7 @@ def build_head(
         head = WristHead.fit(
             gestures[lying],
             np.array([r[4] for r, ok in zip(results, lying, strict=True) if ok]),
-            head_source(split, n),
+            head_source(split, n, keywords),
             gestures[side],
             np.array([r[4] for r, ok in zip(results, side, strict=True) if ok]),
         )

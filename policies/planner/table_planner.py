@@ -52,7 +52,7 @@ from hand_env.sim.arm import home_wrist_rotation
 from hand_env.sim.readouts import quat_to_matrix
 from hand_env.sim.rest import RestPose
 from hand_env.sim.rest import rest_pose as find_rest_pose
-from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE, TableConfig, commanded_states
+from hand_env.tasks import TABLE_OBSERVATION_STRUCTURE, EnvConfig, TableConfig, commanded_states
 from hand_env.tasks.schedule import TablePhase
 from hand_env.tools.base import ToolSpec, palm_side_extent
 from policies.base import PolicyBase
@@ -68,6 +68,7 @@ __all__ = [
     "TablePlanner",
     "TablePlannerConfig",
     "TablePlannerPolicy",
+    "planning_env",
     "side_grasp",
 ]
 
@@ -161,6 +162,16 @@ def side_grasp(
         approach="side",
         clear_height=clear_height,
     )
+
+
+def planning_env(config: EnvConfig, **overrides: object) -> ToolGraspEnv:
+    """A table env for planning in (joint mode, the paper's tools; each scoring episode names
+    its tool) with ``config``'s other table keywords, ``overrides`` on top."""
+    if not isinstance(config, TableConfig):
+        raise ValueError(f"the table planner plans the table task: got {config.task!r}")
+    keywords = {k: getattr(config, k) for k in TableConfig.field_names() if k != "tools"}
+    keywords.update(action_mode="joint", tools="paper", **overrides)
+    return ToolGraspEnv(**keywords)
 
 
 @dataclass(frozen=True)
@@ -361,6 +372,13 @@ class TablePlanner:
         self.fist = closed_hand_action(self.env.joint_names)
         self.home = home_wrist_rotation()
         self.site = self.env.world.hand.grasp_site_position  # (m, wrist frame)
+
+    @classmethod
+    def for_env(cls, env: ToolGraspEnv, config: TablePlannerConfig | None = None) -> TablePlanner:
+        """A planner that scores its candidates in an env of ``env``'s table keywords (its
+        physics, schedule and rules, on tools of its own), so that it plans in the episodes
+        it acts in."""
+        return cls(config, env=planning_env(env.config))
 
     def grasp_of(self, rest: RestPose, plan: Plan, params: np.ndarray) -> TableGrasp:
         """The grasp of ``params`` (:data:`PARAMETERS`) for a tool lying in ``rest``: the

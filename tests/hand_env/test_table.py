@@ -545,3 +545,17 @@ def test_speculative_contacts_stop_a_light_plate_flung_at_the_table() -> None:
         deepest[speculative] = depth
     np.testing.assert_array_equal(first[False], first[True])
     assert deepest[False] > 0.005 > deepest[True], deepest  # (m, past the table's margin)
+
+
+def test_the_table_planner_plans_in_an_env_of_the_evaluated_envs_keywords() -> None:
+    from policies.planner.table_planner import TablePlanner, planning_env
+
+    evaluated = ToolGraspEnv(
+        task="table", tools="test", lift_height=0.12, speculative_contacts=True
+    )
+    planner = TablePlanner.for_env(evaluated)
+    c = planner.env.config
+    assert isinstance(c, TableConfig) and c.lift_height == 0.12 and c.speculative_contacts
+    assert c.action_mode == "joint" and c.tools == "paper"
+    with pytest.raises(ValueError, match="the table planner plans the table task"):
+        planning_env(EnvConfig())

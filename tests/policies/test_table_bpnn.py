@@ -47,6 +47,8 @@ def test_a_saved_head_loads_with_its_source_and_an_old_one_is_refused(tmp_path: 
     path = head.save(tmp_path / "head.json")
     loaded = WristHead.load(path)
     assert loaded == head and loaded.source == head_source("train", 40) != head_source("train", 3)
+    v1 = head_source("train", 40, {"rest_poses": ("standing",)})
+    assert v1["env"] == {"rest_poses": ["standing"]} and v1 != source  # the env it is for
     data = json.loads(path.read_text())
     data["version"] = 1
     path.write_text(json.dumps(data))
