@@ -58,6 +58,7 @@ from policies.bpnn.network import BPNNPolicy
 from policies.planner.grasp_planner import TeacherConfig
 from policies.planner.knowledge_base import FORMAT_VERSION, knowledge_base_commands
 from policies.planner.table_planner import (
+    TABLE_PLANNER_VERSION,
     MotionExecutor,
     TableGrasp,
     TablePlan,
@@ -306,8 +307,9 @@ def _plan_head_row(
 def head_source(split: str, n: int, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """What a head built by :func:`build_head` from the first ``n`` tools of ``split`` for an
     env of table keywords ``env_kwargs`` is made of: the split, the number of tools, the
-    keywords, the table planner's settings and those of the in-hand planner it starts from,
-    and the knowledge-base format that marks what that planner plans
+    keywords, the table planner's settings and version
+    (:data:`~policies.planner.table_planner.TABLE_PLANNER_VERSION`), those of the in-hand
+    planner it starts from, and the knowledge-base format that marks what that planner plans
     (:data:`policies.planner.knowledge_base.FORMAT_VERSION`)."""
     env = {k: list(v) if isinstance(v, tuple) else v for k, v in (env_kwargs or {}).items()}
     return {
@@ -316,6 +318,7 @@ def head_source(split: str, n: int, env_kwargs: Mapping[str, Any] | None = None)
         "env": dict(sorted(env.items())),
         "rest_poses": list(REST_POSES),
         "planner": dataclasses.asdict(TablePlannerConfig()),
+        "planner_version": TABLE_PLANNER_VERSION,
         "hand_planner": dataclasses.asdict(TeacherConfig()),
         "hand_planner_version": FORMAT_VERSION,
     }

@@ -29,13 +29,15 @@ the palm down onto the tool lying at rest (:mod:`hand_env.sim.rest`): the hand t
 relative to the tool's heading, the palm's grasp site above the tool's centre of mass and at its top
 (both offset), the fingers closing to a blend of the in-hand planner's action for the same tool and
 command (its contacts: an index on a trigger, a thumb on a switch) and the closed fist. The search
-runs a coarse pass over eight yaws and the two ends of the blend, then a cross-entropy search about
-the best of them (:data:`PARAMETERS`), scoring each candidate on table episodes of its own seeds
-(never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand turned about 45 deg from a stick's
-axis lifts most sticks; square to it, the closing fingers push a stick off. A tool presented
-standing (``rest_pose="standing"``: a gun on its grip's end, a clamp on its handles' ends) is
-taken from the side in the pose ``ToolGrasp-v0`` holds it in, palm vertical, searched about it
-(:data:`SIDE_PARAMETERS`).
+runs a coarse pass over eight yaws and the two ends of the blend, and over the eight yaws with the
+grasp site moved along the tool's axis to either side of its centre of mass (:data:`ALONG_AXIS`),
+then a cross-entropy search about the best of them (:data:`PARAMETERS`), scoring each candidate on
+table episodes of its own seeds (never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand
+turned about 45 deg from a stick's axis lifts most sticks; square to it, the closing fingers push a
+stick off; a grasp site off the centre of mass, along the axis, lifts more boxes, cylinders and
+plates than one over it. A tool presented standing (``rest_pose="standing"``: a gun on its
+grip's end, a clamp on its handles' ends) is taken from the side in the pose ``ToolGrasp-v0``
+holds it in, palm vertical, searched about it (:data:`SIDE_PARAMETERS`).
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ from policies.planner.grasp_planner import Plan, Teacher, can_still_succeed
 from policies.planner.servo import ClampServo, ServoConfig, TriggerServo
 
 __all__ = [
+    "ALONG_AXIS",
+    "TABLE_PLANNER_VERSION",
     "TABLE_PLANNING_SEEDS",
     "MotionExecutor",
     "TableGrasp",
@@ -71,6 +75,10 @@ __all__ = [
     "planning_env",
     "side_grasp",
 ]
+
+TABLE_PLANNER_VERSION = 2
+"""What the table planner plans, beyond its :class:`TablePlannerConfig` (2: the coarse pass's
+grasps along the tool's axis, :data:`ALONG_AXIS`); a wrist head names it in its source."""
 
 TABLE_PLANNING_SEEDS = 7_000_000
 """The first seed of the table planner's own episodes (evaluation uses small seeds)."""
@@ -87,6 +95,10 @@ _LOW = np.array([-math.pi, -0.04, -0.04, -0.012, 0.0, 0.45])
 _HIGH = np.array([2.0 * math.pi, 0.04, 0.04, 0.02, 1.0, 0.9])
 _GRID_YAWS = tuple(k * math.pi / 4.0 for k in range(8))
 _GRID_SQUEEZE = (1.0, 0.0)
+ALONG_AXIS = (0.03, 0.007, 0.6, 0.57)
+"""The coarse pass's grasps with the site moved along a lying tool's axis: how far from above
+its centre of mass, either way (m), the site's height above its top (m), the squeeze and the
+close step, at each of the eight yaws."""
 _GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
 
 # the searched parameters of a side grasp of a standing tool: the hand's tilt about its distal
@@ -347,7 +359,8 @@ class TablePlanner:
     Args:
         config: search settings.
         teacher: the in-hand planner (a ``ToolGrasp-v0`` use-task one is made).
-        env: a ``ToolGraspTable-v0`` env in joint mode to score candidates in.
+        env: a ``ToolGraspTable-v0`` env in joint mode to score candidates in (default:
+            :func:`planning_env` of the default table config).
     """
 
     def __init__(
@@ -362,7 +375,7 @@ class TablePlanner:
         self.teacher = teacher or Teacher(env=ToolGraspEnv(tools="paper", task="use"))
         if self.teacher.env.config.task != "use":
             raise ValueError("the table planner starts from a use-task in-hand planner")
-        self.env = env or ToolGraspEnv(task="table", tools="paper")
+        self.env = env or planning_env(TableConfig())
         if not isinstance(self.env.config, TableConfig):
             raise ValueError(
                 f"the table planner plans the table task: got {self.env.config.task!r}"
@@ -426,6 +439,22 @@ class TablePlanner:
                 0.6,
             ]
         )
+
+    def _along_axis_params(self, rest: RestPose) -> list[np.ndarray]:
+        """The coarse pass's parameters (:data:`PARAMETERS`) with the grasp site
+        :data:`ALONG_AXIS` along the tool's x axis (as it lies, in the table's plane) either
+        way from above its centre of mass, at each of the eight yaws."""
+        distance, dz, squeeze, close_at = ALONG_AXIS
+        axis = quat_to_matrix(np.array(rest.quat))[:2, 0]
+        axis = axis / max(1e-9, float(np.linalg.norm(axis)))
+        grid = []
+        for yaw in _GRID_YAWS:
+            c, s = math.cos(yaw), math.sin(yaw)
+            hand_axes = (np.array([[c, -s], [s, c]]) @ self.home[:2, :2]).T  # rows: x, y
+            for sign in (1.0, -1.0):
+                dx, dy = hand_axes @ (sign * distance * axis)
+                grid.append(np.array([yaw, dx, dy, dz, squeeze, close_at]))
+        return grid
 
     def side_grasp_of(
         self,
@@ -542,6 +571,7 @@ class TablePlanner:
             in_hand = self._in_hand_params(tool, target_state, rest)
             if in_hand is not None:
                 grid.append(in_hand)
+            grid.extend(self._along_axis_params(rest))
         coarse = sorted(
             ((evaluate(p, seeds[:1])[0], k) for k, p in enumerate(grid)), key=lambda v: -v[0]
         )

@@ -559,3 +559,36 @@ def test_the_table_planner_plans_in_an_env_of_the_evaluated_envs_keywords() -> N
     assert c.action_mode == "joint" and c.tools == "paper"
     with pytest.raises(ValueError, match="the table planner plans the table task"):
         planning_env(EnvConfig())
+
+
+def test_the_table_planners_coarse_pass_moves_the_site_along_the_tools_axis() -> None:
+    from policies.planner.table_planner import ALONG_AXIS, TablePlanner, TablePlannerConfig
+
+    config = TablePlannerConfig(
+        population=1, elites=1, iterations=1, search_seeds=1, validation_seeds=0
+    )
+    planner = TablePlanner(config)
+    made = []
+    grasp_of = planner.grasp_of
+
+    def spy(rest, plan, params):  # type: ignore[no-untyped-def]
+        grasp = grasp_of(rest, plan, params)
+        made.append((np.array(params), grasp))
+        return grasp
+
+    planner.grasp_of = spy  # type: ignore[method-assign]
+    planner.plan(HAMMER)
+    env = planner.env
+    com = env.model.body_ipos[env.world.tool_body]  # (m, tool frame)
+    distance, dz, squeeze, close_at = ALONG_AXIS
+    along = []
+    for params, grasp in made[:33]:  # the coarse pass: 8 yaws x 2 squeezes, in-hand, 16 more
+        if params[3] != dz or params[4] != squeeze or params[5] != close_at:
+            continue
+        site = grasp.wrist_pos + grasp.wrist_rot @ planner.site  # (m, tool frame)
+        offset = site - com
+        along.append((round(float(offset[0]), 3), round(float(params[0]), 4)))  # (mm)
+        assert offset[1] == pytest.approx(0.0, abs=1e-6)  # on the axis (the tool's x)
+    assert set(along) == {
+        (sign * distance, round(k * math.pi / 4.0, 4)) for sign in (1.0, -1.0) for k in range(8)
+    }
