@@ -30,7 +30,7 @@ relative to the tool's heading, the palm's grasp site above the tool's centre of
 (both offset), the fingers closing to a blend of the in-hand planner's action for the same tool and
 command (its contacts: an index on a trigger, a thumb on a switch) and the closed fist. The search
 runs a coarse pass over eight yaws and the two ends of the blend, and over the eight yaws with the
-grasp site moved along the tool's axis to either side of its centre of mass (:data:`ALONG_AXIS`),
+grasp site moved along the tool's axis to either side of its centre of mass (``along_axis``),
 then a cross-entropy search about the best of them (:data:`PARAMETERS`), scoring each candidate on
 table episodes of its own seeds (never the benchmark's: :data:`TABLE_PLANNING_SEEDS`). A hand
 turned about 45 deg from a stick's axis lifts most sticks; square to it, the closing fingers push a
@@ -78,7 +78,7 @@ __all__ = [
 
 TABLE_PLANNER_VERSION = 2
 """What the table planner plans, beyond its :class:`TablePlannerConfig` (2: the coarse pass's
-grasps along the tool's axis, :data:`ALONG_AXIS`); a wrist head names it in its source."""
+grasps along the tool's axis, ``along_axis``); a wrist head names it in its source."""
 
 TABLE_PLANNING_SEEDS = 7_000_000
 """The first seed of the table planner's own episodes (evaluation uses small seeds)."""
@@ -95,10 +95,10 @@ _LOW = np.array([-math.pi, -0.04, -0.04, -0.012, 0.0, 0.45])
 _HIGH = np.array([2.0 * math.pi, 0.04, 0.04, 0.02, 1.0, 0.9])
 _GRID_YAWS = tuple(k * math.pi / 4.0 for k in range(8))
 _GRID_SQUEEZE = (1.0, 0.0)
-ALONG_AXIS = (0.03, 0.007, 0.6, 0.57)
-"""The coarse pass's grasps with the site moved along a lying tool's axis: how far from above
-its centre of mass, either way (m), the site's height above its top (m), the squeeze and the
-close step, at each of the eight yaws."""
+ALONG_AXIS = (0.007, 0.6, 0.57)
+"""The coarse pass's grasps with the site moved along a lying tool's axis
+(``TablePlannerConfig.along_axis``): the site's height above the tool's top (m), the squeeze
+and the close step."""
 _GAIN = 0.5  # of the wrist's feedback: half the pose error per step (the servos lag a step)
 
 # the searched parameters of a side grasp of a standing tool: the hand's tilt about its distal
@@ -330,6 +330,9 @@ class TablePlannerConfig:
             succeed (from the hold phase on: the tool below the lift height or off its pose
             in the palm, its state or a gate failed), its score counting the lifted steps
             run.
+        along_axis: (m) the coarse pass also tries, at each of its yaws, the grasp site this
+            far along a lying tool's axis either way from above its centre of mass
+            (:data:`ALONG_AXIS`); 0: it does not.
     """
 
     population: int = 6
@@ -339,8 +342,15 @@ class TablePlannerConfig:
     validation_seeds: int = 1
     seed: int = 0
     stop_at_failure: bool = True
+    along_axis: float = 0.03
 
     def __post_init__(self) -> None:
+        along = self.along_axis
+        if isinstance(along, bool) or not isinstance(along, int | float) or not 0 <= along <= 0.04:
+            raise ValueError(
+                f"TablePlannerConfig.along_axis = {along!r}: expected a distance in [0, 0.04] m "
+                "(the search's bounds on the site's offset)"
+            )
         for name in ("population", "elites", "iterations", "search_seeds"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -442,9 +452,12 @@ class TablePlanner:
 
     def _along_axis_params(self, rest: RestPose) -> list[np.ndarray]:
         """The coarse pass's parameters (:data:`PARAMETERS`) with the grasp site
-        :data:`ALONG_AXIS` along the tool's x axis (as it lies, in the table's plane) either
-        way from above its centre of mass, at each of the eight yaws."""
-        distance, dz, squeeze, close_at = ALONG_AXIS
+        ``config.along_axis`` along the tool's x axis (as it lies, in the table's plane)
+        either way from above its centre of mass, at each of the eight yaws (none for 0)."""
+        distance = float(self.config.along_axis)
+        if distance == 0.0:
+            return []
+        dz, squeeze, close_at = ALONG_AXIS
         axis = quat_to_matrix(np.array(rest.quat))[:2, 0]
         axis = axis / max(1e-9, float(np.linalg.norm(axis)))
         grid = []

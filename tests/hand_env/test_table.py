@@ -580,7 +580,7 @@ def test_the_table_planners_coarse_pass_moves_the_site_along_the_tools_axis() ->
     planner.plan(HAMMER)
     env = planner.env
     com = env.model.body_ipos[env.world.tool_body]  # (m, tool frame)
-    distance, dz, squeeze, close_at = ALONG_AXIS
+    distance, (dz, squeeze, close_at) = config.along_axis, ALONG_AXIS
     along = []
     for params, grasp in made[:33]:  # the coarse pass: 8 yaws x 2 squeezes, in-hand, 16 more
         if params[3] != dz or params[4] != squeeze or params[5] != close_at:
@@ -592,3 +592,5 @@ def test_the_table_planners_coarse_pass_moves_the_site_along_the_tools_axis() ->
     assert set(along) == {
         (sign * distance, round(k * math.pi / 4.0, 4)) for sign in (1.0, -1.0) for k in range(8)
     }
+    with pytest.raises(ValueError, match=r"along_axis = 0.1: expected a distance in \[0, 0.04\]"):
+        TablePlannerConfig(along_axis=0.1)
