@@ -15,7 +15,8 @@ tools), trains the RL agents of both envs with a small budget (``--full``: the 2
 budget of the headline numbers; ``--use-saved``: keep agents and a head already in --out; an
 interrupted agent's run resumes from its checkpoint, and a saved run with other settings is
 refused, not overwritten), then evaluates random, scripted, planner, BPNN, BPNN + PPO
-residual and PPO from scratch. Each agent evaluated is its run's ``best_model.zip``: of the
+residual and PPO from scratch (``--algos ppo sac``: also BPNN + SAC residual and SAC from
+scratch, ``bpnn+sac`` and ``sac``). Each agent evaluated is its run's ``best_model.zip``: of the
 models its learning curve evaluated (before the first step and at 8 points, 20 presentations
 of training tools each, the same ones every time; 4 points on the table), the one with the
 highest success, then the highest return (``policies.rl.training.best_evaluation``); the test,
@@ -53,6 +54,7 @@ from policies.benchmark.executors import (  # noqa: E402
     executor_from_arguments,
 )
 from policies.benchmark.pipeline import BenchmarkConfig, BenchmarkError, run_benchmark  # noqa: E402
+from policies.rl.training import ALGOS  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,6 +75,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--full", action="store_true", help="200k RL steps per agent")
     parser.add_argument("--steps", type=int, default=None, help="RL steps per agent")
+    parser.add_argument(
+        "--algos",
+        nargs="+",
+        choices=ALGOS,
+        default=["ppo"],
+        help="the SB3 algorithms trained, each as a residual on the BPNN and from scratch "
+        "(default: ppo)",
+    )
     parser.add_argument(
         "--use-saved", action="store_true", help="keep trained agents and a wrist head in --out"
     )
@@ -151,6 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         use_saved=args.use_saved,
         workers=args.workers,
         json_path=args.json,
+        algos=tuple(dict.fromkeys(args.algos)),
     )
     try:
         executor = executor_from_arguments(args)

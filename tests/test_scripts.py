@@ -326,6 +326,43 @@ def test_benchmark_runs_both_envs_end_to_end_on_a_tiny_budget(tmp_path: Path) ->
     assert again.returncode != 0 and "'tools': 3" in again.stderr and "'tools': 4" in again.stderr
 
 
+@pytest.mark.integration
+def test_benchmark_trains_and_reports_sac_beside_ppo_under_their_own_names(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "results"
+    result = run(
+        str(ROOT / "scripts" / "benchmark.py"),
+        *("--out", str(out), "--data", str(tmp_path / "data"), "--no-table"),
+        *("--algos", "ppo", "sac", "--steps", "1000", "--seeds", "1"),
+        *("--train-tools", "9", "--test-tools", "5", "--ood-tools", "3"),
+        *("--episodes-per-tool", "1"),
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    part = json.loads((out / "benchmark.json").read_text())["envs"]["ToolGrasp-v0"]
+    agents = ["bpnn+ppo", "ppo", "bpnn+sac", "sac"]
+    assert list(part["policies"]) == ["random", "scripted", "planner", "bpnn", *agents]
+    for name in agents:
+        assert part["policies"][name]["test"]["all"]["episodes"] == 5
+        assert "kept_steps" in part["seeds"][name]["test"]
+    runs = out / "runs"
+    for folder, mode, algo in (
+        ("bpnn_sac", "residual", "sac"),
+        ("sac", "fingertip", "sac"),
+        ("bpnn_ppo", "residual", "ppo"),
+    ):
+        config = json.loads((runs / folder / "seed0" / "config.json").read_text())
+        assert (config["mode"], config["algo"]) == (mode, algo)
+    first = {}
+    for folder in ("bpnn_ppo", "bpnn_sac"):
+        with np.load(runs / folder / "seed0" / "eval" / "evaluations.npz") as evaluations:
+            assert evaluations["timesteps"][0] == 0
+            first[folder] = evaluations["successes"][0].tolist()
+    # before its first step each residual's deterministic action is zero: the BPNN alone
+    assert first["bpnn_sac"] == first["bpnn_ppo"]
+    assert "| bpnn+sac |" in (out / "benchmark.md").read_text()
+
+
 def test_benchmark_refuses_the_table_with_the_hold_task() -> None:
     result = run(str(ROOT / "scripts" / "benchmark.py"), "--task", "hold", "--table")
     assert result.returncode == 2 and "the table task is a use task" in result.stderr

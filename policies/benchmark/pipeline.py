@@ -23,13 +23,7 @@ from policies.benchmark.jobs import evaluation_part, no_setup, run_timed_evaluat
 from policies.benchmark.plan import BenchmarkConfig, BenchmarkError, EnvPlan, Trained, env_plans
 from policies.benchmark.progress import JobEstimate, Progress, each_kind_first
 from policies.benchmark.provenance import git_state, provenance
-from policies.benchmark.results import (
-    POLICIES,
-    RL_POLICIES,
-    SEEDED_POLICIES,
-    summarise_run,
-    write_results,
-)
+from policies.benchmark.results import summarise_run, write_results
 from policies.bpnn.network import BPNNPolicy, TrainConfig
 from policies.bpnn.table import HeadError, WristHead, build_head, head_source
 from policies.planner.knowledge_base import GraspDataset, build_dataset, describe
@@ -188,7 +182,10 @@ def train_agents(
     steps = config.steps
     trained.runs = runs = {
         (plan.env_id, name, seed): RunConfig(
-            mode=plan.agent_modes[name],
+            mode=plan.agents[name][0],
+            algo=plan.agents[name][1],
+            # a SAC residual's own initialisation moves the BPNN's grasps from the start
+            zero_last_layer=plan.agents[name] == ("residual", "sac"),
             task=plan.task,
             env_id=plan.env_id,
             steps=steps,
@@ -201,7 +198,7 @@ def train_agents(
             checkpoint_every=max(5000, steps // 4),
         )
         for plan in envs
-        for name in RL_POLICIES
+        for name in plan.agents
         for seed in config.seeds
     }
     # the seeds in turn: every agent's first run comes early, for the estimate of the rest
@@ -234,13 +231,14 @@ def train_agents(
             f"{refusal}\n(benchmark: --use-saved evaluates the saved agents as they are; or "
             f"delete {config.out / 'runs'}, or pick another --out)"
         ) from None
+    residuals = {(plan.env_id, name) for plan in envs for name in plan.residuals}
     for (env_id, name, seed), run in runs.items():
-        if name != "bpnn+ppo":
+        if (env_id, name) not in residuals:
             continue
         saved = saved_run_config(run.out)
         if saved is None:
             raise BenchmarkError(f"{run.out} has a model but no config")
-        trained.residual_scale[(env_id, seed)] = float(saved["residual_scale"])
+        trained.residual_scale[(env_id, name, seed)] = float(saved["residual_scale"])
 
 
 def policy_spec(
@@ -261,10 +259,20 @@ def policy_spec(
     if name == "bpnn":
         return PolicySpec(name, bpnn=bpnn, task=task, head=head, env_kwargs=env)
     agent = str(Path(trained.runs[(plan.env_id, name, seed)].out) / "best_model.zip")
-    scale = trained.residual_scale[(plan.env_id, seed)] if name == "bpnn+ppo" else 0.0
-    return PolicySpec(
-        name, bpnn=bpnn, agent=agent, residual_scale=scale, task=task, head=head, env_kwargs=env
-    )
+    # the registry's agent kinds load a model of any SB3 algorithm: "bpnn+ppo" a residual on
+    # the BPNN, "ppo" an agent from scratch
+    if name in plan.residuals:
+        scale = trained.residual_scale[(plan.env_id, name, seed)]
+        return PolicySpec(
+            "bpnn+ppo",
+            bpnn=bpnn,
+            agent=agent,
+            residual_scale=scale,
+            task=task,
+            head=head,
+            env_kwargs=env,
+        )
+    return PolicySpec("ppo", agent=agent, task=task, env_kwargs=env)
 
 
 def evaluate_policies(
@@ -279,8 +287,8 @@ def evaluate_policies(
     }
     jobs = []
     for plan in envs:
-        for name in POLICIES:
-            for seed in config.seeds if name in SEEDED_POLICIES else (config.seed,):
+        for name in plan.policies:
+            for seed in config.seeds if name in plan.seeded else (config.seed,):
                 for split, tools in split_tools.items():
                     spec = policy_spec(config, trained, plan, name, seed, split)
                     # the live planners plan every tool: split into parts of about a minute's

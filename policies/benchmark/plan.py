@@ -7,9 +7,26 @@ from pathlib import Path
 from typing import Any
 
 from hand_env.registration import ENV_ID, HOLD_ENV_ID, TABLE_V1_ENV_ID
-from policies.rl.training import RunConfig
+from policies.rl.training import ALGOS, RunConfig
 
-__all__ = ["BenchmarkConfig", "BenchmarkError", "EnvPlan", "Trained", "env_plans"]
+__all__ = [
+    "FIXED_POLICIES",
+    "BenchmarkConfig",
+    "BenchmarkError",
+    "EnvPlan",
+    "Trained",
+    "agent_names",
+    "env_plans",
+]
+
+FIXED_POLICIES = ("random", "scripted", "planner", "bpnn")
+"""The policies every env evaluates before its RL agents, in the order they are reported."""
+
+
+def agent_names(algo: str) -> tuple[str, str]:
+    """The benchmark's names of an algorithm's two agents: its residual on the BPNN
+    (``bpnn+ppo``) and the same algorithm from scratch (``ppo``)."""
+    return f"bpnn+{algo}", algo
 
 
 class BenchmarkError(RuntimeError):
@@ -36,6 +53,20 @@ class BenchmarkConfig:
     use_saved: bool = False
     workers: int = 1
     json_path: Path | None = None
+    algos: tuple[str, ...] = ("ppo",)
+
+    def __post_init__(self) -> None:
+        algos = self.algos
+        if (
+            not isinstance(algos, tuple)
+            or not algos
+            or len(set(algos)) != len(algos)
+            or not set(algos) <= set(ALGOS)
+        ):
+            raise BenchmarkError(
+                f"BenchmarkConfig.algos = {algos!r}: expected a tuple of distinct names "
+                f"among {ALGOS}"
+            )
 
     @property
     def split_sizes(self) -> dict[str, int | None]:
@@ -45,17 +76,33 @@ class BenchmarkConfig:
 
 @dataclass(frozen=True)
 class EnvPlan:
-    """One env of the run: its id, task, the RL agents' action modes, where its files go,
-    how many presentations of each tool it is evaluated on, and how many evaluations each
-    agent's learning curve has (20 episodes each, on training tools: ``RunConfig.eval_tools``)."""
+    """One env of the run: its id, task, its RL agents (each name's ``RunConfig.mode`` and
+    ``RunConfig.algo``), where its files go, how many presentations of each tool it is
+    evaluated on, and how many evaluations each agent's learning curve has (20 episodes each,
+    on training tools: ``RunConfig.eval_tools``)."""
 
     env_id: str
     task: str
-    agent_modes: dict[str, str]  # RL policy -> RunConfig.mode
+    agents: dict[str, tuple[str, str]]  # RL policy -> (RunConfig.mode, RunConfig.algo)
     runs_dir: Path
     episodes_per_tool: int
     plot_prefix: str
     curve_points: int
+
+    @property
+    def policies(self) -> tuple[str, ...]:
+        """Every policy the env evaluates, in the order they are reported."""
+        return (*FIXED_POLICIES, *self.agents)
+
+    @property
+    def seeded(self) -> tuple[str, ...]:
+        """The learned policies: trained with every seed, evaluated once per seed."""
+        return ("bpnn", *self.agents)
+
+    @property
+    def residuals(self) -> tuple[str, ...]:
+        """The agents that act on the BPNN (at their run's residual scale)."""
+        return tuple(name for name, (mode, _) in self.agents.items() if mode == "residual")
 
 
 @dataclass
@@ -68,7 +115,18 @@ class Trained:
     head_path: Path
     head_summary: dict[str, Any] = field(default_factory=dict)
     runs: dict[tuple[str, str, int], RunConfig] = field(default_factory=dict)
-    residual_scale: dict[tuple[str, int], float] = field(default_factory=dict)
+    residual_scale: dict[tuple[str, str, int], float] = field(default_factory=dict)
+    """(env id, residual agent, seed) -> the scale its run trained at."""
+
+
+def _agents(algos: tuple[str, ...], scratch_mode: str) -> dict[str, tuple[str, str]]:
+    """Each algorithm's residual and its agent from scratch (in ``scratch_mode``)."""
+    agents = {}
+    for algo in algos:
+        residual, scratch = agent_names(algo)
+        agents[residual] = ("residual", algo)
+        agents[scratch] = (scratch_mode, algo)
+    return agents
 
 
 def env_plans(config: BenchmarkConfig) -> list[EnvPlan]:
@@ -77,7 +135,7 @@ def env_plans(config: BenchmarkConfig) -> list[EnvPlan]:
         EnvPlan(
             ENV_ID if config.task == "use" else HOLD_ENV_ID,
             config.task,
-            {"bpnn+ppo": "residual", "ppo": "fingertip"},
+            _agents(config.algos, "fingertip"),
             config.out / "runs",
             config.episodes_per_tool,
             "",
@@ -89,7 +147,7 @@ def env_plans(config: BenchmarkConfig) -> list[EnvPlan]:
             EnvPlan(
                 TABLE_V1_ENV_ID,
                 "table",
-                {"bpnn+ppo": "residual", "ppo": "joint"},
+                _agents(config.algos, "joint"),
                 config.out / "runs" / "table",
                 config.table_episodes_per_tool,
                 "table_",

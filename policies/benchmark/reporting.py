@@ -141,10 +141,10 @@ def headline_cell(entry: dict[str, Any]) -> str:
 def _budget(policy: str, steps: int, n_seeds: int) -> str:
     if policy == "bpnn":
         return f"the knowledge base, {n_seeds} seeds"
-    if policy in ("bpnn+ppo", "ppo"):
-        label = " (smoke)" if steps <= SMOKE_STEPS else ""
-        return f"{steps // 1000}k steps{label}, {n_seeds} seeds"
-    return "none"
+    if policy in ("random", "scripted", "planner"):
+        return "none"
+    label = " (smoke)" if steps <= SMOKE_STEPS else ""  # an RL agent
+    return f"{steps // 1000}k steps{label}, {n_seeds} seeds"
 
 
 def headline_table(report: dict[str, Any], split: str = "test") -> str:

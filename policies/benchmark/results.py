@@ -22,25 +22,12 @@ from policies.benchmark.reporting import condition_table, seed_spread, seed_tabl
 from policies.rl.training import best_evaluation, learning_curve
 
 __all__ = [
-    "POLICIES",
     "summarise_run",
     "write_results",
-    "RL_POLICIES",
-    "SEEDED_POLICIES",
     "env_markdown",
     "plots",
     "summarise_env",
 ]
-
-POLICIES = ("random", "scripted", "planner", "bpnn", "bpnn+ppo", "ppo")
-"""The policies the benchmark evaluates, in the order it reports them."""
-RL_POLICIES = ("bpnn+ppo", "ppo")
-"""The RL agents: one training run per seed."""
-SEEDED_POLICIES = ("bpnn", *RL_POLICIES)
-"""The learned policies, each trained with every seed and evaluated once per seed (their
-episodes pooled in the tables, each seed's rate in the seed table): the BPNN (its weights'
-initialization, ``TrainConfig.seed``) and the agents; the residual agent of seed s fine-tunes
-the BPNN of seed s."""
 
 
 def plots(
@@ -50,9 +37,10 @@ def plots(
     prefix: str,
     title: str,
     metadata: dict[str, str],
+    agents: tuple[str, ...],
 ) -> None:
-    """The test split's success per tool kind of every policy, and the agents' learning
-    curves (each seed thin, their mean bold), as ``{prefix}success_per_kind.png`` and
+    """The test split's success per tool kind of every policy, and the learning curves of
+    ``agents`` (each seed thin, their mean bold), as ``{prefix}success_per_kind.png`` and
     ``{prefix}learning_curves.png`` in ``out``."""
     import matplotlib
 
@@ -73,7 +61,7 @@ def plots(
     save_figure(fig, out / f"{prefix}success_per_kind.png", metadata=metadata)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 4))
-    for i, name in enumerate(RL_POLICIES):
+    for i, name in enumerate(agents):
         runs = [curve for (agent, _), curve in curves.items() if agent == name]
         colour = f"C{i}"
         for steps, success in runs:  # each seed, thin
@@ -84,7 +72,7 @@ def plots(
             ax.plot(runs[0][0], 100 * mean, color=colour, marker="o", label=f"{name} (mean)")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success on 20 presentations of training tools (%)")
-    ax.set_title(f"{title}: PPO learning curves (thin: each seed)", fontsize=10)
+    ax.set_title(f"{title}: the agents' learning curves (thin: each seed)", fontsize=10)
     ax.legend()
     fig.tight_layout()
     save_figure(fig, out / f"{prefix}learning_curves.png", metadata=metadata)
@@ -93,20 +81,21 @@ def plots(
 
 def summarise_env(
     evaluated: dict[tuple[str, ...], list[EpisodeResult]],
-    env_id: str,
+    plan: EnvPlan,
     splits: list[str],
     seeds: list[int],
     seed: int,
-    by_condition: bool,
 ) -> dict[str, Any]:
     """One env's part of ``benchmark.json``: per policy and split, per tool kind
-    (``policies``), per use condition (``conditions``) and across the training seeds of the
-    learned policies (``seeds``)."""
+    (``policies``), per use condition (``conditions``, but in the hold task) and across the
+    training seeds of the learned policies (``seeds``: the BPNN's, its weights'
+    initialization, and the agents'; the residual of seed s fine-tunes the BPNN of seed s)."""
+    env_id, by_condition = plan.env_id, plan.task != "hold"
     report: dict[str, Any] = {}
     conditions: dict[str, Any] = {}
     across_seeds: dict[str, Any] = {}
-    for name in POLICIES:
-        trained = seeds if name in SEEDED_POLICIES else [seed]
+    for name in plan.policies:
+        trained = seeds if name in plan.seeded else [seed]
         report[name] = {}
         for split in splits:
             per_seed = [evaluated[(env_id, name, str(s), split)] for s in trained]
@@ -114,7 +103,7 @@ def summarise_env(
             report[name][split] = {k: v.as_dict() for k, v in summarise(pooled).items()}
             if by_condition:
                 conditions.setdefault(name, {})[split] = condition_summary(pooled)
-            if name in SEEDED_POLICIES:
+            if name in plan.seeded:
                 rates = [
                     mean_over_groups(summarise(results, by="use_condition"))
                     if by_condition
@@ -175,9 +164,7 @@ def summarise_run(
         plan.env_id: {
             "task": plan.task,
             "episodes_per_tool": plan.episodes_per_tool,
-            **summarise_env(
-                evaluated, plan.env_id, splits, seeds, config.seed, plan.task != "hold"
-            ),
+            **summarise_env(evaluated, plan, splits, seeds, config.seed),
         }
         for plan in envs
     }
@@ -186,7 +173,7 @@ def summarise_run(
             parts[plan.env_id]["wrist_head"] = trained.head_summary
     for plan in envs:  # which evaluated model of each run was kept, and its eval success
         for name, per_split in parts[plan.env_id]["seeds"].items():
-            if name not in RL_POLICIES:
+            if name not in plan.agents:
                 continue
             kept = [best_evaluation(trained.runs[(plan.env_id, name, s)].out) for s in seeds]
             for entry in per_split.values():
@@ -230,5 +217,13 @@ def write_results(
             for (env_id, name, seed), run in trained.runs.items()
             if env_id == plan.env_id
         }
-        plots(parts[plan.env_id]["policies"], curves, out, plan.plot_prefix, plan.env_id, metadata)
+        plots(
+            parts[plan.env_id]["policies"],
+            curves,
+            out,
+            plan.plot_prefix,
+            plan.env_id,
+            metadata,
+            tuple(plan.agents),
+        )
     return text, json_path
