@@ -353,13 +353,12 @@ def test_benchmark_trains_and_reports_sac_beside_ppo_under_their_own_names(
     ):
         config = json.loads((runs / folder / "seed0" / "config.json").read_text())
         assert (config["mode"], config["algo"]) == (mode, algo)
-    first = {}
-    for folder in ("bpnn_ppo", "bpnn_sac"):
-        with np.load(runs / folder / "seed0" / "eval" / "evaluations.npz") as evaluations:
-            assert evaluations["timesteps"][0] == 0
-            first[folder] = evaluations["successes"][0].tolist()
-    # before its first step each residual's deterministic action is zero: the BPNN alone
-    assert first["bpnn_sac"] == first["bpnn_ppo"]
+    from stable_baselines3 import SAC
+
+    # before its first step the SAC residual's deterministic action is zero: the BPNN alone
+    untrained = SAC.load(runs / "bpnn_sac" / "seed0" / "eval" / "models" / "0.zip", device="cpu")
+    layer = untrained.actor.mu
+    assert not layer.weight.detach().any() and not layer.bias.detach().any()
     assert "| bpnn+sac |" in (out / "benchmark.md").read_text()
 
 
