@@ -9,10 +9,7 @@ successful plans on the knowledge-base tools: for each gesture, the median over 
 the hand's yaw relative to the tool's heading, the grasp site's offset from the tool frame's
 origin along the hand's x and y axes, the site's height above the origin less the tool's
 envelope radius, how hard the fingers squeeze (a blend toward the fist) and when they close.
-The row a tool gets is that median over the gesture's :data:`HEAD_NEIGHBOURS` plans nearest to
-it in envelope radius (the gesture's tools differ most in size: a thin light and a thick
-cylinder share a gesture and not a grasp). A gesture without plans takes the median over all
-plans. A stick-style tool taken
+A gesture without plans takes the median over all plans. A stick-style tool taken
 palm-down is squeezed with the fist from the lift on (``TableGrasp.lift_fingers``): the
 network cannot tell a hammer, whose head pulls it round in the hand under the use's pulses,
 from a plain handle, and the firmer grip holds both. A tool the observation shows
@@ -73,7 +70,6 @@ from policies.planner.table_planner import (
 
 __all__ = [
     "HEAD_FORMAT",
-    "HEAD_NEIGHBOURS",
     "SIDE_HEAD_COLUMNS",
     "BPNNTablePolicy",
     "HeadBuild",
@@ -85,14 +81,10 @@ __all__ = [
     "head_source",
 ]
 
-HEAD_FORMAT = ("toolgrasp-wrist-head", 4)
+HEAD_FORMAT = ("toolgrasp-wrist-head", 3)
 """The wrist head file's name and version (2: what it was built from, ``source``; 3: the side
-rows of standing tools; 4: each plan's row and envelope radius, ``radius_plans``). Version 2
-and 3 files are read: without side rows, and with one row per gesture."""
-_READS = (2, 3, 4)
-HEAD_NEIGHBOURS = 5
-"""How many of a gesture's plans, the nearest in envelope radius to the tool's, its row is the
-median of."""
+rows of standing tools). Version 2 files are read, without side rows."""
+_READS = (2, 3)
 HEAD_COLUMNS = ("yaw", "site_x", "site_y", "height_over_radius", "squeeze", "close_at")
 """What a head row holds: the yaw (rad), the site's offset from the tool frame's origin along
 the hand's x and y axes (m), its height above the origin less the envelope radius (m), the
@@ -176,10 +168,6 @@ class WristHead:
             from rows given by hand), so that a saved head is reused only for the same.
         side_rows, side_fallback, side_plans: the same for side grasps of standing tools
             (:data:`SIDE_HEAD_COLUMNS`); empty and None without them.
-        radius_plans: gesture number -> each of its plans' (envelope radius (m), *row);
-            empty for a head of medians alone (a version 2 or 3 file, or fitted without
-            radii).
-        neighbours: how many of those plans, the nearest in radius, a row is the median of.
     """
 
     rows: dict[int, tuple[float, ...]]
@@ -189,8 +177,6 @@ class WristHead:
     side_rows: dict[int, tuple[float, ...]] = field(default_factory=dict)
     side_fallback: tuple[float, ...] | None = None
     side_plans: dict[int, int] = field(default_factory=dict)
-    radius_plans: dict[int, tuple[tuple[float, ...], ...]] = field(default_factory=dict)
-    neighbours: int = HEAD_NEIGHBOURS
 
     @classmethod
     def fit(
@@ -200,10 +186,8 @@ class WristHead:
         source: dict[str, Any] | None = None,
         side_gestures: np.ndarray | None = None,
         side_rows: np.ndarray | None = None,
-        radii: np.ndarray | None = None,
     ) -> WristHead:
-        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6), made for
-        tools of envelope radii ``radii`` (n,) (m; None: a head of medians alone), and of
+        """The head of successful plans' ``gestures`` (n,) and head ``rows`` (n, 6), and of
         successful side plans' ``side_gestures`` (m,) and ``side_rows`` (m, 7) if given,
         made for ``source``."""
         by, fallback, counts = _tabulate(gestures, rows, HEAD_COLUMNS, circular=True)
@@ -213,40 +197,11 @@ class WristHead:
             side = _tabulate(
                 np.asarray(side_gestures), side_rows, SIDE_HEAD_COLUMNS, circular=False
             )
-        radius_plans: dict[int, tuple[tuple[float, ...], ...]] = {}
-        if radii is not None:
-            r = np.asarray(radii, dtype=np.float64)
-            g = np.asarray(gestures, dtype=int)
-            if r.shape != g.shape or not np.isfinite(r).all() or (r <= 0).any():
-                raise HeadError(
-                    f"radii of shape {r.shape}: expected {g.shape} positive envelope radii "
-                    "(m), one per plan"
-                )
-            table = np.column_stack([r, np.asarray(rows, dtype=np.float64)])
-            for gesture in sorted(set(g.tolist())):
-                radius_plans[gesture] = tuple(tuple(map(float, t)) for t in table[g == gesture])
-        side_by, side_fallback, side_counts = side
-        return cls(
-            by,
-            fallback,
-            counts,
-            dict(source or {}),
-            side_by,
-            side_fallback,
-            side_counts,
-            radius_plans=radius_plans,
-        )
+        return cls(by, fallback, counts, dict(source or {}), *side)
 
-    def row(self, gesture: int, radius: float | None = None) -> np.ndarray:
-        """The row for ``gesture`` (the fallback when no plan had it): with a tool's envelope
-        ``radius`` (m), the median over the gesture's :attr:`neighbours` plans nearest to it
-        in radius, where the head has them."""
-        plans = self.radius_plans.get(int(gesture))
-        if radius is None or not plans or self.neighbours < 1:
-            return np.array(self.rows.get(int(gesture), self.fallback))
-        table = np.array(plans)
-        nearest = np.argsort(np.abs(table[:, 0] - radius), kind="stable")[: self.neighbours]
-        return _median_row(table[nearest, 1:], circular=True)
+    def row(self, gesture: int) -> np.ndarray:
+        """The row for ``gesture`` (the fallback when no plan had it)."""
+        return np.array(self.rows.get(int(gesture), self.fallback))
 
     def side_row(self, gesture: int) -> np.ndarray | None:
         """The side row for ``gesture`` (the side fallback when no side plan had it); None
@@ -271,11 +226,6 @@ class WristHead:
                 "side_rows": {str(k): list(v) for k, v in self.side_rows.items()},
                 "side_fallback": None if self.side_fallback is None else list(self.side_fallback),
                 "side_plans": {str(k): v for k, v in self.side_plans.items()},
-                "radius_columns": ["envelope_radius", *HEAD_COLUMNS],
-                "radius_plans": {
-                    str(k): [list(p) for p in v] for k, v in self.radius_plans.items()
-                },
-                "neighbours": self.neighbours,
             },
         )
 
@@ -301,8 +251,6 @@ class WristHead:
             {int(k): tuple(v) for k, v in data.get("side_rows", {}).items()},
             None if side_fallback is None else tuple(side_fallback),
             {int(k): int(v) for k, v in data.get("side_plans", {}).items()},
-            {int(k): tuple(tuple(p) for p in v) for k, v in data.get("radius_plans", {}).items()},
-            int(data.get("neighbours", 0)),
         )
 
 
@@ -329,10 +277,10 @@ def _start_head_planner(env_kwargs: dict[str, Any]) -> None:
 
 def _plan_head_row(
     job: tuple[int, dict[str, Any], float | None, str],
-) -> tuple[int, str, int, bool, list[float], float, float] | None:
+) -> tuple[int, str, int, bool, list[float], float] | None:
     """One knowledge-base (tool, command) planned on the table in a rest pose: (job index,
-    pose, gesture, success, head or side row, seconds, the tool's envelope radius (m)); None
-    for a pose the tool does not stay in."""
+    pose, gesture, success, head or side row, seconds); None for a pose the tool does not
+    stay in."""
     index, tool_dict, command, pose = job
     planner = _HEAD_PLANNER
     assert planner is not None, "the worker's table planner was not started"
@@ -353,7 +301,7 @@ def _plan_head_row(
     else:
         row = side_head_row(plan, rest, radius, planner.site)
     gesture = plan.hand_plan.gesture.number
-    return index, pose, gesture, plan.success, row.tolist(), plan.seconds, radius
+    return index, pose, gesture, plan.success, row.tolist(), plan.seconds
 
 
 def head_source(split: str, n: int, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -361,9 +309,8 @@ def head_source(split: str, n: int, env_kwargs: Mapping[str, Any] | None = None)
     env of table keywords ``env_kwargs`` is made of: the split, the number of tools, the
     keywords, the table planner's settings and version
     (:data:`~policies.planner.table_planner.TABLE_PLANNER_VERSION`), those of the in-hand
-    planner it starts from, the knowledge-base format that marks what that planner plans
-    (:data:`policies.planner.knowledge_base.FORMAT_VERSION`), and how many plans a row is the
-    median of (:data:`HEAD_NEIGHBOURS`)."""
+    planner it starts from, and the knowledge-base format that marks what that planner plans
+    (:data:`policies.planner.knowledge_base.FORMAT_VERSION`)."""
     env = {k: list(v) if isinstance(v, tuple) else v for k, v in (env_kwargs or {}).items()}
     return {
         "split": split,
@@ -374,7 +321,6 @@ def head_source(split: str, n: int, env_kwargs: Mapping[str, Any] | None = None)
         "planner_version": TABLE_PLANNER_VERSION,
         "hand_planner": dataclasses.asdict(TeacherConfig()),
         "hand_planner_version": FORMAT_VERSION,
-        "neighbours": HEAD_NEIGHBOURS,
     }
 
 
@@ -418,7 +364,6 @@ def build_head(
     gestures = np.array([r[2] for r in results], dtype=int)
     success = np.array([r[3] for r in results], dtype=bool)
     seconds = np.array([r[5] for r in results], dtype=np.float64)
-    radii = np.array([r[6] for r in results], dtype=np.float64)
     lying = success & (poses == "lying")
     side = success & (poses != "lying")
     head = None
@@ -429,7 +374,6 @@ def build_head(
             head_source(split, n, keywords),
             gestures[side],
             np.array([r[4] for r, ok in zip(results, side, strict=True) if ok]),
-            radii[lying],
         )
     return HeadBuild(head, gestures, success, seconds, poses)
 
@@ -498,8 +442,7 @@ class BPNNTablePolicy(PolicyBase):
         side = self.head.side_row(plan.gesture) if tool_rot[2, 0] > _STANDS_ABOVE else None
         if side is not None:
             return self._side_grasp(side, float(features[2]), float(tool_pos[2]), bpnn_fingers)
-        row = self.head.row(plan.gesture, float(features[2]))
-        yaw, site_x, site_y, height, squeeze, close_at = row.tolist()
+        yaw, site_x, site_y, height, squeeze, close_at = self.head.row(plan.gesture).tolist()
         fingers = (1.0 - squeeze) * bpnn_fingers + squeeze * self.fist
         heading = math.atan2(tool_rot[1, 0], tool_rot[0, 0])  # the tool x axis' heading
         c, s = math.cos(heading + yaw), math.sin(heading + yaw)

@@ -37,7 +37,7 @@ def test_bad_table_specs_are_refused_naming_what_is_missing(tmp_path: Path) -> N
     policy, same_env = build_table_policy(spec, env)
     assert isinstance(policy, BPNNTablePolicy) and same_env is env
     (tmp_path / "old.json").write_text('{"format": "toolgrasp-wrist-head", "version": 1}')
-    with pytest.raises(PolicyError, match=r"version 1; this ToolGrasp reads versions \[2, 3, 4\]"):
+    with pytest.raises(PolicyError, match=r"version 1; this ToolGrasp reads versions \[2, 3\]"):
         build_table_policy(
             PolicySpec("bpnn", bpnn=str(bpnn_path), head=str(tmp_path / "old.json"), task="table"),
             env,

@@ -52,37 +52,11 @@ def test_a_saved_head_loads_with_its_source_and_an_old_one_is_refused(tmp_path: 
     data = json.loads(path.read_text())
     data["version"] = 1
     path.write_text(json.dumps(data))
-    with pytest.raises(HeadError, match=r"version 1; this ToolGrasp reads versions \[2, 3, 4\]"):
+    with pytest.raises(HeadError, match=r"version 1; this ToolGrasp reads versions \[2, 3\]"):
         WristHead.load(path)
     (tmp_path / "junk.json").write_text("[1, 2]")
     with pytest.raises(HeadError, match="not a ToolGrasp wrist head"):
         WristHead.load(tmp_path / "junk.json")
-
-
-def test_a_tools_row_is_the_median_of_its_gestures_plans_nearest_in_radius(
-    tmp_path: Path,
-) -> None:
-    radii = np.array([0.010, 0.011, 0.012, 0.013, 0.014, 0.030, 0.031])  # (m)
-    rows = np.column_stack([np.full(7, 2.0), radii, -radii, np.full((7, 3), 0.5)])
-    gestures = np.full(7, 7)
-    head = WristHead.fit(gestures, rows, {}, radii=radii)
-    assert head.neighbours == 5
-    # the five nearest to 12.5 mm are 10-14 mm; to 30 mm, 30, 31 and 12-14 mm
-    np.testing.assert_allclose(head.row(7, 0.0125)[1:3], [0.012, -0.012])
-    np.testing.assert_allclose(head.row(7, 0.030)[1:3], [0.014, -0.014])
-    np.testing.assert_allclose(head.row(7)[1:3], [0.013, -0.013])  # no radius: all its plans
-    np.testing.assert_allclose(head.row(3, 0.0125), head.fallback)  # no plans: all
-    loaded = WristHead.load(head.save(tmp_path / "head.json"))
-    assert loaded == head
-    np.testing.assert_allclose(loaded.row(7, 0.030), head.row(7, 0.030))
-    data = json.loads((tmp_path / "head.json").read_text())
-    data["version"] = 3
-    for key in ("radius_columns", "radius_plans", "neighbours"):
-        del data[key]
-    (tmp_path / "v3.json").write_text(json.dumps(data))
-    np.testing.assert_allclose(WristHead.load(tmp_path / "v3.json").row(7, 0.030), head.row(7))
-    with pytest.raises(HeadError, match=r"radii of shape \(6,\): expected \(7,\) positive"):
-        WristHead.fit(gestures, rows, {}, radii=radii[:6])
 
 
 SIDE_ROW = [-0.2, 0.004, -0.006, 0.01, 0.3, 0.6, 0.12]
